@@ -1,0 +1,126 @@
+//! The `field` block: the numbers behind figures 11 and 12(b), one panel per `Λ`.
+
+use crate::scenario::{FieldSpec, LambdaSpec};
+use crate::wave::{Boundary, Wave, WaveError};
+use serde::Serialize;
+
+/// What one panel shows.
+#[derive(Debug, Clone, Serialize)]
+#[serde(tag = "kind", rename_all = "kebab-case")]
+pub enum Panel {
+    /// `Λ = ∞`, no recirculation (figure 11a): small grains below `z = small_fraction`, large above.
+    Flat { small_fraction: f64, width: f64 },
+    /// A steady breaking wave.
+    Wave {
+        wave: Wave,
+        /// Each boundary as physical `(y, z)` points.
+        boundaries: Vec<(Boundary, Vec<(f64, f64)>)>,
+    },
+}
+
+/// `φ^s` sampled at cell centres of a regular grid.
+#[derive(Debug, Clone, Serialize)]
+pub struct Grid {
+    pub y: Vec<f64>,
+    pub z: Vec<f64>,
+    /// `phi[j][i]` at `(y[i], z[j])`.
+    pub phi: Vec<Vec<f64>>,
+}
+
+#[derive(Debug, Clone, Serialize)]
+pub struct PanelData {
+    pub label: String,
+    pub lambda: Option<f64>,
+    #[serde(flatten)]
+    pub panel: Panel,
+    pub grid: Grid,
+}
+
+/// All panels of a `field` block, in the order given.
+#[derive(Debug, Clone, Serialize)]
+pub struct FieldData {
+    pub width: f64,
+    pub small_fraction: f64,
+    pub columns: usize,
+    pub panels: Vec<PanelData>,
+}
+
+impl Panel {
+    pub fn phi(&self, y: f64, z: f64) -> f64 {
+        match self {
+            Panel::Flat { small_fraction, .. } => {
+                if z < *small_fraction {
+                    1.0
+                } else {
+                    0.0
+                }
+            }
+            Panel::Wave { wave, .. } => wave.phi(y, z),
+        }
+    }
+}
+
+/// `Λ` as the paper writes it: `3/2` rather than `1.5`.
+pub fn lambda_label(lambda: Option<f64>) -> String {
+    match lambda {
+        None => "Λ = ∞".into(),
+        Some(l) if (l - 1.5).abs() < 1e-12 => "Λ = 3/2".into(),
+        Some(l) => format!("Λ = {l}"),
+    }
+}
+
+pub fn compute(
+    spec: &FieldSpec,
+    lambda: f64,
+    width: f64,
+    small_fraction: f64,
+) -> Result<FieldData, WaveError> {
+    let lambdas = spec
+        .lambdas
+        .clone()
+        .unwrap_or_else(|| vec![LambdaSpec::Value(lambda)]);
+    let [ny, nz] = spec.grid.unwrap_or([75, 41]);
+    let panels = lambdas
+        .iter()
+        .map(|l| {
+            let (lam, panel) = match *l {
+                LambdaSpec::Infinite(_) => (
+                    None,
+                    Panel::Flat {
+                        small_fraction,
+                        width,
+                    },
+                ),
+                LambdaSpec::Value(v) => {
+                    let wave = Wave::solve(v, width, small_fraction)?;
+                    let boundaries = Boundary::ALL
+                        .iter()
+                        .map(|&b| (b, wave.boundary_curve(b, 96)))
+                        .collect();
+                    (Some(v), Panel::Wave { wave, boundaries })
+                }
+            };
+            let y: Vec<f64> = (0..ny)
+                .map(|i| width * (i as f64 + 0.5) / ny as f64)
+                .collect();
+            let z: Vec<f64> = (0..nz).map(|j| (j as f64 + 0.5) / nz as f64).collect();
+            let phi = z
+                .iter()
+                .map(|&zz| y.iter().map(|&yy| panel.phi(yy, zz)).collect())
+                .collect();
+            Ok(PanelData {
+                label: lambda_label(lam),
+                lambda: lam,
+                panel,
+                grid: Grid { y, z, phi },
+            })
+        })
+        .collect::<Result<Vec<_>, WaveError>>()?;
+    let columns = spec.columns.unwrap_or(if panels.len() > 1 { 2 } else { 1 });
+    Ok(FieldData {
+        width,
+        small_fraction,
+        columns,
+        panels,
+    })
+}

@@ -1,0 +1,12 @@
+//! `stripes`: particle paths and mixing through the exact steady breaking size-segregation wave
+//! of a bidisperse granular avalanche with secondary vortices (see `README.md`).
+
+pub mod field;
+pub mod flow;
+pub mod observe;
+pub mod plot;
+pub mod record;
+pub mod roots;
+pub mod run;
+pub mod scenario;
+pub mod wave;

@@ -1,0 +1,171 @@
+//! `stripes`: parse, convert to library types, run, export.
+
+use anyhow::{Context, Result, bail};
+use clap::{Parser, Subcommand};
+use indicatif::{ProgressBar, ProgressStyle};
+use std::path::{Path, PathBuf};
+use std::time::Duration;
+use stripes::observe::Observer;
+use stripes::scenario::{Scene, parse_mix};
+use stripes::wave::Wave;
+
+#[derive(Parser)]
+#[command(
+    name = "stripes",
+    version,
+    about = "Particle paths and loop periods through the exact breaking size-segregation wave of a granular avalanche with secondary vortices"
+)]
+struct Cli {
+    #[command(subcommand)]
+    command: Option<Command>,
+}
+
+#[derive(Subcommand)]
+enum Command {
+    /// Run scenes (default: every *.json in scenarios/), writing OUT/<name>/.
+    Run {
+        /// Scene files; none means every scene in scenarios/.
+        scenes: Vec<PathBuf>,
+        /// Output folder.
+        #[arg(long, default_value = "output")]
+        out: PathBuf,
+    },
+    /// Print the exact steady wave (§6.4) as one JSON object.
+    Wave {
+        #[arg(long, allow_hyphen_values = true)]
+        lambda: f64,
+        #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
+        width: f64,
+        /// LARGE:SMALL, e.g. 30:70.
+        #[arg(long)]
+        mix: String,
+    },
+}
+
+/// Progress on stderr, shown only for stages that last over a second.
+struct Bars {
+    bar: std::sync::Mutex<Option<ProgressBar>>,
+}
+
+impl Observer for Bars {
+    fn begin(&self, stage: &str, total: u64) {
+        let bar = ProgressBar::new(total);
+        bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
+        bar.set_style(
+            ProgressStyle::with_template("{msg:>12} [{bar:40}] {pos}/{len} {elapsed}<{eta}")
+                .expect("static template")
+                .progress_chars("=> "),
+        );
+        bar.set_message(stage.to_string());
+        *self.bar.lock().expect("progress lock") = Some(bar);
+    }
+    fn advance(&self, n: u64) {
+        if let Some(bar) = self.bar.lock().expect("progress lock").as_ref() {
+            bar.inc(n);
+            if bar.is_hidden() && bar.elapsed() > Duration::from_secs(1) {
+                bar.set_draw_target(indicatif::ProgressDrawTarget::stderr());
+            }
+        }
+    }
+    fn end(&self) {
+        if let Some(bar) = self.bar.lock().expect("progress lock").take() {
+            bar.finish_and_clear();
+        }
+    }
+}
+
+fn scene_files(scenes: Vec<PathBuf>) -> Result<Vec<PathBuf>> {
+    if !scenes.is_empty() {
+        return Ok(scenes);
+    }
+    let dir = Path::new("scenarios");
+    let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
+        .with_context(|| format!("listing {}", dir.display()))?
+        .filter_map(|e| e.ok().map(|e| e.path()))
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .collect();
+    files.sort();
+    if files.is_empty() {
+        bail!("no scenes (*.json) in {}", dir.display());
+    }
+    Ok(files)
+}
+
+fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
+    // Every scene is read and checked before anything runs, so a bad file stops the run early.
+    let loaded = scene_files(scenes)?
+        .iter()
+        .map(|p| Scene::load(p).map(|s| (p.clone(), s)))
+        .collect::<Result<Vec<_>>>()?;
+    let mut names = std::collections::HashSet::new();
+    for (p, s) in &loaded {
+        if !names.insert(s.name.clone()) {
+            bail!(
+                "scene {}: name {:?} is used by another scene",
+                p.display(),
+                s.name
+            );
+        }
+    }
+    let bars = Bars {
+        bar: std::sync::Mutex::new(None),
+    };
+    for (path, scene) in &loaded {
+        let start = std::time::Instant::now();
+        let artefacts = stripes::run::run_scene(scene, &bars)
+            .with_context(|| format!("running scene {}", path.display()))?;
+        let dir = out.join(&scene.name);
+        let written = stripes::record::write_all(&dir, &artefacts)
+            .with_context(|| format!("writing into {}", dir.display()))?;
+        eprintln!(
+            "{:<28} {:>7.2} s  {} files in {}",
+            scene.name,
+            start.elapsed().as_secs_f64(),
+            written.len(),
+            dir.display()
+        );
+    }
+    Ok(())
+}
+
+fn main() -> std::process::ExitCode {
+    match real_main() {
+        Ok(()) => std::process::ExitCode::SUCCESS,
+        Err(e) => {
+            eprintln!("error: {e:#}");
+            std::process::ExitCode::FAILURE
+        }
+    }
+}
+
+fn real_main() -> Result<()> {
+    let cli = Cli::parse();
+    match cli.command.unwrap_or(Command::Run {
+        scenes: Vec::new(),
+        out: PathBuf::from("output"),
+    }) {
+        Command::Run { scenes, out } => run(scenes, &out),
+        Command::Wave { lambda, width, mix } => {
+            let fraction = parse_mix("--mix", &mix)?;
+            let wave = Wave::solve(lambda, width, fraction)?;
+            println!("{}", serde_json::to_string_pretty(&wave_json(&wave))?);
+            Ok(())
+        }
+    }
+}
+
+fn wave_json(w: &Wave) -> serde_json::Value {
+    serde_json::json!({
+        "lambda": w.lambda,
+        "width": w.width,
+        "small_fraction": w.small_fraction,
+        "y_a": w.xi_a,
+        "y_b": w.xi_b,
+        "y_c": w.xi_c,
+        "y_d": w.xi_d,
+        "psi_a": w.psi_a,
+        "psi_c": w.psi_c,
+        "phi_eye": w.phi_eye,
+        "mass": w.mass(),
+    })
+}

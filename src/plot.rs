@@ -1,0 +1,281 @@
+//! SVG figures, drawn with plotters. The library hands back SVG text; writing it is the caller's.
+
+use crate::field::{FieldData, Panel, PanelData};
+use crate::flow::Sheet;
+use crate::wave::{Boundary, Wave};
+use plotters::prelude::*;
+use plotters::style::colors::colormaps::ViridisRGB;
+
+/// A drawing failed inside plotters.
+#[derive(Debug, thiserror::Error)]
+#[error("drawing {figure}: {message}")]
+pub struct PlotError {
+    pub figure: String,
+    pub message: String,
+}
+
+fn failed(figure: &str) -> impl Fn(String) -> PlotError + '_ {
+    move |message| PlotError {
+        figure: figure.to_string(),
+        message,
+    }
+}
+
+/// Perceptual colormap for `φ^s`: viridis, 0 (pure large) dark to 1 (pure small) yellow.
+pub fn phi_colour(phi: f64) -> RGBColor {
+    ViridisRGB::get_color(phi.clamp(0.0, 1.0))
+}
+
+const SHOCK: RGBColor = RGBColor(220, 30, 40);
+const LEAD: RGBColor = RGBColor(0, 215, 230);
+const EYE: RGBColor = WHITE;
+
+/// Points along `ψ = psi(ξ)` on a sheet from `ξ0` to `ξ1`, clustered at both ends.
+fn curve(
+    wave: &Wave,
+    psi: impl Fn(f64) -> f64,
+    xi0: f64,
+    xi1: f64,
+    sheet: Sheet,
+    n: usize,
+) -> Vec<(f64, f64)> {
+    (0..=n)
+        .map(|k| {
+            let t = 0.5 - 0.5 * (std::f64::consts::PI * k as f64 / n as f64).cos();
+            let xi = xi0 + (xi1 - xi0) * t;
+            (xi, wave.cell.z_of(xi, psi(xi).min(0.0), sheet))
+        })
+        .collect()
+}
+
+fn boundary(wave: &Wave, b: Boundary, reversed: bool) -> Vec<(f64, f64)> {
+    let mut pts = wave.boundary_curve(b, 96);
+    if reversed {
+        pts.reverse();
+    }
+    pts
+}
+
+/// The regions of a wave as filled polygons: the pure phases, the eye, and each fan as bands
+/// between its straight characteristics (6.14), each band one colour.
+fn wave_polygons(wave: &Wave, bands: usize) -> Vec<(Vec<(f64, f64)>, RGBColor)> {
+    let w = wave.width;
+    let l = wave.lambda;
+    let (a, c) = (-wave.psi_a, -wave.psi_c);
+    let mut out = Vec::new();
+    let mut small = vec![(0.0, 0.0), (0.0, 1.0), (wave.xi_b, 1.0)];
+    small.extend(boundary(wave, Boundary::LeadAb, true));
+    small.extend(boundary(wave, Boundary::ShockDa, false));
+    small.push((wave.xi_d, 0.0));
+    out.push((small, phi_colour(1.0)));
+    let mut large = vec![(w, 0.0), (w, 1.0), (wave.xi_b, 1.0)];
+    large.extend(boundary(wave, Boundary::ShockBc, false));
+    large.extend(boundary(wave, Boundary::LeadCd, true));
+    large.push((wave.xi_d, 0.0));
+    out.push((large, phi_colour(0.0)));
+    let mut eye = boundary(wave, Boundary::EyeUpper, false);
+    eye.extend(boundary(wave, Boundary::EyeLower, true));
+    out.push((eye, phi_colour(wave.phi_eye)));
+    let m = 24;
+    for k in 0..bands {
+        // Upper fan: the characteristic of concentration φ from A meets BC at ξ_A + a/(Λφ²).
+        let f0 = wave.phi_eye + (1.0 - wave.phi_eye) * k as f64 / bands as f64;
+        let f1 = wave.phi_eye + (1.0 - wave.phi_eye) * (k + 1) as f64 / bands as f64;
+        let end = |f: f64| wave.xi_a + a / (l * f * f);
+        let chr = |f: f64| {
+            curve(
+                wave,
+                move |xi| wave.psi_a + l * (2.0 * f - 1.0) * (xi - wave.xi_a),
+                wave.xi_a,
+                end(f),
+                Sheet::Upper,
+                m,
+            )
+        };
+        let mut poly = chr(f0);
+        poly.extend(curve(
+            wave,
+            |xi| wave.boundary_psi(Boundary::ShockBc, xi),
+            end(f0),
+            end(f1),
+            Sheet::Upper,
+            m,
+        ));
+        poly.extend(chr(f1).into_iter().rev());
+        out.push((poly, phi_colour(0.5 * (f0 + f1))));
+        // Lower fan: the characteristic of φ from C meets DA at ξ_C - c/(Λ(1-φ)²).
+        let g0 = wave.phi_eye * k as f64 / bands as f64;
+        let g1 = wave.phi_eye * (k + 1) as f64 / bands as f64;
+        let end = |f: f64| wave.xi_c - c / (l * (1.0 - f) * (1.0 - f));
+        let chr = |f: f64| {
+            curve(
+                wave,
+                move |xi| wave.psi_c - l * (2.0 * f - 1.0) * (wave.xi_c - xi),
+                wave.xi_c,
+                end(f),
+                Sheet::Lower,
+                m,
+            )
+        };
+        let mut poly = chr(g0);
+        poly.extend(curve(
+            wave,
+            |xi| wave.boundary_psi(Boundary::ShockDa, xi),
+            end(g0),
+            end(g1),
+            Sheet::Lower,
+            m,
+        ));
+        poly.extend(chr(g1).into_iter().rev());
+        out.push((poly, phi_colour(0.5 * (g0 + g1))));
+    }
+    out
+}
+
+fn draw_panel<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+    data: &PanelData,
+    width: f64,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .caption(&data.label, ("sans-serif", 20))
+        .margin(10)
+        .x_label_area_size(38)
+        .y_label_area_size(42)
+        .build_cartesian_2d(0.0..width, 0.0..1.0)
+        .map_err(e)?;
+    chart
+        .configure_mesh()
+        .disable_mesh()
+        .x_desc("ỹ")
+        .y_desc("z̃")
+        .x_labels(8)
+        .y_labels(6)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
+    match &data.panel {
+        Panel::Flat { small_fraction, .. } => {
+            let f = *small_fraction;
+            chart
+                .draw_series([
+                    Rectangle::new([(0.0, 0.0), (width, f)], phi_colour(1.0).filled()),
+                    Rectangle::new([(0.0, f), (width, 1.0)], phi_colour(0.0).filled()),
+                ])
+                .map_err(e)?;
+            chart
+                .draw_series(LineSeries::new(
+                    [(0.0, f), (width, f)],
+                    SHOCK.stroke_width(3),
+                ))
+                .map_err(e)?;
+        }
+        Panel::Wave { wave, .. } => {
+            for (poly, colour) in wave_polygons(wave, 48) {
+                chart
+                    .draw_series([
+                        Polygon::new(poly.clone(), colour.filled()),
+                        // An outline of the same colour hides the seams between bands.
+                        Polygon::new(poly, colour.stroke_width(1)),
+                    ])
+                    .map_err(e)?;
+            }
+            for b in Boundary::ALL {
+                let pts = wave.boundary_curve(b, 160);
+                match b {
+                    Boundary::ShockBc | Boundary::ShockDa => {
+                        chart
+                            .draw_series(LineSeries::new(pts, SHOCK.stroke_width(3)))
+                            .map_err(e)?;
+                    }
+                    Boundary::LeadAb | Boundary::LeadCd => {
+                        chart
+                            .draw_series(LineSeries::new(pts, LEAD.stroke_width(2)))
+                            .map_err(e)?;
+                    }
+                    Boundary::EyeUpper | Boundary::EyeLower => {
+                        chart
+                            .draw_series(DashedLineSeries::new(pts, 6, 4, EYE.stroke_width(2)))
+                            .map_err(e)?;
+                    }
+                }
+            }
+            for (name, y, z) in wave.points() {
+                let dz = if z > 0.9 {
+                    -0.06
+                } else if z < 0.1 {
+                    0.1
+                } else {
+                    0.07
+                };
+                chart
+                    .draw_series([Circle::new((y, z), 4, BLACK.filled())])
+                    .map_err(e)?;
+                chart
+                    .draw_series([Text::new(
+                        name.to_string(),
+                        (y + 0.02, z + dz),
+                        ("sans-serif", 18).into_font().color(&BLACK),
+                    )])
+                    .map_err(e)?;
+            }
+        }
+    }
+    Ok(())
+}
+
+fn draw_colour_bar<DB: DrawingBackend>(
+    area: &DrawingArea<DB, plotters::coord::Shift>,
+) -> Result<(), String> {
+    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+    let mut chart = ChartBuilder::on(area)
+        .margin_top(40)
+        .margin_bottom(48)
+        .margin_right(46)
+        .y_label_area_size(0)
+        .right_y_label_area_size(50)
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
+        .map_err(e)?
+        .set_secondary_coord(0.0..1.0, 0.0..1.0);
+    chart
+        .configure_secondary_axes()
+        .y_desc("φˢ")
+        .y_labels(6)
+        .label_style(("sans-serif", 13))
+        .axis_desc_style(("sans-serif", 17))
+        .draw()
+        .map_err(e)?;
+    let n = 128;
+    chart
+        .draw_series((0..n).map(|k| {
+            let (a, b) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
+            Rectangle::new([(0.0, a), (1.0, b)], phi_colour(0.5 * (a + b)).filled())
+        }))
+        .map_err(e)?;
+    Ok(())
+}
+
+/// Figure 11/12(b): `φ^s` over the cell, one panel per `Λ`, with a shared colour bar. Shocks red,
+/// lead characteristics turquoise, eye boundaries dashed white, A-D marked.
+pub fn field_svg(data: &FieldData) -> Result<String, PlotError> {
+    let n = data.panels.len().max(1);
+    let cols = data.columns.clamp(1, n);
+    let rows = n.div_ceil(cols);
+    let (pw, ph, bar) = (560u32, 330u32, 110u32);
+    let mut svg = String::new();
+    (|| -> Result<(), String> {
+        let root = SVGBackend::with_string(&mut svg, (pw * cols as u32 + bar, ph * rows as u32))
+            .into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (main, bar_area) = root.split_horizontally(pw * cols as u32);
+        for (area, panel) in main.split_evenly((rows, cols)).iter().zip(&data.panels) {
+            draw_panel(area, panel, data.width)?;
+        }
+        draw_colour_bar(&bar_area)?;
+        root.present().map_err(|e| e.to_string())
+    })()
+    .map_err(failed("field"))?;
+    Ok(svg)
+}

@@ -1,0 +1,143 @@
+//! The command line: JSON for scripts, clear refusals, and no half-written output.
+
+use std::path::Path;
+use std::process::{Command, Output};
+
+fn stripes(args: &[&str], dir: &Path) -> Output {
+    Command::new(env!("CARGO_BIN_EXE_stripes"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run stripes")
+}
+
+fn text(o: &Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+#[test]
+fn wave_prints_one_json_object_matching_the_library() {
+    let d = tempfile::tempdir().unwrap();
+    let o = stripes(
+        &[
+            "wave", "--lambda", "1.5", "--width", "1.85", "--mix", "30:70",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let w = stripes::wave::Wave::solve(1.5, 1.85, 0.7).unwrap();
+    for (k, x) in [
+        ("y_a", w.xi_a),
+        ("y_b", w.xi_b),
+        ("y_c", w.xi_c),
+        ("y_d", w.xi_d),
+        ("psi_a", w.psi_a),
+        ("psi_c", w.psi_c),
+        ("phi_eye", w.phi_eye),
+        ("small_fraction", 0.7),
+    ] {
+        assert_eq!(v[k].as_f64(), Some(x), "{k}");
+    }
+}
+
+#[test]
+fn bad_wave_inputs_name_the_field() {
+    let d = tempfile::tempdir().unwrap();
+    for (args, field) in [
+        (vec!["--lambda", "-1", "--mix", "30:70"], "lambda"),
+        (vec!["--lambda", "nan", "--mix", "30:70"], "lambda"),
+        (
+            vec!["--lambda", "1.5", "--width", "0", "--mix", "30:70"],
+            "width",
+        ),
+        (vec!["--lambda", "1.5", "--mix", "100:0"], "--mix"),
+        (vec!["--lambda", "1.5", "--mix", "30-70"], "--mix"),
+        (
+            vec!["--lambda", "0.05", "--width", "0.1", "--mix", "10:90"],
+            "point B",
+        ),
+    ] {
+        let mut all = vec!["wave"];
+        all.extend(args.iter());
+        let o = stripes(&all, d.path());
+        assert!(!o.status.success(), "{all:?} succeeded");
+        assert!(text(&o).contains(field), "{all:?}: {}", text(&o));
+        assert!(o.stdout.is_empty());
+    }
+}
+
+#[test]
+fn a_bad_scene_is_refused_and_leaves_no_output() {
+    let d = tempfile::tempdir().unwrap();
+    let cases = [
+        (
+            r#"{"name":"bad","flow":{"lambda":-1,"width":1.85,"mix":"30:70"},"field":{}}"#,
+            "flow.lambda",
+        ),
+        (
+            r#"{"name":"bad","flow":{"lambda":1.5,"width":1.85,"mix":"0:70"},"field":{}}"#,
+            "flow.mix",
+        ),
+        (
+            r#"{"name":"bad","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"feild":{}}"#,
+            "feild",
+        ),
+        (
+            r#"{"name":"bad","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"field":{"lambdas":[0]}}"#,
+            "field.lambdas[0]",
+        ),
+        (
+            r#"{"name":"../up","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"}}"#,
+            "name",
+        ),
+        (
+            r#"{"name":"bad","flow":{"lambda":0.05,"width":0.1,"mix":"10:90"},"field":{}}"#,
+            "no steady wave",
+        ),
+    ];
+    for (scene, needle) in cases {
+        let f = d.path().join("scene.json");
+        std::fs::write(&f, scene).unwrap();
+        let out = d.path().join("out");
+        let o = stripes(
+            &["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()],
+            d.path(),
+        );
+        assert!(!o.status.success(), "{scene} succeeded");
+        assert!(text(&o).contains(needle), "{scene}: {}", text(&o));
+        assert!(
+            !out.exists() || std::fs::read_dir(&out).unwrap().next().is_none(),
+            "{scene}: output left"
+        );
+    }
+}
+
+#[test]
+fn a_field_scene_writes_its_figure_and_numbers() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("s.json");
+    std::fs::write(
+        &f,
+        r#"{"name":"f","flow":{"lambda":1.5,"width":1.85,"mix":"50:50"},"field":{"lambdas":["inf",1.5]}}"#,
+    )
+    .unwrap();
+    let out = d.path().join("out");
+    let o = stripes(
+        &["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let svg = std::fs::read_to_string(out.join("f/field.svg")).unwrap();
+    assert!(svg.starts_with("<svg") && svg.contains("Λ = ∞") && svg.contains("Λ = 3/2"));
+    let json: serde_json::Value =
+        serde_json::from_str(&std::fs::read_to_string(out.join("f/field.json")).unwrap()).unwrap();
+    assert_eq!(json["panels"].as_array().unwrap().len(), 2);
+    let eye = json["panels"][1]["wave"]["phi_eye"].as_f64().unwrap();
+    assert!((eye - 0.5).abs() < 1e-14, "{eye}");
+    let names: Vec<String> = std::fs::read_dir(out.join("f"))
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
+}

@@ -1,0 +1,76 @@
+//! Helpers shared by the integration tests: an independent quadrature and a small RNG.
+#![allow(dead_code)]
+
+/// 8-point Gauss-Legendre nodes and weights on [-1, 1].
+const GL8: [(f64, f64); 8] = [
+    (-0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+    (-0.796_666_477_413_626_7, 0.222_381_034_453_374_48),
+    (-0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (-0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.183_434_642_495_649_8, 0.362_683_783_378_362),
+    (0.525_532_409_916_329, 0.313_706_645_877_887_3),
+    (0.796_666_477_413_626_7, 0.222_381_034_453_374_48),
+    (0.960_289_856_497_536_3, 0.101_228_536_290_376_26),
+];
+
+pub fn gauss8<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64) -> f64 {
+    let (c, h) = (0.5 * (a + b), 0.5 * (b - a));
+    GL8.iter().map(|&(x, w)| w * f(c + h * x)).sum::<f64>() * h
+}
+
+/// Adaptive Gauss-Legendre: halves an interval until the two-half estimate agrees with the
+/// whole to `tol` (scaled by the interval's share of the total).
+pub fn adaptive<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, tol: f64) -> f64 {
+    fn rec<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, whole: f64, tol: f64, depth: u32) -> f64 {
+        let m = 0.5 * (a + b);
+        let (l, r) = (gauss8(f, a, m), gauss8(f, m, b));
+        if depth > 40 || (l + r - whole).abs() <= tol {
+            l + r
+        } else {
+            rec(f, a, m, l, 0.5 * tol, depth + 1) + rec(f, m, b, r, 0.5 * tol, depth + 1)
+        }
+    }
+    rec(f, a, b, gauss8(f, a, b), tol, 0)
+}
+
+/// Points in `[a, b]` where `label(t)` changes, each located by bisection to round-off, found by
+/// scanning `n` samples; returned with both ends.
+pub fn breakpoints<L: PartialEq, F: Fn(f64) -> L>(label: F, a: f64, b: f64, n: usize) -> Vec<f64> {
+    let mut out = vec![a];
+    let mut t0 = a;
+    let mut l0 = label(a);
+    for k in 1..=n {
+        let t1 = a + (b - a) * k as f64 / n as f64;
+        let l1 = label(t1);
+        if l1 != l0 {
+            let (mut lo, mut hi) = (t0, t1);
+            loop {
+                let m = 0.5 * (lo + hi);
+                if m <= lo || m >= hi {
+                    break;
+                }
+                if label(m) == l0 { lo = m } else { hi = m }
+            }
+            out.push(hi);
+        }
+        t0 = t1;
+        l0 = l1;
+    }
+    out.push(b);
+    out
+}
+
+/// xorshift64*: deterministic test data without a dependency.
+pub struct Rng(pub u64);
+
+impl Rng {
+    pub fn uniform(&mut self) -> f64 {
+        self.0 ^= self.0 >> 12;
+        self.0 ^= self.0 << 25;
+        self.0 ^= self.0 >> 27;
+        (self.0.wrapping_mul(0x2545_f491_4f6c_dd1d) >> 11) as f64 / (1u64 << 53) as f64
+    }
+    pub fn range(&mut self, a: f64, b: f64) -> f64 {
+        a + (b - a) * self.uniform()
+    }
+}
