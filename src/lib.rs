@@ -3,10 +3,13 @@
 
 pub mod field;
 pub mod flow;
+pub mod integrate;
+pub mod loops;
 pub mod observe;
 pub mod plot;
 pub mod record;
 pub mod roots;
 pub mod run;
 pub mod scenario;
+pub mod tracer;
 pub mod wave;

@@ -5,8 +5,12 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+use stripes::flow::Cell;
+use stripes::integrate::{Method, Settings};
+use stripes::loops::{check_start, sweep};
 use stripes::observe::Observer;
 use stripes::scenario::{Scene, parse_mix};
+use stripes::tracer::{Field, Species};
 use stripes::wave::Wave;
 
 #[derive(Parser)]
@@ -39,6 +43,37 @@ enum Command {
         /// LARGE:SMALL, e.g. 30:70.
         #[arg(long)]
         mix: String,
+    },
+    /// Measure projected loop periods (figure 15) and print a JSON array, one object per start.
+    Period {
+        #[arg(long)]
+        species: Species,
+        /// Starts on the midline z = 1/2, comma-separated.
+        #[arg(
+            long,
+            value_delimiter = ',',
+            required = true,
+            allow_hyphen_values = true
+        )]
+        y0: Vec<f64>,
+        #[arg(long, allow_hyphen_values = true)]
+        lambda: f64,
+        #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
+        width: f64,
+        /// LARGE:SMALL, e.g. 30:70.
+        #[arg(long)]
+        mix: String,
+        #[arg(long, default_value = "dop853-regions")]
+        method: Method,
+        #[arg(long, default_value_t = Settings::default().rtol, allow_hyphen_values = true)]
+        rtol: f64,
+        #[arg(long, default_value_t = Settings::default().atol, allow_hyphen_values = true)]
+        atol: f64,
+        /// Fixed step of rk4.
+        #[arg(long, default_value_t = Settings::default().step, allow_hyphen_values = true)]
+        step: f64,
+        #[arg(long, default_value_t = Settings::default().t_max, allow_hyphen_values = true)]
+        t_max: f64,
     },
 }
 
@@ -149,6 +184,45 @@ fn real_main() -> Result<()> {
             let fraction = parse_mix("--mix", &mix)?;
             let wave = Wave::solve(lambda, width, fraction)?;
             println!("{}", serde_json::to_string_pretty(&wave_json(&wave))?);
+            Ok(())
+        }
+        Command::Period {
+            species,
+            y0,
+            lambda,
+            width,
+            mix,
+            method,
+            rtol,
+            atol,
+            step,
+            t_max,
+        } => {
+            let settings = Settings {
+                method,
+                rtol,
+                atol,
+                step,
+                t_max,
+                ..Settings::default()
+            };
+            settings
+                .validate()
+                .map_err(|e| anyhow::anyhow!("--{}", e.to_string().replace('_', "-")))?;
+            let fraction = parse_mix("--mix", &mix)?;
+            stripes::scenario::positive("--width", width)?;
+            stripes::scenario::positive("--lambda", lambda)?;
+            // Bulk tracers need no wave.
+            let wave = match species {
+                Species::Bulk => None,
+                _ => Some(Wave::solve(lambda, width, fraction)?),
+            };
+            let field = Field::new(species, wave, Cell::new(width));
+            for &y in &y0 {
+                check_start(&field, y).map_err(|e| anyhow::anyhow!("--{e}"))?;
+            }
+            let results = sweep(&field, &y0, &settings, &stripes::observe::Silent);
+            println!("{}", serde_json::to_string_pretty(&results)?);
             Ok(())
         }
     }

@@ -14,6 +14,8 @@ pub enum RunError {
     Wave(#[from] crate::wave::WaveError),
     #[error(transparent)]
     Plot(#[from] plot::PlotError),
+    #[error(transparent)]
+    Loops(#[from] crate::loops::LoopsError),
     #[error("serialising: {0}")]
     Json(#[from] serde_json::Error),
 }
@@ -30,6 +32,21 @@ pub fn run_scene(scene: &Scene, observer: &dyn Observer) -> Result<Vec<Artefact>
         out.push(Artefact::json("field.json", &data)?);
         observer.advance(1);
         observer.end();
+    }
+    if let Some(spec) = &scene.loops {
+        let data = crate::loops::run_block(spec, lambda, width, fraction, observer)?;
+        let title = format!(
+            "Loop periods, {} mix, {}, W̃ = {}",
+            scene.flow.mix,
+            field::lambda_label(Some(lambda)),
+            width
+        );
+        out.push(Artefact::text("loops.svg", plot::loops_svg(&data, &title)?));
+        out.push(Artefact::text(
+            "loops.csv",
+            crate::loops::csv(&data.results),
+        ));
+        out.push(Artefact::json("loops.json", &data)?);
     }
     Ok(out)
 }

@@ -13,6 +13,8 @@ pub struct Scene {
     pub flow: FlowSpec,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub field: Option<FieldSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub loops: Option<crate::loops::LoopsSpec>,
 }
 
 /// The vortex and the mixture.
@@ -171,6 +173,9 @@ impl Scene {
                     "each count must be 2 to 2000",
                 ));
             }
+        }
+        if let Some(loops) = &self.loops {
+            loops.validate()?;
         }
         Ok(())
     }

@@ -307,6 +307,20 @@ impl Wave {
         }
     }
 
+    /// Height `z_b(y)` of a boundary on its sheet and its slope `dz_b/dy`, through the inverse
+    /// map (6.6): with `r = √(1 + 4ψ_b/S)`, `z_b = (1 ± r)/2` and `z_b' = ±(ψ_b' S - ψ_b S')/(r S²)`.
+    /// The slope is infinite where the boundary meets the midline (at A and C).
+    pub fn boundary_height(&self, b: Boundary, y: f64) -> (f64, f64) {
+        let (s, ds) = (self.cell.s(y), self.cell.ds(y));
+        let (p, dp) = (self.boundary_psi(b, y), self.boundary_slope(b, y));
+        let r = ((s + 4.0 * p) / s).max(0.0).sqrt();
+        let dz = (dp * s - p * ds) / (r * s * s);
+        match b.sheet() {
+            Sheet::Upper => (0.5 * (1.0 + r), dz),
+            Sheet::Lower => (0.5 * (1.0 - r), -dz),
+        }
+    }
+
     /// The `ξ` span of a boundary: from its end nearer A to the other.
     pub fn boundary_span(&self, b: Boundary) -> (f64, f64) {
         match b {

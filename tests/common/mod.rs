@@ -24,6 +24,9 @@ pub fn adaptive<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, tol: f64) -> f64 {
     fn rec<F: Fn(f64) -> f64>(f: &F, a: f64, b: f64, whole: f64, tol: f64, depth: u32) -> f64 {
         let m = 0.5 * (a + b);
         let (l, r) = (gauss8(f, a, m), gauss8(f, m, b));
+        if !(l + r).is_finite() {
+            return f64::NAN;
+        }
         if depth > 40 || (l + r - whole).abs() <= tol {
             l + r
         } else {

@@ -1,0 +1,702 @@
+//! Integration of tracer paths through `ode_solvers`, with what the crate lacks built on top of
+//! it here, in one place: event location (the Hénon trick) and region-aware restarts.
+//!
+//! Every system handed to the crate is autonomous (time does not appear on the right-hand side),
+//! because `Dop853` in ode_solvers 0.6.2 has wrong nodes `c12`, `c13` (upstream PR #42) that
+//! only show on non-autonomous systems.
+//!
+//! *Plain* methods step blindly across the jumps and kinks of the field. *Region* methods freeze
+//! the concentration formula of the region a tracer is in (continued smoothly past its edges),
+//! detect after each accepted step that the true region has changed, locate the boundary exactly
+//! by integrating from the last state before it with the boundary's event function as the
+//! independent variable (Hénon 1982), and restart there with the next region's formula, so that
+//! no step ever straddles a jump or a kink.
+
+use crate::tracer::{Crossing, End, EventForm, Field, Place};
+use crate::wave::Region;
+use ode_solvers::dop_shared::{IntegrationError, OutputType, System};
+use ode_solvers::{Dop853, Dopri5, Rk4, SVector};
+use serde::{Deserialize, Serialize};
+
+/// The integrator.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Method {
+    /// Classical RK4 with fixed step `h`, stepping blindly across the discontinuities.
+    Rk4,
+    /// Dormand-Prince 5(4), adaptive, stepping blindly.
+    Dopri5,
+    /// Dormand-Prince 8(5,3), adaptive, stepping blindly.
+    Dop853,
+    /// Dopri5, stopping and restarting at every boundary of the field.
+    Dopri5Regions,
+    /// Dop853, stopping and restarting at every boundary of the field.
+    Dop853Regions,
+}
+
+impl Method {
+    pub const ALL: [Method; 5] = [
+        Method::Rk4,
+        Method::Dopri5,
+        Method::Dop853,
+        Method::Dopri5Regions,
+        Method::Dop853Regions,
+    ];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Method::Rk4 => "rk4",
+            Method::Dopri5 => "dopri5",
+            Method::Dop853 => "dop853",
+            Method::Dopri5Regions => "dopri5-regions",
+            Method::Dop853Regions => "dop853-regions",
+        }
+    }
+
+    pub fn uses_regions(self) -> bool {
+        matches!(self, Method::Dopri5Regions | Method::Dop853Regions)
+    }
+
+    pub fn is_fixed_step(self) -> bool {
+        self == Method::Rk4
+    }
+
+    fn kind(self) -> Kind {
+        match self {
+            Method::Rk4 => Kind::Rk4,
+            Method::Dopri5 | Method::Dopri5Regions => Kind::Dopri5,
+            Method::Dop853 | Method::Dop853Regions => Kind::Dop853,
+        }
+    }
+}
+
+impl std::str::FromStr for Method {
+    type Err = String;
+    fn from_str(s: &str) -> Result<Self, String> {
+        Method::ALL
+            .into_iter()
+            .find(|m| m.name() == s)
+            .ok_or_else(|| {
+                format!(
+                    "{s:?} is not a method: use one of {}",
+                    Method::ALL.map(|m| m.name()).join(", ")
+                )
+            })
+    }
+}
+
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Kind {
+    Rk4,
+    Dopri5,
+    Dop853,
+}
+
+/// Integration settings.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize, Deserialize)]
+#[serde(deny_unknown_fields, default)]
+pub struct Settings {
+    /// Default `dop853-regions`.
+    pub method: Method,
+    /// Relative tolerance of the adaptive methods, in (0, 1). Default 1e-10.
+    pub rtol: f64,
+    /// Absolute tolerance of the adaptive methods, > 0. Default 1e-12.
+    pub atol: f64,
+    /// Fixed step of `rk4`, in (0, 1]. Default 1e-3.
+    pub step: f64,
+    /// Give up on a loop that has not closed by this time, > 0. Default 500.
+    pub t_max: f64,
+    /// Give up after this many steps in all, >= 1. Default 2,000,000.
+    pub max_steps: u64,
+}
+
+impl Default for Settings {
+    fn default() -> Self {
+        Settings {
+            method: Method::Dop853Regions,
+            rtol: 1e-10,
+            atol: 1e-12,
+            step: 1e-3,
+            t_max: 500.0,
+            max_steps: 2_000_000,
+        }
+    }
+}
+
+/// A bad integration setting.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("{field} = {value}: {allowed}")]
+pub struct SettingsError {
+    pub field: &'static str,
+    pub value: f64,
+    pub allowed: &'static str,
+}
+
+impl Settings {
+    pub fn validate(&self) -> Result<(), SettingsError> {
+        let check = |ok: bool, field, value, allowed| {
+            if ok {
+                Ok(())
+            } else {
+                Err(SettingsError {
+                    field,
+                    value,
+                    allowed,
+                })
+            }
+        };
+        let r = self.rtol;
+        check(
+            r.is_finite() && r > 0.0 && r < 1.0,
+            "rtol",
+            r,
+            "must lie in (0, 1)",
+        )?;
+        let a = self.atol;
+        check(
+            a.is_finite() && a > 0.0,
+            "atol",
+            a,
+            "must be a finite number > 0",
+        )?;
+        let h = self.step;
+        check(
+            h.is_finite() && h > 0.0 && h <= 1.0,
+            "step",
+            h,
+            "must lie in (0, 1]",
+        )?;
+        let t = self.t_max;
+        check(
+            t.is_finite() && t > 0.0,
+            "t_max",
+            t,
+            "must be a finite number > 0",
+        )?;
+        check(
+            self.max_steps >= 1,
+            "max_steps",
+            self.max_steps as f64,
+            "must be at least 1",
+        )?;
+        Ok(())
+    }
+}
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    Ok,
+    /// The loop did not close by `t_max`.
+    NoReturn,
+    StepUnderflow,
+    MaxSteps,
+    Stiffness,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NoReturn => "no-return",
+            Status::StepUnderflow => "step-underflow",
+            Status::MaxSteps => "max-steps",
+            Status::Stiffness => "stiffness",
+        }
+    }
+}
+
+/// Work done.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Stats {
+    pub rhs_evals: u64,
+    /// Accepted steps, including those of the event-location integrations.
+    pub steps: u64,
+    pub rejected: u64,
+    /// Boundaries located and restarted at (region methods), plus the loop end.
+    pub events: u64,
+}
+
+impl Stats {
+    fn add(&mut self, s: ode_solvers::dop_shared::Stats) {
+        self.rhs_evals += s.num_eval as u64;
+        self.steps += s.accepted_steps as u64;
+        self.rejected += s.rejected_steps as u64;
+    }
+}
+
+/// A state: `(y, z)` for the projected system, `(y, z, x)` when `x` is wanted.
+pub type State<const N: usize> = SVector<f64, N>;
+
+/// What stopped an integration segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    /// The midline crossed in the loop's own direction.
+    LoopEnd,
+    /// Into a region with another formula, across one known boundary.
+    Boundary(Place, Crossing),
+    /// Across more than one boundary in one step: retry with shorter steps.
+    Ambiguous,
+}
+
+/// What a segment's observer keeps between accepted steps.
+struct Watch<const N: usize> {
+    place: Place,
+    /// Sign of `z - 1/2` at the last state off the midline.
+    side: f64,
+    /// Sign of `dz/dt` at the start: the loop ends crossing the midline this way.
+    direction: f64,
+    prev_t: f64,
+    prev: State<N>,
+    last_t: f64,
+    last: State<N>,
+    stop: Option<Stop>,
+}
+
+/// The right-hand side `d(y, z[, x])/dt` of (7.1), (7.2), (7.4).
+#[inline]
+fn rhs<const N: usize>(field: &Field, frozen: Option<Region>, s: &State<N>, d: &mut State<N>) {
+    let (vy, vz) = match frozen {
+        Some(r) => field.velocity_in(r, s[0], s[1]),
+        None => field.velocity(s[0], s[1]),
+    };
+    d[0] = vy;
+    d[1] = vz;
+    if N == 3 {
+        d[2] = field.downslope(s[1]);
+    }
+}
+
+struct Segment<'a, const N: usize> {
+    field: &'a Field,
+    frozen: Option<Region>,
+    regions: bool,
+    watch: &'a mut Watch<N>,
+}
+
+impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
+    fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
+        rhs(self.field, self.frozen, s, d);
+    }
+
+    fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
+        let w = &mut *self.watch;
+        w.prev_t = w.last_t;
+        w.prev = w.last;
+        w.last_t = t;
+        w.last = *s;
+        let off = s[1] - 0.5;
+        let side = if off > 0.0 {
+            1.0
+        } else if off < 0.0 {
+            -1.0
+        } else {
+            w.side
+        };
+        let ends = w.side == -w.direction && side == w.direction;
+        if self.regions {
+            let place = self.field.place(s[0], s[1]);
+            if Field::changes_formula(w.place, place) {
+                w.stop = Some(if ends {
+                    Stop::Ambiguous
+                } else {
+                    match self.field.crossing(w.place, place) {
+                        Some(c) => Stop::Boundary(place, c),
+                        None => Stop::Ambiguous,
+                    }
+                });
+                return true;
+            }
+            w.place = place;
+        }
+        if ends {
+            w.stop = Some(Stop::LoopEnd);
+            return true;
+        }
+        w.side = side;
+        false
+    }
+}
+
+/// The Hénon system: `d(t, y, z[, x])/dg = (1, ẏ, ż[, ẋ]) / ġ` for an event function `g`.
+struct Henon<'a, const M: usize> {
+    field: &'a Field,
+    frozen: Option<Region>,
+    crossing: Crossing,
+    form: EventForm,
+}
+
+impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
+    fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
+        let (y, z) = (s[1], s[2]);
+        let (vy, vz) = match self.frozen {
+            Some(r) => self.field.velocity_in(r, y, z),
+            None => self.field.velocity(y, z),
+        };
+        let (_, (gy, gz)) = self.field.event(self.crossing, self.form, y, z);
+        let gdot = gy * vy + gz * vz;
+        d[0] = 1.0 / gdot;
+        d[1] = vy / gdot;
+        d[2] = vz / gdot;
+        if M == 4 {
+            d[3] = self.field.downslope(z) / gdot;
+        }
+    }
+}
+
+fn status_of(e: &IntegrationError) -> Status {
+    match e {
+        IntegrationError::MaxNumStepReached { .. } => Status::MaxSteps,
+        IntegrationError::StepSizeUnderflow { .. } => Status::StepUnderflow,
+        IntegrationError::StiffnessDetected { .. } => Status::Stiffness,
+    }
+}
+
+/// What one run of a crate integrator gives back: its statistics and its last output point.
+type RunOutput<const D: usize> = (
+    Result<ode_solvers::dop_shared::Stats, IntegrationError>,
+    Option<(f64, SVector<f64, D>)>,
+);
+
+/// One adaptive run from `x0` to `x1`, returning the crate's statistics and final output.
+#[allow(clippy::too_many_arguments)]
+fn adaptive<const D: usize, F: System<f64, SVector<f64, D>>>(
+    kind: Kind,
+    f: F,
+    x0: f64,
+    x1: f64,
+    y0: SVector<f64, D>,
+    settings: &Settings,
+    h: f64,
+    h_max: f64,
+    n_max: u32,
+) -> RunOutput<D> {
+    let (rtol, atol) = (settings.rtol, settings.atol);
+    macro_rules! go {
+        ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
+            let mut s = $solver::from_param(
+                f,
+                x0,
+                x1,
+                0.0,
+                y0,
+                rtol,
+                atol,
+                0.9,
+                $beta,
+                $fmin,
+                $fmax,
+                h_max,
+                h,
+                n_max,
+                1000,
+                OutputType::Sparse,
+            );
+            let r = s.integrate();
+            let last = s.x_out().last().copied().zip(s.y_out().last().copied());
+            (r, last)
+        }};
+    }
+    // The crate's own defaults for the step controller of each method.
+    match kind {
+        Kind::Dopri5 => go!(Dopri5, 0.04, 0.2, 10.0),
+        Kind::Dop853 => go!(Dop853, 0.0, 0.333, 6.0),
+        Kind::Rk4 => unreachable!("rk4 is fixed-step"),
+    }
+}
+
+/// Result of locating one crossing.
+struct Located<const N: usize> {
+    t: f64,
+    state: State<N>,
+}
+
+/// Integrates from the last state before the crossing, or back from the first after it (see
+/// [`Field::locate_plan`]), to the zero of the crossing's event function, with `g` as the
+/// independent variable, by the same method at the same tolerance (one step of the remaining
+/// distance for rk4).
+fn locate<const N: usize, const M: usize>(
+    field: &Field,
+    frozen: Option<Region>,
+    crossing: Crossing,
+    before: (f64, &State<N>),
+    after: (f64, &State<N>),
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Result<Located<N>, Status> {
+    debug_assert_eq!(M, N + 1);
+    let (end, form) = field.locate_plan(crossing, before.1[0], after.1[0]);
+    let (t0, s0) = match end {
+        End::Before => before,
+        End::After => after,
+    };
+    let (g0, _) = field.event(crossing, form, s0[0], s0[1]);
+    let mut ext = SVector::<f64, M>::zeros();
+    ext[0] = t0;
+    for i in 0..N {
+        ext[i + 1] = s0[i];
+    }
+    let sys = Henon::<M> {
+        field,
+        frozen,
+        crossing,
+        form,
+    };
+    let end = if g0 == 0.0 {
+        Some((0.0, ext))
+    } else if settings.method.is_fixed_step() {
+        let mut s = Rk4::new(sys, g0, ext, 0.0, -g0);
+        let r = s.integrate().map_err(|e| status_of(&e))?;
+        stats.add(r);
+        s.x_out().last().copied().zip(s.y_out().last().copied())
+    } else {
+        let (r, last) = adaptive(
+            settings.method.kind(),
+            sys,
+            g0,
+            0.0,
+            ext,
+            settings,
+            -g0,
+            g0.abs(),
+            10_000,
+        );
+        stats.add(r.map_err(|e| status_of(&e))?);
+        last
+    };
+    let (_, e) = end.ok_or(Status::StepUnderflow)?;
+    if !e.iter().all(|v| v.is_finite()) {
+        return Err(Status::StepUnderflow);
+    }
+    let mut state = State::<N>::zeros();
+    for i in 0..N {
+        state[i] = e[i + 1];
+    }
+    Ok(Located { t: e[0], state })
+}
+
+/// One projected loop: from `(y0, 1/2)` to the next crossing of the midline in the same
+/// direction.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct LoopRun<const N: usize> {
+    pub status: Status,
+    /// Time at the end (the period when `status` is ok, else where the run gave up).
+    pub t: f64,
+    /// State at the end.
+    pub state: State<N>,
+    pub stats: Stats,
+}
+
+/// Runs one loop of `field` from `(y0, 1/2)` (and `x = 0` when `N = 3`). `M` must be `N + 1`.
+pub fn run_loop<const N: usize, const M: usize>(
+    field: &Field,
+    y0: f64,
+    settings: &Settings,
+) -> LoopRun<N> {
+    assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
+    assert_eq!(M, N + 1, "the Hénon state adds time");
+    let mut stats = Stats::default();
+    let mut state = State::<N>::zeros();
+    state[0] = y0;
+    state[1] = 0.5;
+    let mut t = 0.0;
+    let give_up = |status, t, state, stats| LoopRun {
+        status,
+        t,
+        state,
+        stats,
+    };
+    let (_, vz) = field.velocity(y0, 0.5);
+    let direction = vz.signum();
+    // A start at a stagnation point (the vortex centre for bulk and core tracers) never moves.
+    if vz.abs() <= 1e-12 || !vz.is_finite() {
+        return give_up(Status::NoReturn, t, state, stats);
+    }
+    let regions = settings.method.uses_regions() && field.wave().is_some();
+    let mut watch = Watch {
+        place: field.place(y0, 0.5),
+        side: 0.0,
+        direction,
+        prev_t: t,
+        prev: state,
+        last_t: t,
+        last: state,
+        stop: None,
+    };
+    let mut h = 0.0;
+    let mut h_cap = f64::INFINITY;
+    let mut retries = 0;
+    loop {
+        if t >= settings.t_max {
+            return give_up(Status::NoReturn, t, state, stats);
+        }
+        if stats.steps >= settings.max_steps {
+            return give_up(Status::MaxSteps, t, state, stats);
+        }
+        let frozen = regions.then_some(watch.place.region);
+        watch.prev_t = t;
+        watch.prev = state;
+        watch.last_t = t;
+        watch.last = state;
+        watch.stop = None;
+        let budget = (settings.max_steps - stats.steps).min(u32::MAX as u64) as u32;
+        let seg = Segment {
+            field,
+            frozen,
+            regions,
+            watch: &mut watch,
+        };
+        let result = if settings.method.is_fixed_step() {
+            // rk4 in chunks, so the crate never preallocates the whole run.
+            let chunk = (settings.step * 4096.0).min(settings.t_max - t);
+            let mut s = Rk4::new(seg, t, state, t + chunk, settings.step);
+            let r = s.integrate();
+            let last = s.x_out().last().copied().zip(s.y_out().last().copied());
+            (r, last)
+        } else {
+            adaptive(
+                settings.method.kind(),
+                seg,
+                t,
+                settings.t_max,
+                state,
+                settings,
+                h,
+                h_cap.min(settings.t_max - t),
+                budget.max(1),
+            )
+        };
+        match result.0 {
+            Ok(s) => stats.add(s),
+            Err(e) => return give_up(status_of(&e), watch.last_t, watch.last, stats),
+        }
+        let last_step = watch.last_t - watch.prev_t;
+        match watch.stop {
+            None => {
+                let (tt, ss) = result.1.unwrap_or((t, state));
+                if !ss.iter().all(|v| v.is_finite()) {
+                    return give_up(Status::StepUnderflow, t, state, stats);
+                }
+                t = tt;
+                state = ss;
+            }
+            Some(Stop::LoopEnd) => {
+                stats.events += 1;
+                return match locate::<N, M>(
+                    field,
+                    frozen,
+                    Crossing::Midline,
+                    (watch.prev_t, &watch.prev),
+                    (watch.last_t, &watch.last),
+                    settings,
+                    &mut stats,
+                ) {
+                    Ok(end) => LoopRun {
+                        status: Status::Ok,
+                        t: end.t,
+                        state: end.state,
+                        stats,
+                    },
+                    Err(s) => give_up(s, watch.prev_t, watch.prev, stats),
+                };
+            }
+            Some(Stop::Boundary(to, crossing)) => {
+                stats.events += 1;
+                match locate::<N, M>(
+                    field,
+                    frozen,
+                    crossing,
+                    (watch.prev_t, &watch.prev),
+                    (watch.last_t, &watch.last),
+                    settings,
+                    &mut stats,
+                ) {
+                    Ok(at) => {
+                        t = at.t;
+                        state = at.state;
+                        watch.place = to;
+                        h = last_step;
+                        h_cap = f64::INFINITY;
+                        retries = 0;
+                    }
+                    Err(s) => return give_up(s, watch.prev_t, watch.prev, stats),
+                }
+            }
+            Some(Stop::Ambiguous) => {
+                // Two boundaries in one step (near a fan centre): go back and take shorter steps.
+                retries += 1;
+                if retries > 40 || last_step <= 1e-14 {
+                    return give_up(Status::StepUnderflow, watch.prev_t, watch.prev, stats);
+                }
+                t = watch.prev_t;
+                state = watch.prev;
+                h_cap = 0.25 * last_step;
+                h = h_cap;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracer::Species;
+    use crate::wave::Wave;
+
+    /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`
+    /// are 0 instead of 1), which is harmless only while no right-hand side reads its independent
+    /// variable. This fails if one starts to.
+    #[test]
+    fn every_system_handed_to_the_crate_is_autonomous() {
+        let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+        for sp in Species::ALL {
+            let field = Field::new(sp, Some(w), w.cell);
+            let s = State::<3>::new(1.2, 0.63, 0.4);
+            let mut watch = Watch {
+                place: field.place(s[0], s[1]),
+                side: 1.0,
+                direction: 1.0,
+                prev_t: 0.0,
+                prev: s,
+                last_t: 0.0,
+                last: s,
+                stop: None,
+            };
+            for frozen in [None, Some(Region::UpperFan)] {
+                let seg = Segment {
+                    field: &field,
+                    frozen,
+                    regions: true,
+                    watch: &mut watch,
+                };
+                let mut d0 = State::<3>::zeros();
+                seg.system(0.0, &s, &mut d0);
+                for t in [1.0, -7.5, 1e6] {
+                    let mut d = State::<3>::zeros();
+                    seg.system(t, &s, &mut d);
+                    assert_eq!(d, d0, "{sp:?} segment depends on t");
+                }
+            }
+            for form in [EventForm::Height, EventForm::Stream] {
+                let h = Henon::<4> {
+                    field: &field,
+                    frozen: Some(Region::UpperFan),
+                    crossing: match sp {
+                        Species::Bulk => Crossing::Midline,
+                        _ => Crossing::Wave(crate::wave::Boundary::ShockBc),
+                    },
+                    form,
+                };
+                let e = SVector::<f64, 4>::new(3.0, 1.2, 0.63, 0.4);
+                let mut d0 = SVector::<f64, 4>::zeros();
+                h.system(0.0, &e, &mut d0);
+                for g in [0.3, -0.2] {
+                    let mut d = SVector::<f64, 4>::zeros();
+                    h.system(g, &e, &mut d);
+                    assert_eq!(d, d0, "{sp:?} Hénon system depends on g");
+                }
+            }
+        }
+    }
+}

@@ -1,0 +1,373 @@
+//! Loop periods (figure 15) against an independent quadrature, the closed-form crossings of
+//! appendices A and B, and the singular and zero points of §7.
+
+mod common;
+use std::f64::consts::PI;
+use stripes::flow::Cell;
+use stripes::integrate::{Method, Settings, Status};
+use stripes::loops::{check_start, even_starts, measure, sweep};
+use stripes::observe::Silent;
+use stripes::roots::bisect;
+use stripes::tracer::{Field, Species};
+use stripes::wave::Wave;
+
+const W: f64 = 1.85;
+
+fn s(y: f64) -> f64 {
+    (PI * y / W).sin()
+}
+
+/// The bulk period `T = 2∫ dξ / √(s² + 4ψ0 s)` over the streamline through `(y0, 1/2)`, with
+/// `ψ0 = -s0/4`. With `η = ξ - W/2 = η0 sin u` the inverse-square-root ends at the turning points
+/// `η = ±η0` go away and the integrand is smooth on `[-π/2, π/2]`.
+fn bulk_period_by_quadrature(y0: f64) -> f64 {
+    let eta0 = (y0 - 0.5 * W).abs();
+    let k = PI / W;
+    let a = 0.5 * k * eta0;
+    // sin(a t)/t, finite as t -> 0.
+    let sinc = |t: f64| if t == 0.0 { a } else { (a * t).sin() / t };
+    let f = |u: f64| {
+        let eta = eta0 * u.sin();
+        let sv = (k * eta).cos();
+        // s - s0 = cos(kη) - cos(kη0) = 2 sin(a(1+σ)) sin(a(1-σ)) with σ = sin u, and
+        // (1+σ)(1-σ) = cos²u cancels the cos u of dη = η0 cos u du.
+        let q = 0.25 * PI - 0.5 * u;
+        let (one_minus, one_plus) = (2.0 * q.sin().powi(2), 2.0 * q.cos().powi(2));
+        let dd = 2.0 * sinc(one_plus) * sinc(one_minus);
+        eta0 / (sv * dd).sqrt()
+    };
+    2.0 * common::adaptive(&f, -0.5 * PI, 0.5 * PI, 1e-14)
+}
+
+fn settings(method: Method, rtol: f64) -> Settings {
+    Settings {
+        method,
+        rtol,
+        atol: rtol * 1e-2,
+        ..Settings::default()
+    }
+}
+
+#[test]
+fn bulk_periods_match_the_streamline_quadrature() {
+    let field = Field::Bulk(Cell::new(W));
+    for &y0 in &[0.01, 0.1, 0.3, 0.6, 0.9, 1.0, 1.3, 1.6, 1.8, 1.84] {
+        let exact = bulk_period_by_quadrature(y0);
+        let r = measure(&field, y0, &settings(Method::Dop853Regions, 1e-12));
+        assert_eq!(r.status, Status::Ok);
+        let t = r.period.unwrap();
+        assert!((t - exact).abs() / exact < 1e-10, "y0={y0}: {t} vs {exact}");
+        // The default settings stay within their own tolerance.
+        let d = measure(&field, y0, &Settings::default()).period.unwrap();
+        assert!(
+            (d - exact).abs() / exact < 1e-9,
+            "y0={y0} default: {d} vs {exact}"
+        );
+    }
+}
+
+#[test]
+fn bulk_periods_tend_to_two_root_two_w_at_the_centre() {
+    let field = Field::Bulk(Cell::new(W));
+    let limit = 2.0 * 2f64.sqrt() * W;
+    let mut last = f64::INFINITY;
+    for &d in &[1e-1, 1e-2, 1e-3] {
+        let t = measure(&field, 0.5 * W + d, &Settings::default())
+            .period
+            .unwrap();
+        let gap = (t - limit).abs();
+        assert!(gap < last / 50.0 && t > limit, "offset {d}: {t} vs {limit}");
+        last = gap;
+    }
+    assert!(last < 1e-5);
+    // The centre itself is a stagnation point: no loop, and no number.
+    let r = measure(&field, 0.5 * W, &Settings::default());
+    assert_eq!((r.status, r.period), (Status::NoReturn, None));
+}
+
+#[test]
+fn small_core_loops_are_bulk_loops_for_30_70() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let (small, bulk) = (
+        Field::new(Species::Small, Some(w), w.cell),
+        Field::Bulk(w.cell),
+    );
+    let (lo, hi) = (W - w.xi_a, w.xi_a);
+    assert!(lo < hi, "30:70 at Λ = 3/2 has a core");
+    for k in 1..10 {
+        let y0 = lo + (hi - lo) * k as f64 / 10.0;
+        if (y0 - 0.5 * W).abs() < 1e-3 {
+            continue;
+        }
+        let a = measure(&small, y0, &Settings::default());
+        let b = measure(&bulk, y0, &Settings::default());
+        assert_eq!(a.events, 1, "a core loop meets no boundary");
+        assert!(
+            (a.period.unwrap() - b.period.unwrap()).abs() < 1e-12,
+            "y0={y0}"
+        );
+    }
+    // Just outside the core the wave speeds the loop up.
+    let y0 = lo - 0.05;
+    let a = measure(&small, y0, &Settings::default()).period.unwrap();
+    let b = measure(&bulk, y0, &Settings::default()).period.unwrap();
+    assert!(a < 0.9 * b, "{a} vs bulk {b}");
+}
+
+/// The second midline crossing of a loop from a pure start: (A8), (A10) for small grains,
+/// (B3) and its eye path (B4) for large.
+fn partner(w: &Wave, species: Species, y0: f64) -> f64 {
+    let cell = w.cell;
+    let psi0 = cell.psi_mid(y0);
+    let (l, e) = (w.lambda, w.phi_eye);
+    let f: Box<dyn Fn(f64) -> f64> = match species {
+        Species::Small => {
+            let xi2 = w.xi_a + (psi0 - w.psi_a) / (e * e * l);
+            let psi2 = w.psi_a + (2.0 * e - 1.0) * (psi0 - w.psi_a) / (e * e);
+            Box::new(move |x| cell.psi_mid(x) - (psi2 - l * (1.0 - e) * (x - xi2)))
+        }
+        _ => {
+            let xi2 = w.xi_c - (psi0 - w.psi_c) / ((1.0 - e) * (1.0 - e) * l);
+            let psi2 = w.psi_c - (2.0 * e - 1.0) * (psi0 - w.psi_c) / ((1.0 - e) * (1.0 - e));
+            Box::new(move |x| cell.psi_mid(x) - (psi2 + l * e * (x - xi2)))
+        }
+    };
+    bisect(f, w.xi_a + 1e-12, w.xi_c - 1e-12).expect("the eye path meets the midline")
+}
+
+#[test]
+fn an_eye_start_and_its_partner_start_share_one_period() {
+    for &frac in &[0.7, 0.5] {
+        let w = Wave::solve(1.5, W, frac).unwrap();
+        let small = Field::new(Species::Small, Some(w), w.cell);
+        let large = Field::new(Species::Large, Some(w), w.cell);
+        // Small starts left of the core, and in (ξ_A, ...) right of it on the pure side
+        // (ψ0 between ψ_A and 0); large starts right of C.
+        let small_starts: Vec<f64> = (1..6).map(|k| w.xi_a * k as f64 / 14.0).collect();
+        let large_starts: Vec<f64> = (1..6)
+            .map(|k| w.xi_c + (W - w.xi_c) * k as f64 / 8.0)
+            .filter(|&y| s(y) / 4.0 < -w.psi_c)
+            .collect();
+        for (field, starts, sp) in [
+            (&small, &small_starts, Species::Small),
+            (&large, &large_starts, Species::Large),
+        ] {
+            assert!(!starts.is_empty());
+            for &y0 in starts.iter() {
+                let p = partner(&w, sp, y0);
+                assert!(p > w.xi_a && p < w.xi_c);
+                let a = measure(field, y0, &Settings::default());
+                let b = measure(field, p, &Settings::default());
+                let (ta, tb) = (a.period.unwrap(), b.period.unwrap());
+                assert!(
+                    (ta - tb).abs() < 1e-9 * ta,
+                    "{sp:?} f={frac} y0={y0} partner {p}: {ta} vs {tb}"
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn closure_errors_stay_below_1e_9_with_the_default_method() {
+    for &frac in &[0.7, 0.5] {
+        let w = Wave::solve(1.5, W, frac).unwrap();
+        for sp in Species::ALL {
+            let field = Field::new(sp, Some(w), w.cell);
+            let starts = even_starts(sp, W, Some(&w), 200);
+            for r in sweep(&field, &starts, &Settings::default(), &Silent) {
+                if r.status != Status::Ok {
+                    // Only a stagnation point may fail: the centre for bulk (and core) tracers.
+                    assert!(
+                        (r.y0 - 0.5 * W).abs() < 1e-2,
+                        "{sp:?} y0={}: {:?}",
+                        r.y0,
+                        r.status
+                    );
+                    continue;
+                }
+                let c = r.closure_error.unwrap();
+                assert!(c < 1e-9, "{sp:?} f={frac} y0={}: closure {c:e}", r.y0);
+            }
+        }
+    }
+}
+
+fn period(field: &Field, y0: f64) -> f64 {
+    let r = measure(field, y0, &Settings::default());
+    assert_eq!(r.status, Status::Ok, "y0={y0}");
+    r.period.unwrap()
+}
+
+/// Periods along starts approaching a point: strictly growing without bound, or shrinking to 0.
+fn grows(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
+    let t: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6]
+        .iter()
+        .map(|&d| period(field, at(d)))
+        .collect();
+    for p in t.windows(2) {
+        assert!(p[1] > p[0] + 0.5, "{what}: {t:?}");
+    }
+}
+
+fn shrinks(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
+    let t: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5]
+        .iter()
+        .map(|&d| period(field, at(d)))
+        .collect();
+    for p in t.windows(2) {
+        assert!(p[1] < 0.6 * p[0], "{what}: {t:?}");
+    }
+    assert!(t[3] < 0.05, "{what}: {t:?}");
+}
+
+#[test]
+fn periods_blow_up_at_corners_and_vanish_at_fan_centres() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let bulk = Field::Bulk(w.cell);
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let large = Field::new(Species::Large, Some(w), w.cell);
+    grows(&bulk, |d| d, "bulk y -> 0");
+    grows(&bulk, |d| W - d, "bulk y -> W");
+    grows(&small, |d| d, "small y -> 0");
+    grows(&small, |d| w.xi_c - d, "small y -> y_C");
+    grows(&large, |d| w.xi_a + d, "large y -> y_A");
+    grows(&large, |d| W - d, "large y -> W");
+    shrinks(&large, |d| w.xi_c + d, "large y -> y_C from the pure side");
+    shrinks(&large, |d| w.xi_c - d, "large y -> y_C through the eye");
+    // 50:50: small grains now also wrap tightly round A.
+    let w = Wave::solve(1.5, W, 0.5).unwrap();
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let large = Field::new(Species::Large, Some(w), w.cell);
+    shrinks(&small, |d| w.xi_a - d, "50:50 small y -> y_A");
+    shrinks(
+        &small,
+        |d| w.xi_a + d,
+        "50:50 small y -> y_A through the eye",
+    );
+    shrinks(&large, |d| w.xi_c + d, "50:50 large y -> y_C");
+    grows(&small, |d| w.xi_c - d, "50:50 small y -> y_C");
+    grows(&large, |d| w.xi_a + d, "50:50 large y -> y_A");
+}
+
+#[test]
+fn one_and_two_threads_give_identical_numbers() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    for sp in Species::ALL {
+        let field = Field::new(sp, Some(w), w.cell);
+        let starts = even_starts(sp, W, Some(&w), 64);
+        let run = |n: usize| {
+            rayon::ThreadPoolBuilder::new()
+                .num_threads(n)
+                .build()
+                .unwrap()
+                .install(|| sweep(&field, &starts, &Settings::default(), &Silent))
+        };
+        let (one, two) = (run(1), run(2));
+        for (a, b) in one.iter().zip(&two) {
+            assert_eq!(
+                a.period.map(f64::to_bits),
+                b.period.map(f64::to_bits),
+                "{sp:?} y0={}",
+                a.y0
+            );
+            assert_eq!(a.rhs_evals, b.rhs_evals);
+        }
+    }
+}
+
+#[test]
+fn bad_starts_and_settings_are_refused() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let large = Field::new(Species::Large, Some(w), w.cell);
+    let bulk = Field::Bulk(w.cell);
+    for (f, y0) in [
+        (&small, w.xi_c + 0.01),
+        (&large, w.xi_a - 0.01),
+        (&bulk, 0.0),
+        (&bulk, W),
+        (&bulk, f64::NAN),
+        (&small, -0.1),
+    ] {
+        let e = check_start(f, y0).unwrap_err().to_string();
+        assert!(e.starts_with("y0 = "), "{e}");
+    }
+    assert!(check_start(&small, 0.5).is_ok() && check_start(&large, 1.7).is_ok());
+    for (bad, field) in [
+        (
+            Settings {
+                rtol: 0.0,
+                ..Settings::default()
+            },
+            "rtol",
+        ),
+        (
+            Settings {
+                rtol: -1e-3,
+                ..Settings::default()
+            },
+            "rtol",
+        ),
+        (
+            Settings {
+                atol: 0.0,
+                ..Settings::default()
+            },
+            "atol",
+        ),
+        (
+            Settings {
+                step: -0.1,
+                ..Settings::default()
+            },
+            "step",
+        ),
+        (
+            Settings {
+                step: f64::NAN,
+                ..Settings::default()
+            },
+            "step",
+        ),
+        (
+            Settings {
+                t_max: 0.0,
+                ..Settings::default()
+            },
+            "t_max",
+        ),
+    ] {
+        assert_eq!(bad.validate().unwrap_err().field, field);
+    }
+}
+
+#[test]
+fn a_method_that_fails_reports_its_status_not_a_number() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let short = Settings {
+        t_max: 1.0,
+        ..Settings::default()
+    };
+    let r = measure(&small, 0.4, &short);
+    assert_eq!(
+        (r.status, r.period, r.closure_error),
+        (Status::NoReturn, None, None)
+    );
+    let few = Settings {
+        method: Method::Dop853,
+        max_steps: 5,
+        ..Settings::default()
+    };
+    let r = measure(&small, 0.4, &few);
+    assert_eq!((r.status, r.period), (Status::MaxSteps, None));
+    let rk4 = Settings {
+        method: Method::Rk4,
+        step: 0.5,
+        t_max: 3.0,
+        ..Settings::default()
+    };
+    let r = measure(&small, 0.4, &rk4);
+    assert!(r.status != Status::Ok || r.period.is_some());
+}
