@@ -1,0 +1,51 @@
+//! Path integration: one loop per species and method, and the figure-15 sweep.
+
+use criterion::{Criterion, criterion_group, criterion_main};
+use std::hint::black_box;
+use stripes::integrate::{Method, Settings};
+use stripes::loops::{even_starts, measure, sweep};
+use stripes::observe::Silent;
+use stripes::tracer::{Field, Species};
+use stripes::wave::Wave;
+
+fn one_loop(c: &mut Criterion) {
+    let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let mut g = c.benchmark_group("loop");
+    for method in Method::ALL {
+        let settings = Settings {
+            method,
+            step: 1e-3,
+            ..Settings::default()
+        };
+        // Starts that meet the wave for small and large grains (30:70, Λ = 3/2).
+        for (sp, y0) in [(Species::Bulk, 0.3), (Species::Small, 0.3), (Species::Large, 1.7)] {
+            let field = Field::new(sp, Some(w), w.cell);
+            g.bench_function(format!("{}/{}", method.name(), sp.name()), |b| {
+                b.iter(|| measure(black_box(&field), black_box(y0), &settings))
+            });
+        }
+    }
+    g.finish();
+}
+
+fn fig15_sweep(c: &mut Criterion) {
+    let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let jobs: Vec<(Field, Vec<f64>)> = Species::ALL
+        .iter()
+        .map(|&sp| (Field::new(sp, Some(w), w.cell), even_starts(sp, 1.85, Some(&w), 400)))
+        .collect();
+    let settings = Settings::default();
+    let mut g = c.benchmark_group("sweep");
+    g.sample_size(20);
+    g.bench_function("fig15a-30-70 (3 x 400 loops)", |b| {
+        b.iter(|| {
+            jobs.iter()
+                .map(|(f, s)| sweep(f, s, &settings, &Silent).len())
+                .sum::<usize>()
+        })
+    });
+    g.finish();
+}
+
+criterion_group!(benches, one_loop, fig15_sweep);
+criterion_main!(benches);
