@@ -11,14 +11,18 @@ use stripes::wave::Wave;
 fn one_loop(c: &mut Criterion) {
     let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
     let mut g = c.benchmark_group("loop");
-    for method in Method::ALL {
+    for method in Method::INTEGRATORS {
         let settings = Settings {
             method,
             step: 1e-3,
             ..Settings::default()
         };
         // Starts that meet the wave for small and large grains (30:70, Λ = 3/2).
-        for (sp, y0) in [(Species::Bulk, 0.3), (Species::Small, 0.3), (Species::Large, 1.7)] {
+        for (sp, y0) in [
+            (Species::Bulk, 0.3),
+            (Species::Small, 0.3),
+            (Species::Large, 1.7),
+        ] {
             let field = Field::new(sp, Some(w), w.cell);
             g.bench_function(format!("{}/{}", method.name(), sp.name()), |b| {
                 b.iter(|| measure(black_box(&field), black_box(y0), &settings))
@@ -32,7 +36,12 @@ fn fig15_sweep(c: &mut Criterion) {
     let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
     let jobs: Vec<(Field, Vec<f64>)> = Species::ALL
         .iter()
-        .map(|&sp| (Field::new(sp, Some(w), w.cell), even_starts(sp, 1.85, Some(&w), 400)))
+        .map(|&sp| {
+            (
+                Field::new(sp, Some(w), w.cell),
+                even_starts(sp, 1.85, Some(&w), 400),
+            )
+        })
         .collect();
     let settings = Settings::default();
     let mut g = c.benchmark_group("sweep");

@@ -32,10 +32,23 @@ pub enum Method {
     Dopri5Regions,
     /// Dop853, stopping and restarting at every boundary of the field.
     Dop853Regions,
+    /// No integration: the closed-form paths of appendices A and B (see `reference`).
+    Exact,
 }
 
 impl Method {
-    pub const ALL: [Method; 5] = [
+    /// Every method, the reference last.
+    pub const ALL: [Method; 6] = [
+        Method::Rk4,
+        Method::Dopri5,
+        Method::Dop853,
+        Method::Dopri5Regions,
+        Method::Dop853Regions,
+        Method::Exact,
+    ];
+
+    /// The methods that integrate.
+    pub const INTEGRATORS: [Method; 5] = [
         Method::Rk4,
         Method::Dopri5,
         Method::Dop853,
@@ -50,6 +63,7 @@ impl Method {
             Method::Dop853 => "dop853",
             Method::Dopri5Regions => "dopri5-regions",
             Method::Dop853Regions => "dop853-regions",
+            Method::Exact => "exact",
         }
     }
 
@@ -65,7 +79,7 @@ impl Method {
         match self {
             Method::Rk4 => Kind::Rk4,
             Method::Dopri5 | Method::Dopri5Regions => Kind::Dopri5,
-            Method::Dop853 | Method::Dop853Regions => Kind::Dop853,
+            Method::Dop853 | Method::Dop853Regions | Method::Exact => Kind::Dop853,
         }
     }
 }

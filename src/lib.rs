@@ -8,6 +8,7 @@ pub mod loops;
 pub mod observe;
 pub mod plot;
 pub mod record;
+pub mod reference;
 pub mod roots;
 pub mod run;
 pub mod scenario;

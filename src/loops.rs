@@ -74,8 +74,23 @@ pub fn even_starts(species: Species, width: f64, wave: Option<&Wave>, n: usize) 
         .collect()
 }
 
-/// Measures one loop of the projected system.
+/// Measures one loop of the projected system (or gives the exact one, for `Method::Exact`).
 pub fn measure(field: &Field, y0: f64, settings: &Settings) -> LoopResult {
+    if settings.method == Method::Exact {
+        let exact = crate::reference::exact_loop(field, y0);
+        return LoopResult {
+            species: field.species(),
+            y0,
+            period: exact.as_ref().ok().map(|e| e.period),
+            // The closed-form paths close exactly, (A20) and (B7).
+            closure_error: exact.as_ref().ok().map(|_| 0.0),
+            rhs_evals: 0,
+            steps: 0,
+            rejected: 0,
+            events: 0,
+            status: exact.map(|_| Status::Ok).unwrap_or_else(|e| e.status()),
+        };
+    }
     let run = run_loop::<2, 3>(field, y0, settings);
     let ok = run.status == Status::Ok;
     LoopResult {

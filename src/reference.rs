@@ -1,0 +1,418 @@
+//! Exact reference loop periods from the closed-form projected paths of appendix A (small grains)
+//! and appendix B (large grains); bulk loops are streamlines (A3). Each path is a chain of pieces
+//! in streamfunction coordinates, and the time along a piece is `∫ dξ/|v|` with
+//! `|v| = √(s² + 4ψ(ξ)s)`, `s = sin(πξ/W)`. Nothing here integrates an ODE.
+//!
+//! At a midline turning point `ξ_t` the integrand has an inverse-square-root end. With
+//! `ξ = ξ_t + σd` and the piece's line `ψ = ψ_m(ξ_t) + m(ξ - ξ_t)`,
+//! `s + 4ψ = σd Q(d)`, `Q(d) = (s(ξ_t + σd) - s(ξ_t))/(σd) + 4m`, where the difference quotient is
+//! computed as a product of sines (no cancellation); `d = D u²` then makes the integrand smooth.
+
+use crate::flow::{Cell, Sheet};
+use crate::integrate::Status;
+use crate::roots::bisect;
+use crate::tracer::{Field, Species};
+use crate::wave::Wave;
+use serde::Serialize;
+use std::f64::consts::PI;
+
+/// One piece of a projected path: its formula `ψ(ξ)` between two crossing points, in path order.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Piece {
+    pub name: &'static str,
+    pub sheet: Sheet,
+    pub xi_start: f64,
+    pub xi_end: f64,
+    /// `ψ` at each end, from this piece's own formula.
+    pub psi_start: f64,
+    pub psi_end: f64,
+    pub time: f64,
+}
+
+/// The crossing points of appendix A (small) or B (large) for a loop through a pure start.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crossings {
+    /// Streamline value of the loop, `ψ_0 = ψ_m(y_0)` (A4).
+    pub psi0: f64,
+    /// Entry into the fan: (A5) or (B1).
+    pub xi1: f64,
+    /// Fan meets the eye: (A8) or (B3); (A13)/(B5) put the exit at the same `(ξ, ψ)`.
+    pub xi2: f64,
+    pub psi2: f64,
+    /// Eye path meets the midline: (A10) or its large-grain mirror.
+    pub xi3: f64,
+    /// Fan path meets the shock: (A20) or (B7), on `ψ = ψ_0`.
+    pub xi5: f64,
+}
+
+/// An exact loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExactLoop {
+    pub species: Species,
+    pub y0: f64,
+    /// The pure start on the same loop as `y0` (itself unless `y0` is in the eye).
+    pub pure_start: f64,
+    pub period: f64,
+    /// Present when the loop passes through the wave.
+    pub crossings: Option<Crossings>,
+    pub pieces: Vec<Piece>,
+}
+
+/// `(s(a + h) - s(a))/h` for `s = sin(πξ/W)`, as a product of sines.
+fn sin_quotient(width: f64, a: f64, h: f64) -> f64 {
+    let k = PI / width;
+    if h == 0.0 {
+        return k * (k * a).cos();
+    }
+    2.0 * (k * (a + 0.5 * h)).cos() * (0.5 * k * h).sin() / h
+}
+
+/// Time along the line of slope `m` through the midline point `ξ_t`, from `ξ_t` to `ξ_t + σD`.
+fn turning_time(cell: &Cell, xi_t: f64, m: f64, sigma: f64, d_total: f64) -> f64 {
+    if d_total <= 0.0 {
+        return 0.0;
+    }
+    let f = |u: f64| {
+        let d = d_total * u * u;
+        let q = sin_quotient(cell.width, xi_t, sigma * d) + 4.0 * m;
+        let s = cell.s(xi_t + sigma * d);
+        2.0 * d_total.sqrt() / (s * sigma * q).sqrt()
+    };
+    quadrature::double_exponential::integrate(f, 0.0, 1.0, 1e-15).integral
+}
+
+/// Time along `ψ = psi(ξ)` between `a` and `b`, a piece that stays clear of the midline.
+fn regular_time(cell: &Cell, psi: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+    let (lo, hi) = if a < b { (a, b) } else { (b, a) };
+    let f = |x: f64| {
+        let s = cell.s(x);
+        1.0 / (s * (s + 4.0 * psi(x))).sqrt()
+    };
+    quadrature::double_exponential::integrate(f, lo, hi, 1e-15).integral
+}
+
+/// Why no exact loop could be given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReferenceError {
+    #[error(transparent)]
+    Start(#[from] crate::loops::StartError),
+    /// A stagnation point, or a degenerate start on a point of the wave.
+    #[error("y0 = {0}: no loop starts here")]
+    NoLoop(f64),
+}
+
+impl ReferenceError {
+    pub fn status(&self) -> Status {
+        Status::NoReturn
+    }
+}
+
+fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
+    let w = cell.width;
+    let half = (0.5 * w - y0).abs();
+    let sigma = if y0 < 0.5 * w { 1.0 } else { -1.0 };
+    let (left, right) = if y0 < 0.5 * w {
+        (y0, w - y0)
+    } else {
+        (w - y0, y0)
+    };
+    let psi0 = cell.psi_mid(y0);
+    // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
+    let t_half =
+        turning_time(cell, y0, 0.0, sigma, half) + turning_time(cell, w - y0, 0.0, -sigma, half);
+    let pieces = vec![
+        Piece {
+            name: "streamline-upper",
+            sheet: Sheet::Upper,
+            xi_start: left,
+            xi_end: right,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: t_half,
+        },
+        Piece {
+            name: "streamline-lower",
+            sheet: Sheet::Lower,
+            xi_start: right,
+            xi_end: left,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: t_half,
+        },
+    ];
+    ExactLoop {
+        species,
+        y0,
+        pure_start: y0,
+        period: 2.0 * t_half,
+        crossings: None,
+        pieces,
+    }
+}
+
+/// The exact loop through `(y0, 1/2)`.
+pub fn exact_loop(field: &Field, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    crate::loops::check_start(field, y0)?;
+    let cell = field.cell();
+    let species = field.species();
+    if (y0 - 0.5 * cell.width).abs() <= 1e-12 * cell.width {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let Some(wave) = field.wave() else {
+        return Ok(bulk_loop(&cell, species, y0));
+    };
+    match species {
+        Species::Bulk => Ok(bulk_loop(&cell, species, y0)),
+        Species::Small => small_loop(wave, y0),
+        Species::Large => large_loop(wave, y0),
+    }
+}
+
+fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    let cell = w.cell;
+    let (l, e) = (w.lambda, w.phi_eye);
+    // An eye start is the second midline crossing of a loop from a pure start: follow the eye
+    // path (A9) back to the upper eye boundary (6.33) and read ψ_0 off (A8a).
+    let pure = if y0 > w.xi_a {
+        let xi2 = (cell.psi_mid(y0) - w.psi_a + (2.0 * e - 1.0) * l * w.xi_a + l * (1.0 - e) * y0)
+            / (l * e);
+        let psi0 = w.psi_a + e * e * l * (xi2 - w.xi_a);
+        cell.width / PI * (-4.0 * psi0).clamp(-1.0, 1.0).asin()
+    } else {
+        y0
+    };
+    let psi0 = cell.psi_mid(pure);
+    if psi0 <= w.psi_a {
+        // The core: the loop never meets the wave.
+        let mut b = bulk_loop(&cell, Species::Small, pure);
+        b.y0 = y0;
+        return Ok(b);
+    }
+    if psi0 >= 0.0 || pure <= 0.0 {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    // (A5)
+    let xi1 = w.xi_a + (psi0 - w.psi_a) / l;
+    // (A8)
+    let xi2 = w.xi_a + (psi0 - w.psi_a) / (e * e * l);
+    let psi2 = w.psi_a + (2.0 * e - 1.0) * (psi0 - w.psi_a) / (e * e);
+    // (A9)/(A12)
+    let eye_slope = -l * (1.0 - e);
+    let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
+    // (A10)
+    let xi3 =
+        bisect(|x| cell.psi_mid(x) - eye(x), xi2, w.xi_c).ok_or(ReferenceError::NoLoop(y0))?;
+    // (A20)
+    let xi5 = w.xi_c - ((-psi0).sqrt() + (-w.psi_c).sqrt()).powi(2) / l;
+    // (A7), (A19)
+    let upper_fan = move |x: f64| {
+        w.psi_a - l * (x - w.xi_a) + 2.0 * (psi0 - w.psi_a).sqrt() * (l * (x - w.xi_a)).sqrt()
+    };
+    let lower_fan =
+        move |x: f64| w.psi_c + l * (w.xi_c - x) - 2.0 * (-psi0).sqrt() * (l * (w.xi_c - x)).sqrt();
+    let eye_time = turning_time(&cell, xi3, eye_slope, -1.0, xi3 - xi2);
+    let pieces = vec![
+        Piece {
+            name: "pure-small-upper",
+            sheet: Sheet::Upper,
+            xi_start: pure,
+            xi_end: xi1,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: turning_time(&cell, pure, 0.0, 1.0, xi1 - pure),
+        },
+        Piece {
+            name: "upper-fan",
+            sheet: Sheet::Upper,
+            xi_start: xi1,
+            xi_end: xi2,
+            psi_start: upper_fan(xi1),
+            psi_end: upper_fan(xi2),
+            time: regular_time(&cell, upper_fan, xi1, xi2),
+        },
+        Piece {
+            name: "upper-eye",
+            sheet: Sheet::Upper,
+            xi_start: xi2,
+            xi_end: xi3,
+            psi_start: eye(xi2),
+            psi_end: eye(xi3),
+            time: eye_time,
+        },
+        Piece {
+            name: "lower-eye",
+            sheet: Sheet::Lower,
+            xi_start: xi3,
+            xi_end: xi2,
+            psi_start: eye(xi3),
+            psi_end: eye(xi2),
+            time: eye_time,
+        },
+        Piece {
+            name: "lower-fan",
+            sheet: Sheet::Lower,
+            xi_start: xi2,
+            xi_end: xi5,
+            psi_start: lower_fan(xi2),
+            psi_end: lower_fan(xi5),
+            time: regular_time(&cell, lower_fan, xi5, xi2),
+        },
+        Piece {
+            name: "pure-small-lower",
+            sheet: Sheet::Lower,
+            xi_start: xi5,
+            xi_end: pure,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: turning_time(&cell, pure, 0.0, 1.0, xi5 - pure),
+        },
+    ];
+    finish(
+        Species::Small,
+        y0,
+        pure,
+        Crossings {
+            psi0,
+            xi1,
+            xi2,
+            psi2,
+            xi3,
+            xi5,
+        },
+        pieces,
+    )
+}
+
+fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    let cell = w.cell;
+    let width = cell.width;
+    let (l, e) = (w.lambda, w.phi_eye);
+    // An eye start: follow the eye path (B4) back to the lower eye boundary (6.36) and read ψ_0
+    // off (B3a).
+    let pure = if y0 < w.xi_c {
+        let xi2 = (cell.psi_mid(y0) - l * e * y0 - w.psi_a + (2.0 * e - 1.0) * l * w.xi_a)
+            / (l * (e - 1.0));
+        let psi0 = w.psi_c + (1.0 - e) * (1.0 - e) * l * (w.xi_c - xi2);
+        width - width / PI * (-4.0 * psi0).clamp(-1.0, 1.0).asin()
+    } else {
+        y0
+    };
+    let psi0 = cell.psi_mid(pure);
+    if psi0 <= w.psi_c {
+        let mut b = bulk_loop(&cell, Species::Large, pure);
+        b.y0 = y0;
+        return Ok(b);
+    }
+    if psi0 >= 0.0 || pure >= width {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let q = (1.0 - e) * (1.0 - e);
+    // (B1), (B3), (B7)
+    let xi1 = w.xi_c - (psi0 - w.psi_c) / l;
+    let xi2 = w.xi_c - (psi0 - w.psi_c) / (q * l);
+    let psi2 = w.psi_c - (2.0 * e - 1.0) * (psi0 - w.psi_c) / q;
+    let xi5 = w.xi_a + ((-psi0).sqrt() + (-w.psi_a).sqrt()).powi(2) / l;
+    // (B4) and its midline crossing
+    let eye_slope = l * e;
+    let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
+    let xi3 =
+        bisect(|x| cell.psi_mid(x) - eye(x), w.xi_a, xi2).ok_or(ReferenceError::NoLoop(y0))?;
+    // (B2), (B6)
+    let lower_fan = move |x: f64| {
+        w.psi_c - l * (w.xi_c - x) + 2.0 * (psi0 - w.psi_c).sqrt() * (l * (w.xi_c - x)).sqrt()
+    };
+    let upper_fan =
+        move |x: f64| w.psi_a + l * (x - w.xi_a) - 2.0 * (-psi0).sqrt() * (l * (x - w.xi_a)).sqrt();
+    let eye_time = turning_time(&cell, xi3, eye_slope, 1.0, xi2 - xi3);
+    let pieces = vec![
+        Piece {
+            name: "pure-large-lower",
+            sheet: Sheet::Lower,
+            xi_start: pure,
+            xi_end: xi1,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: turning_time(&cell, pure, 0.0, -1.0, pure - xi1),
+        },
+        Piece {
+            name: "lower-fan",
+            sheet: Sheet::Lower,
+            xi_start: xi1,
+            xi_end: xi2,
+            psi_start: lower_fan(xi1),
+            psi_end: lower_fan(xi2),
+            time: regular_time(&cell, lower_fan, xi2, xi1),
+        },
+        Piece {
+            name: "lower-eye",
+            sheet: Sheet::Lower,
+            xi_start: xi2,
+            xi_end: xi3,
+            psi_start: eye(xi2),
+            psi_end: eye(xi3),
+            time: eye_time,
+        },
+        Piece {
+            name: "upper-eye",
+            sheet: Sheet::Upper,
+            xi_start: xi3,
+            xi_end: xi2,
+            psi_start: eye(xi3),
+            psi_end: eye(xi2),
+            time: eye_time,
+        },
+        Piece {
+            name: "upper-fan",
+            sheet: Sheet::Upper,
+            xi_start: xi2,
+            xi_end: xi5,
+            psi_start: upper_fan(xi2),
+            psi_end: upper_fan(xi5),
+            time: regular_time(&cell, upper_fan, xi2, xi5),
+        },
+        Piece {
+            name: "pure-large-upper",
+            sheet: Sheet::Upper,
+            xi_start: xi5,
+            xi_end: pure,
+            psi_start: psi0,
+            psi_end: psi0,
+            time: turning_time(&cell, pure, 0.0, -1.0, pure - xi5),
+        },
+    ];
+    finish(
+        Species::Large,
+        y0,
+        pure,
+        Crossings {
+            psi0,
+            xi1,
+            xi2,
+            psi2,
+            xi3,
+            xi5,
+        },
+        pieces,
+    )
+}
+
+fn finish(
+    species: Species,
+    y0: f64,
+    pure: f64,
+    crossings: Crossings,
+    pieces: Vec<Piece>,
+) -> Result<ExactLoop, ReferenceError> {
+    let period: f64 = pieces.iter().map(|p| p.time).sum();
+    if !(period.is_finite() && period > 0.0) {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    Ok(ExactLoop {
+        species,
+        y0,
+        pure_start: pure,
+        period,
+        crossings: Some(crossings),
+        pieces,
+    })
+}

@@ -1,0 +1,203 @@
+//! The exact reference periods of appendices A and B.
+
+use stripes::integrate::{Method, Settings, Status};
+use stripes::loops::{even_starts, measure};
+use stripes::reference::exact_loop;
+use stripes::tracer::{Field, Species};
+use stripes::wave::{Boundary, Wave};
+
+const W: f64 = 1.85;
+
+#[test]
+fn reference_agrees_with_dop853_regions_at_rtol_1e_12() {
+    let tight = Settings {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..Settings::default()
+    };
+    for frac in [0.7, 0.5] {
+        let w = Wave::solve(1.5, W, frac).unwrap();
+        for sp in Species::ALL {
+            let field = Field::new(sp, Some(w), w.cell);
+            for y0 in even_starts(sp, W, Some(&w), 30) {
+                let exact = exact_loop(&field, y0).unwrap().period;
+                let r = measure(&field, y0, &tight);
+                assert_eq!(r.status, Status::Ok);
+                let rel = (r.period.unwrap() - exact).abs() / exact;
+                assert!(
+                    rel < 1e-10,
+                    "{frac} {sp:?} y0={y0}: {exact} vs {:?} ({rel:e})",
+                    r.period
+                );
+            }
+        }
+    }
+}
+
+#[test]
+fn pieces_join_end_to_end_and_close_the_loop() {
+    for frac in [0.7, 0.5] {
+        let w = Wave::solve(1.5, W, frac).unwrap();
+        for sp in [Species::Small, Species::Large] {
+            let field = Field::new(sp, Some(w), w.cell);
+            for y0 in even_starts(sp, W, Some(&w), 40) {
+                let e = exact_loop(&field, y0).unwrap();
+                if e.crossings.is_none() {
+                    continue; // a core loop: one streamline
+                }
+                assert_eq!(e.pieces.len(), 6);
+                for k in 0..6 {
+                    let (a, b) = (&e.pieces[k], &e.pieces[(k + 1) % 6]);
+                    assert!(
+                        (a.xi_end - b.xi_start).abs() < 1e-13,
+                        "{sp:?} y0={y0}: {} -> {} in ξ",
+                        a.name,
+                        b.name
+                    );
+                    assert!(
+                        (a.psi_end - b.psi_start).abs() < 1e-12,
+                        "{sp:?} y0={y0}: {} -> {} in ψ ({:e})",
+                        a.name,
+                        b.name,
+                        a.psi_end - b.psi_start
+                    );
+                    assert!(a.time > 0.0 && a.time.is_finite());
+                }
+                // Turning points lie on the midline (6.7).
+                let m = |x: f64| w.cell.psi_mid(x);
+                assert!((e.pieces[0].psi_start - m(e.pieces[0].xi_start)).abs() < 1e-15);
+                assert!((e.pieces[2].psi_end - m(e.pieces[2].xi_end)).abs() < 1e-12);
+                // The two eye pieces retrace one line (A12), (A13), so they take equal times.
+                assert_eq!(e.pieces[2].time, e.pieces[3].time);
+            }
+        }
+    }
+}
+
+#[test]
+fn crossing_points_satisfy_their_defining_equations() {
+    for frac in [0.7, 0.5, 0.3] {
+        for lambda in [0.5, 1.5, 10.0] {
+            let w = Wave::solve(lambda, W, frac).unwrap();
+            let (l, e) = (w.lambda, w.phi_eye);
+            for sp in [Species::Small, Species::Large] {
+                let field = Field::new(sp, Some(w), w.cell);
+                for y0 in even_starts(sp, W, Some(&w), 25) {
+                    let loop_ = exact_loop(&field, y0).unwrap();
+                    let Some(c) = loop_.crossings else { continue };
+                    let p = |b: Boundary, x: f64| w.boundary_psi(b, x);
+                    let near = |a: f64, b: f64, what: &str| {
+                        assert!(
+                            (a - b).abs() < 1e-12,
+                            "{sp:?} Λ={l} f={frac} y0={y0} {what}: {a} vs {b}"
+                        );
+                    };
+                    near(c.psi0, w.cell.psi_mid(loop_.pure_start), "(A4)");
+                    match sp {
+                        Species::Small => {
+                            near(p(Boundary::LeadAb, c.xi1), c.psi0, "ξ1 on AB (6.22)");
+                            near(
+                                p(Boundary::EyeUpper, c.xi2),
+                                c.psi2,
+                                "ξ2 on the eye boundary (6.33)",
+                            );
+                            let a7 = |x: f64| {
+                                w.psi_a - l * (x - w.xi_a)
+                                    + 2.0 * ((c.psi0 - w.psi_a) * l * (x - w.xi_a)).sqrt()
+                            };
+                            near(a7(c.xi1), c.psi0, "(A7) at ξ1");
+                            near(a7(c.xi2), c.psi2, "(A7) at ξ2");
+                            near(
+                                w.cell.psi_mid(c.xi3),
+                                c.psi2 - l * (1.0 - e) * (c.xi3 - c.xi2),
+                                "ξ3 (A10)",
+                            );
+                            near(p(Boundary::ShockDa, c.xi5), c.psi0, "ξ5 on DA (6.31)");
+                            let a19 = |x: f64| {
+                                w.psi_c + l * (w.xi_c - x)
+                                    - 2.0 * (-c.psi0 * l * (w.xi_c - x)).sqrt()
+                            };
+                            near(a19(c.xi2), c.psi2, "(A19) through ξ2");
+                            near(a19(c.xi5), c.psi0, "(A19) at ξ5");
+                            assert!(
+                                w.xi_a < c.xi1 && c.xi1 < c.xi2 && c.xi2 < c.xi3 && c.xi5 < c.xi2
+                            );
+                        }
+                        _ => {
+                            near(p(Boundary::LeadCd, c.xi1), c.psi0, "ξ1 on CD (6.28)");
+                            near(
+                                p(Boundary::EyeLower, c.xi2),
+                                c.psi2,
+                                "ξ2 on the eye boundary (6.34)",
+                            );
+                            let b2 = |x: f64| {
+                                w.psi_c - l * (w.xi_c - x)
+                                    + 2.0 * ((c.psi0 - w.psi_c) * l * (w.xi_c - x)).sqrt()
+                            };
+                            near(b2(c.xi1), c.psi0, "(B2) at ξ1");
+                            near(b2(c.xi2), c.psi2, "(B2) at ξ2");
+                            near(
+                                w.cell.psi_mid(c.xi3),
+                                c.psi2 + l * e * (c.xi3 - c.xi2),
+                                "ξ3 from (B4)",
+                            );
+                            near(p(Boundary::ShockBc, c.xi5), c.psi0, "ξ5 on BC (6.25)");
+                            let b6 = |x: f64| {
+                                w.psi_a + l * (x - w.xi_a)
+                                    - 2.0 * (-c.psi0 * l * (x - w.xi_a)).sqrt()
+                            };
+                            near(b6(c.xi2), c.psi2, "(B6) through ξ2");
+                            near(b6(c.xi5), c.psi0, "(B6) at ξ5");
+                            assert!(
+                                c.xi1 < w.xi_c && c.xi2 < c.xi1 && c.xi3 < c.xi2 && c.xi5 > c.xi2
+                            );
+                        }
+                    }
+                }
+            }
+        }
+    }
+}
+
+#[test]
+fn eye_starts_map_to_their_pure_partners_and_core_loops_are_bulk() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    for sp in [Species::Small, Species::Large] {
+        let field = Field::new(sp, Some(w), w.cell);
+        for y0 in even_starts(sp, W, Some(&w), 30) {
+            let e = exact_loop(&field, y0).unwrap();
+            if let Some(c) = e.crossings {
+                let in_eye = y0 > w.xi_a && y0 < w.xi_c;
+                if in_eye {
+                    // The eye start is the loop's own midline crossing ξ3.
+                    assert!((c.xi3 - y0).abs() < 1e-12, "{sp:?} y0={y0}: ξ3 = {}", c.xi3);
+                    let partner = exact_loop(&field, e.pure_start).unwrap();
+                    assert!((partner.period - e.period).abs() < 1e-13 * e.period);
+                }
+            }
+        }
+    }
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let bulk = Field::Bulk(w.cell);
+    for y0 in [0.87, 0.9, 0.95, 0.99] {
+        let a = exact_loop(&small, y0).unwrap();
+        assert!(a.crossings.is_none());
+        assert_eq!(a.period, exact_loop(&bulk, y0).unwrap().period);
+    }
+}
+
+#[test]
+fn the_cli_method_exact_reports_no_work() {
+    let w = Wave::solve(1.5, W, 0.5).unwrap();
+    let s = Settings {
+        method: Method::Exact,
+        ..Settings::default()
+    };
+    let f = Field::new(Species::Large, Some(w), w.cell);
+    let r = measure(&f, 1.3, &s);
+    assert_eq!((r.status, r.rhs_evals, r.steps), (Status::Ok, 0, 0));
+    // 50:50 symmetry: a large loop from y0 is the mirror of a small loop from W - y0.
+    let small = Field::new(Species::Small, Some(w), w.cell);
+    let m = measure(&small, W - 1.3, &s);
+    assert!((m.period.unwrap() - r.period.unwrap()).abs() < 1e-12);
+}
