@@ -1,32 +1,28 @@
-use stripes::integrate::Settings;
-use stripes::loops::measure;
+use stripes::integrate::{Method, Settings};
+use stripes::loops::{even_starts, measure};
 use stripes::reference::exact_loop;
 use stripes::tracer::{Field, Species};
 use stripes::wave::Wave;
 fn main() {
-    for frac in [0.7, 0.5] {
-        let w = Wave::solve(1.5, 1.85, frac).unwrap();
-        let st = Settings {
-            rtol: 1e-13,
-            atol: 1e-15,
-            ..Default::default()
-        };
-        for sp in Species::ALL {
-            let f = Field::new(sp, Some(w), w.cell);
-            for y0 in stripes::loops::even_starts(sp, 1.85, Some(&w), 12) {
-                let e = exact_loop(&f, y0);
-                let n = measure(&f, y0, &st);
-                match e {
-                    Ok(e) => println!(
-                        "{frac} {:?} y0={y0:.4} exact={:.14} num={:.14} rel={:.2e}",
-                        sp,
-                        e.period,
-                        n.period.unwrap_or(f64::NAN),
-                        (e.period - n.period.unwrap_or(f64::NAN)).abs() / e.period
-                    ),
-                    Err(x) => println!("{sp:?} {y0} {x}"),
-                }
-            }
-        }
+    let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    println!("W-xiA {} xiA {} xiC {}", 1.85 - w.xi_a, w.xi_a, w.xi_c);
+    let st = Settings {
+        method: Method::Dop853Regions,
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..Default::default()
+    };
+    let f = Field::new(Species::Small, Some(w), w.cell);
+    let mut v: Vec<(f64, f64, u64)> = even_starts(Species::Small, 1.85, Some(&w), 100)
+        .into_iter()
+        .map(|y0| {
+            let e = exact_loop(&f, y0).unwrap().period;
+            let r = measure(&f, y0, &st);
+            (y0, (r.period.unwrap() - e).abs() / e, r.rhs_evals)
+        })
+        .collect();
+    v.sort_by(|a, b| b.1.total_cmp(&a.1));
+    for x in &v[..8] {
+        println!("{:?}", x);
     }
 }

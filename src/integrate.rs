@@ -207,6 +207,8 @@ pub enum Status {
     StepUnderflow,
     MaxSteps,
     Stiffness,
+    /// Locating a crossing gave no finite state (the event function's rate vanished on the way).
+    EventFailed,
 }
 
 impl Status {
@@ -217,6 +219,7 @@ impl Status {
             Status::StepUnderflow => "step-underflow",
             Status::MaxSteps => "max-steps",
             Status::Stiffness => "stiffness",
+            Status::EventFailed => "event-failed",
         }
     }
 }
@@ -240,7 +243,10 @@ impl Stats {
     }
 }
 
-/// A state: `(y, z)` for the projected system, `(y, z, x)` when `x` is wanted.
+/// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
+/// centre at the origin (`η = y - W/2`, `ζ = z - 1/2`), so that tolerances act relative to a
+/// loop's own size and the midline is exactly `ζ = 0`. Results are handed back in cell
+/// coordinates.
 pub type State<const N: usize> = SVector<f64, N>;
 
 /// What stopped an integration segment.
@@ -271,14 +277,11 @@ struct Watch<const N: usize> {
 /// The right-hand side `d(y, z[, x])/dt` of (7.1), (7.2), (7.4).
 #[inline]
 fn rhs<const N: usize>(field: &Field, frozen: Option<Region>, s: &State<N>, d: &mut State<N>) {
-    let (vy, vz) = match frozen {
-        Some(r) => field.velocity_in(r, s[0], s[1]),
-        None => field.velocity(s[0], s[1]),
-    };
+    let (vy, vz) = field.velocity_centred(frozen, s[0], s[1]);
     d[0] = vy;
     d[1] = vz;
     if N == 3 {
-        d[2] = field.downslope(s[1]);
+        d[2] = field.downslope(0.5 + s[1]);
     }
 }
 
@@ -300,7 +303,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         w.prev = w.last;
         w.last_t = t;
         w.last = *s;
-        let off = s[1] - 0.5;
+        let off = s[1];
         let side = if off > 0.0 {
             1.0
         } else if off < 0.0 {
@@ -310,7 +313,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         };
         let ends = w.side == -w.direction && side == w.direction;
         if self.regions {
-            let place = self.field.place(s[0], s[1]);
+            let place = self.field.place_centred(s[0], s[1]);
             if Field::changes_formula(w.place, place) {
                 w.stop = Some(if ends {
                     Stop::Ambiguous
@@ -343,18 +346,17 @@ struct Henon<'a, const M: usize> {
 
 impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
     fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
-        let (y, z) = (s[1], s[2]);
-        let (vy, vz) = match self.frozen {
-            Some(r) => self.field.velocity_in(r, y, z),
-            None => self.field.velocity(y, z),
-        };
-        let (_, (gy, gz)) = self.field.event(self.crossing, self.form, y, z);
+        let (eta, zeta) = (s[1], s[2]);
+        let (vy, vz) = self.field.velocity_centred(self.frozen, eta, zeta);
+        let (_, (gy, gz)) = self
+            .field
+            .event_centred(self.crossing, self.form, eta, zeta);
         let gdot = gy * vy + gz * vz;
         d[0] = 1.0 / gdot;
         d[1] = vy / gdot;
         d[2] = vz / gdot;
         if M == 4 {
-            d[3] = self.field.downslope(z) / gdot;
+            d[3] = self.field.downslope(0.5 + zeta) / gdot;
         }
     }
 }
@@ -440,12 +442,13 @@ fn locate<const N: usize, const M: usize>(
     stats: &mut Stats,
 ) -> Result<Located<N>, Status> {
     debug_assert_eq!(M, N + 1);
-    let (end, form) = field.locate_plan(crossing, before.1[0], after.1[0]);
+    let half = 0.5 * field.cell().width;
+    let (end, form) = field.locate_plan(crossing, half + before.1[0], half + after.1[0]);
     let (t0, s0) = match end {
         End::Before => before,
         End::After => after,
     };
-    let (g0, _) = field.event(crossing, form, s0[0], s0[1]);
+    let (g0, _) = field.event_centred(crossing, form, s0[0], s0[1]);
     let mut ext = SVector::<f64, M>::zeros();
     ext[0] = t0;
     for i in 0..N {
@@ -479,9 +482,9 @@ fn locate<const N: usize, const M: usize>(
         stats.add(r.map_err(|e| status_of(&e))?);
         last
     };
-    let (_, e) = end.ok_or(Status::StepUnderflow)?;
+    let (_, e) = end.ok_or(Status::EventFailed)?;
     if !e.iter().all(|v| v.is_finite()) {
-        return Err(Status::StepUnderflow);
+        return Err(Status::EventFailed);
     }
     let mut state = State::<N>::zeros();
     for i in 0..N {
@@ -511,17 +514,23 @@ pub fn run_loop<const N: usize, const M: usize>(
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
     let mut stats = Stats::default();
+    let half = 0.5 * field.cell().width;
     let mut state = State::<N>::zeros();
-    state[0] = y0;
-    state[1] = 0.5;
+    state[0] = y0 - half;
     let mut t = 0.0;
-    let give_up = |status, t, state, stats| LoopRun {
+    let to_cell = |s: State<N>| {
+        let mut c = s;
+        c[0] += half;
+        c[1] += 0.5;
+        c
+    };
+    let give_up = |status, t, state: State<N>, stats| LoopRun {
         status,
         t,
-        state,
+        state: to_cell(state),
         stats,
     };
-    let (_, vz) = field.velocity(y0, 0.5);
+    let (_, vz) = field.velocity_centred(None, state[0], 0.0);
     let direction = vz.signum();
     // A start at a stagnation point (the vortex centre for bulk and core tracers) never moves.
     if vz.abs() <= 1e-12 || !vz.is_finite() {
@@ -529,7 +538,7 @@ pub fn run_loop<const N: usize, const M: usize>(
     }
     let regions = settings.method.uses_regions() && field.wave().is_some();
     let mut watch = Watch {
-        place: field.place(y0, 0.5),
+        place: field.place_centred(state[0], 0.0),
         side: 0.0,
         direction,
         prev_t: t,
@@ -539,7 +548,11 @@ pub fn run_loop<const N: usize, const M: usize>(
         stop: None,
     };
     let mut h = 0.0;
-    let mut h_cap = f64::INFINITY;
+    // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
+    // midline crossings: cap steps at a fifth of the shortest bulk loop, 2√2 W at the centre
+    // (half-loops of species tracers that meet the wave are cut shorter by their events).
+    let h_limit = 0.2 * 2.0 * std::f64::consts::SQRT_2 * field.cell().width;
+    let mut h_cap = h_limit;
     let mut retries = 0;
     loop {
         if t >= settings.t_max {
@@ -609,7 +622,7 @@ pub fn run_loop<const N: usize, const M: usize>(
                     Ok(end) => LoopRun {
                         status: Status::Ok,
                         t: end.t,
-                        state: end.state,
+                        state: to_cell(end.state),
                         stats,
                     },
                     Err(s) => give_up(s, watch.prev_t, watch.prev, stats),
@@ -631,7 +644,7 @@ pub fn run_loop<const N: usize, const M: usize>(
                         state = at.state;
                         watch.place = to;
                         h = last_step;
-                        h_cap = f64::INFINITY;
+                        h_cap = h_limit;
                         retries = 0;
                     }
                     Err(s) => return give_up(s, watch.prev_t, watch.prev, stats),
@@ -645,7 +658,7 @@ pub fn run_loop<const N: usize, const M: usize>(
                 }
                 t = watch.prev_t;
                 state = watch.prev;
-                h_cap = 0.25 * last_step;
+                h_cap = (0.25 * last_step).min(h_limit);
                 h = h_cap;
             }
         }

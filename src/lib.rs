@@ -12,5 +12,6 @@ pub mod reference;
 pub mod roots;
 pub mod run;
 pub mod scenario;
+pub mod study;
 pub mod tracer;
 pub mod wave;

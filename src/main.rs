@@ -147,10 +147,10 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
     };
     for (path, scene) in &loaded {
         let start = std::time::Instant::now();
-        let artefacts = stripes::run::run_scene(scene, &bars)
+        let output = stripes::run::run_scene(scene, &bars)
             .with_context(|| format!("running scene {}", path.display()))?;
         let dir = out.join(&scene.name);
-        let written = stripes::record::write_all(&dir, &artefacts)
+        let written = stripes::record::write_all(&dir, &output.artefacts)
             .with_context(|| format!("writing into {}", dir.display()))?;
         eprintln!(
             "{:<28} {:>7.2} s  {} files in {}",
@@ -159,6 +159,9 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             written.len(),
             dir.display()
         );
+        for line in &output.summary {
+            eprintln!("    {line}");
+        }
     }
     Ok(())
 }

@@ -15,6 +15,8 @@ pub struct Scene {
     pub field: Option<FieldSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub loops: Option<crate::loops::LoopsSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub study: Option<crate::study::StudySpec>,
 }
 
 /// The vortex and the mixture.
@@ -176,6 +178,9 @@ impl Scene {
         }
         if let Some(loops) = &self.loops {
             loops.validate()?;
+        }
+        if let Some(study) = &self.study {
+            study.validate()?;
         }
         Ok(())
     }

@@ -145,6 +145,87 @@ impl Field {
         }
     }
 
+    /// `(dη/dt, dζ/dt)` in coordinates centred on the vortex, `η = y - W/2`, `ζ = z - 1/2`, with
+    /// the formula of `frozen` (continued) or, for `None`, of the true region. Near the centre
+    /// the velocity is then computed without cancellation (`s = cos(πη/W)`, `z(1-z) = 1/4 - ζ²`),
+    /// and the integrators' tolerances act relative to a loop's own size.
+    #[inline]
+    pub fn velocity_centred(&self, frozen: Option<Region>, eta: f64, zeta: f64) -> (f64, f64) {
+        let cell = self.cell();
+        let k = std::f64::consts::PI / cell.width;
+        let (sn, cs) = (k * eta).sin_cos();
+        let (s, ds) = (cs, -k * sn);
+        let q = 0.25 - zeta * zeta;
+        // (4.16), (4.17)
+        let v = 2.0 * zeta * s;
+        let w = ds * q;
+        match self {
+            Field::Bulk(_) => (v, w),
+            Field::Species(sp, wave) => {
+                let y = 0.5 * cell.width + eta;
+                let psi = -s * q;
+                let region = match frozen {
+                    Some(r) => r,
+                    None => wave.region_at(
+                        y,
+                        psi,
+                        if zeta >= 0.0 {
+                            Sheet::Upper
+                        } else {
+                            Sheet::Lower
+                        },
+                    ),
+                };
+                let phi = wave.phi_in(region, y, psi);
+                // See `velocity_in` for the clamp.
+                let phi = if phi.is_finite() {
+                    phi.clamp(0.0, 1.0)
+                } else {
+                    wave.phi(y, 0.5 + zeta)
+                };
+                // (7.2)
+                match sp {
+                    Species::Small => (v, w - wave.lambda * (1.0 - phi)),
+                    _ => (v, w + wave.lambda * phi),
+                }
+            }
+        }
+    }
+
+    /// The place of a centred point.
+    #[inline]
+    pub fn place_centred(&self, eta: f64, zeta: f64) -> Place {
+        let sheet = if zeta >= 0.0 {
+            Sheet::Upper
+        } else {
+            Sheet::Lower
+        };
+        let region = match self {
+            Field::Bulk(_) => Region::PureSmall,
+            Field::Species(_, w) => {
+                let y = 0.5 * w.width + eta;
+                let k = std::f64::consts::PI / w.width;
+                w.region_at(y, -(k * eta).cos() * (0.25 - zeta * zeta), sheet)
+            }
+        };
+        Place { region, sheet }
+    }
+
+    /// [`Field::event`] at a centred point; the midline is exactly `ζ`.
+    #[inline]
+    pub fn event_centred(
+        &self,
+        c: Crossing,
+        form: EventForm,
+        eta: f64,
+        zeta: f64,
+    ) -> (f64, (f64, f64)) {
+        match c {
+            Crossing::Midline => (zeta, (0.0, 1.0)),
+            _ => self.event(c, form, 0.5 * self.cell().width + eta, 0.5 + zeta),
+        }
+    }
+
     /// `(dy/dt, dz/dt)` with the true, discontinuous field.
     #[inline]
     pub fn velocity(&self, y: f64, z: f64) -> (f64, f64) {

@@ -141,3 +141,41 @@ fn a_field_scene_writes_its_figure_and_numbers() {
         .collect();
     assert!(names.iter().all(|n| !n.contains(".tmp")), "{names:?}");
 }
+
+#[test]
+fn period_prints_one_object_per_start_and_refuses_bad_input() {
+    let d = tempfile::tempdir().unwrap();
+    let base = ["period", "--lambda", "1.5", "--mix", "30:70"];
+    let run = |extra: &[&str]| {
+        let mut a: Vec<&str> = base.to_vec();
+        a.extend_from_slice(extra);
+        stripes(&a, d.path())
+    };
+    let o = run(&["--species", "small", "--y0", "0.3,1.2"]);
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let arr = v.as_array().unwrap();
+    assert_eq!(arr.len(), 2);
+    for k in ["y0", "period", "closure_error", "rhs_evals", "steps", "rejected", "status"] {
+        assert!(arr[0].get(k).is_some(), "{k}");
+    }
+    assert_eq!(arr[0]["status"], "ok");
+    let o = run(&["--species", "small", "--y0", "0.3", "--method", "exact"]);
+    let e: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(e[0]["rhs_evals"], 0);
+    let rel = (e[0]["period"].as_f64().unwrap() - arr[0]["period"].as_f64().unwrap()).abs();
+    assert!(rel < 1e-8);
+    for (extra, needle) in [
+        (vec!["--species", "small", "--y0", "1.7"], "y0 = 1.7"),
+        (vec!["--species", "large", "--y0", "0.5"], "y0 = 0.5"),
+        (vec!["--species", "bulk", "--y0", "2"], "y0 = 2"),
+        (vec!["--species", "bulk", "--y0", "0.5", "--rtol", "0"], "--rtol = 0"),
+        (vec!["--species", "bulk", "--y0", "0.5", "--method", "rk4", "--step", "-1"], "--step = -1"),
+        (vec!["--species", "bulk", "--y0", "0.5", "--method", "euler"], "euler"),
+        (vec!["--species", "pebbles", "--y0", "0.5"], "pebbles"),
+    ] {
+        let o = run(&extra);
+        assert!(!o.status.success(), "{extra:?}");
+        assert!(text(&o).contains(needle), "{extra:?}: {}", text(&o));
+    }
+}
