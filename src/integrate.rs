@@ -369,15 +369,18 @@ fn status_of(e: &IntegrationError) -> Status {
     }
 }
 
-/// What one run of a crate integrator gives back: its statistics and its last output point.
-type RunOutput<const D: usize> = (
-    Result<ode_solvers::dop_shared::Stats, IntegrationError>,
-    Option<(f64, SVector<f64, D>)>,
-);
+/// What one run of a crate integrator gives back: its statistics, its accepted outputs (when
+/// asked for) and its last output.
+struct Driven<const D: usize> {
+    result: Result<ode_solvers::dop_shared::Stats, IntegrationError>,
+    points: Vec<(f64, SVector<f64, D>)>,
+    last: Option<(f64, SVector<f64, D>)>,
+}
 
-/// One adaptive run from `x0` to `x1`, returning the crate's statistics and final output.
+/// One adaptive run of the crate's Dopri5 or Dop853 from `x0` to `x1`, with the crate's own
+/// default step controller for each.
 #[allow(clippy::too_many_arguments)]
-fn adaptive<const D: usize, F: System<f64, SVector<f64, D>>>(
+fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
     kind: Kind,
     f: F,
     x0: f64,
@@ -387,7 +390,8 @@ fn adaptive<const D: usize, F: System<f64, SVector<f64, D>>>(
     h: f64,
     h_max: f64,
     n_max: u32,
-) -> RunOutput<D> {
+    keep: bool,
+) -> Driven<D> {
     let (rtol, atol) = (settings.rtol, settings.atol);
     macro_rules! go {
         ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
@@ -409,12 +413,14 @@ fn adaptive<const D: usize, F: System<f64, SVector<f64, D>>>(
                 1000,
                 OutputType::Sparse,
             );
-            let r = s.integrate();
-            let last = s.x_out().last().copied().zip(s.y_out().last().copied());
-            (r, last)
+            let result = s.integrate();
+            Driven {
+                result,
+                points: collect(s.x_out(), s.y_out(), keep),
+                last: s.x_out().last().copied().zip(s.y_out().last().copied()),
+            }
         }};
     }
-    // The crate's own defaults for the step controller of each method.
     match kind {
         Kind::Dopri5 => go!(Dopri5, 0.04, 0.2, 10.0),
         Kind::Dop853 => go!(Dop853, 0.0, 0.333, 6.0),
@@ -468,7 +474,7 @@ fn locate<const N: usize, const M: usize>(
         stats.add(r);
         s.x_out().last().copied().zip(s.y_out().last().copied())
     } else {
-        let (r, last) = adaptive(
+        let d = drive(
             settings.method.kind(),
             sys,
             g0,
@@ -478,9 +484,10 @@ fn locate<const N: usize, const M: usize>(
             -g0,
             g0.abs(),
             10_000,
+            false,
         );
-        stats.add(r.map_err(|e| status_of(&e))?);
-        last
+        stats.add(d.result.map_err(|e| status_of(&e))?);
+        d.last
     };
     let (_, e) = end.ok_or(Status::EventFailed)?;
     if !e.iter().all(|v| v.is_finite()) {
@@ -493,17 +500,30 @@ fn locate<const N: usize, const M: usize>(
     Ok(Located { t: e[0], state })
 }
 
-/// One projected loop: from `(y0, 1/2)` to the next crossing of the midline in the same
-/// direction.
+/// Where a run stops.
 #[derive(Debug, Clone, Copy, PartialEq)]
-pub struct LoopRun<const N: usize> {
+pub enum Goal {
+    /// At the next crossing of the midline in the start's own direction: one projected loop.
+    Loop,
+    /// At this time.
+    Until(f64),
+}
+
+/// A finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run<const N: usize> {
     pub status: Status,
-    /// Time at the end (the period when `status` is ok, else where the run gave up).
+    /// Time at the end (the period of a loop when `status` is ok, else where the run gave up).
     pub t: f64,
-    /// State at the end.
+    /// State at the end, in cell coordinates `(y, z[, x])`.
     pub state: State<N>,
     pub stats: Stats,
+    /// States at `t = 0, dt, 2dt, ...` when sampling was asked for, in cell coordinates.
+    pub samples: Vec<State<N>>,
 }
+
+/// One projected loop (see [`Goal::Loop`]).
+pub type LoopRun<const N: usize> = Run<N>;
 
 /// Runs one loop of `field` from `(y0, 1/2)` (and `x = 0` when `N = 3`). `M` must be `N + 1`.
 pub fn run_loop<const N: usize, const M: usize>(
@@ -511,6 +531,112 @@ pub fn run_loop<const N: usize, const M: usize>(
     y0: f64,
     settings: &Settings,
 ) -> LoopRun<N> {
+    run::<N, M>(field, y0, settings, Goal::Loop, None)
+}
+
+/// The state at `t_k` from an accepted state `(t_i, s_i)` before it: one step of the same
+/// method over the remaining time, with the same frozen formula. Its local error is of the
+/// method's own order, so fixed-interval samples are as accurate as the steps themselves. This is
+/// the continuous output the crate does not expose for Dop853.
+#[allow(clippy::too_many_arguments)]
+fn partial_step<const N: usize>(
+    field: &Field,
+    frozen: Option<Region>,
+    settings: &Settings,
+    t_i: f64,
+    s_i: &State<N>,
+    t_k: f64,
+    stats: &mut Stats,
+) -> Option<State<N>> {
+    let h = t_k - t_i;
+    if h <= 0.0 {
+        return Some(*s_i);
+    }
+    struct Plain<'a> {
+        field: &'a Field,
+        frozen: Option<Region>,
+    }
+    impl<const N: usize> System<f64, State<N>> for Plain<'_> {
+        fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
+            rhs(self.field, self.frozen, s, d);
+        }
+    }
+    let sys = Plain { field, frozen };
+    let end = if settings.method.is_fixed_step() {
+        let mut r = Rk4::new(sys, t_i, *s_i, t_k, h);
+        stats.add(r.integrate().ok()?);
+        r.y_out().last().copied()
+    } else {
+        let d = drive(
+            settings.method.kind(),
+            sys,
+            t_i,
+            t_k,
+            *s_i,
+            settings,
+            h,
+            h,
+            1000,
+            false,
+        );
+        stats.add(d.result.ok()?);
+        d.last.map(|l| l.1)
+    };
+    end.filter(|e| e.iter().all(|v| v.is_finite()))
+}
+
+/// Fixed-interval sampling of a run, in centred coordinates.
+struct Sampler<const N: usize> {
+    dt: f64,
+    /// Index of the next grid time `k·dt` to fill.
+    next: usize,
+    out: Vec<State<N>>,
+}
+
+impl<const N: usize> Sampler<N> {
+    /// Fills every grid time in `(t_from, t_to]` from the accepted states `points` (time-ordered,
+    /// starting at `t_from`, all valid up to `t_to`).
+    fn fill(
+        &mut self,
+        field: &Field,
+        frozen: Option<Region>,
+        settings: &Settings,
+        points: &[(f64, State<N>)],
+        t_to: f64,
+        stats: &mut Stats,
+    ) -> bool {
+        let mut i = 0;
+        loop {
+            let t_k = self.next as f64 * self.dt;
+            if t_k > t_to * (1.0 + 1e-15) {
+                return true;
+            }
+            while i + 1 < points.len() && points[i + 1].0 <= t_k {
+                i += 1;
+            }
+            let (t_i, s_i) = points[i];
+            let Some(s) = (if t_k == t_i {
+                Some(s_i)
+            } else {
+                partial_step(field, frozen, settings, t_i, &s_i, t_k, stats)
+            }) else {
+                return false;
+            };
+            self.out.push(s);
+            self.next += 1;
+        }
+    }
+}
+
+/// Runs `field` from `(y0, 1/2)` (and `x = 0` when `N = 3`) to `goal`, sampling every `dt` when
+/// asked. `M` must be `N + 1`.
+pub fn run<const N: usize, const M: usize>(
+    field: &Field,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    dt: Option<f64>,
+) -> Run<N> {
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
     let mut stats = Stats::default();
@@ -518,29 +644,41 @@ pub fn run_loop<const N: usize, const M: usize>(
     let mut state = State::<N>::zeros();
     state[0] = y0 - half;
     let mut t = 0.0;
+    let mut sampler = dt.map(|dt| Sampler::<N> {
+        dt,
+        next: 0,
+        out: Vec::new(),
+    });
     let to_cell = |s: State<N>| {
         let mut c = s;
         c[0] += half;
         c[1] += 0.5;
         c
     };
-    let give_up = |status, t, state: State<N>, stats| LoopRun {
+    let finish = |status, t, state: State<N>, stats, sampler: Option<Sampler<N>>| Run {
         status,
         t,
         state: to_cell(state),
         stats,
+        samples: sampler
+            .map(|s| s.out.into_iter().map(to_cell).collect())
+            .unwrap_or_default(),
+    };
+    let (t_end, loops) = match goal {
+        Goal::Loop => (settings.t_max, true),
+        Goal::Until(te) => (te, false),
     };
     let (_, vz) = field.velocity_centred(None, state[0], 0.0);
-    let direction = vz.signum();
     // A start at a stagnation point (the vortex centre for bulk and core tracers) never moves.
-    if vz.abs() <= 1e-12 || !vz.is_finite() {
-        return give_up(Status::NoReturn, t, state, stats);
+    if loops && (vz.abs() <= 1e-12 || !vz.is_finite()) {
+        return finish(Status::NoReturn, t, state, stats, sampler);
     }
     let regions = settings.method.uses_regions() && field.wave().is_some();
     let mut watch = Watch {
         place: field.place_centred(state[0], 0.0),
         side: 0.0,
-        direction,
+        // A run to a fixed time never ends on the midline.
+        direction: if loops { vz.signum() } else { f64::NAN },
         prev_t: t,
         prev: state,
         last_t: t,
@@ -555,11 +693,12 @@ pub fn run_loop<const N: usize, const M: usize>(
     let mut h_cap = h_limit;
     let mut retries = 0;
     loop {
-        if t >= settings.t_max {
-            return give_up(Status::NoReturn, t, state, stats);
+        if t >= t_end {
+            let status = if loops { Status::NoReturn } else { Status::Ok };
+            return finish(status, t, state, stats, sampler);
         }
         if stats.steps >= settings.max_steps {
-            return give_up(Status::MaxSteps, t, state, stats);
+            return finish(Status::MaxSteps, t, state, stats, sampler);
         }
         let frozen = regions.then_some(watch.place.region);
         watch.prev_t = t;
@@ -574,63 +713,62 @@ pub fn run_loop<const N: usize, const M: usize>(
             regions,
             watch: &mut watch,
         };
-        let result = if settings.method.is_fixed_step() {
+        let keep = sampler.is_some();
+        let (result, points) = if settings.method.is_fixed_step() {
             // rk4 in chunks, so the crate never preallocates the whole run.
-            let chunk = (settings.step * 4096.0).min(settings.t_max - t);
+            let chunk = (settings.step * 4096.0).min(t_end - t);
             let mut s = Rk4::new(seg, t, state, t + chunk, settings.step);
             let r = s.integrate();
-            let last = s.x_out().last().copied().zip(s.y_out().last().copied());
-            (r, last)
+            (r, collect(s.x_out(), s.y_out(), keep))
         } else {
-            adaptive(
+            let d = drive(
                 settings.method.kind(),
                 seg,
                 t,
-                settings.t_max,
+                t_end,
                 state,
                 settings,
                 h,
-                h_cap.min(settings.t_max - t),
+                h_cap.min(t_end - t),
                 budget.max(1),
-            )
+                keep,
+            );
+            (d.result, d.points)
         };
-        match result.0 {
+        match result {
             Ok(s) => stats.add(s),
-            Err(e) => return give_up(status_of(&e), watch.last_t, watch.last, stats),
+            Err(e) => return finish(status_of(&e), watch.last_t, watch.last, stats, sampler),
         }
         let last_step = watch.last_t - watch.prev_t;
+        // Accepted states that are valid: all of them, or up to the last before a crossing.
+        let valid = |upto_prev: bool| {
+            if upto_prev {
+                &points[..points.len().saturating_sub(1)]
+            } else {
+                &points[..]
+            }
+        };
         match watch.stop {
             None => {
-                let (tt, ss) = result.1.unwrap_or((t, state));
+                let (tt, ss) = (watch.last_t, watch.last);
                 if !ss.iter().all(|v| v.is_finite()) {
-                    return give_up(Status::StepUnderflow, t, state, stats);
+                    return finish(Status::StepUnderflow, t, state, stats, sampler);
+                }
+                if let Some(sm) = sampler.as_mut()
+                    && !sm.fill(field, frozen, settings, valid(false), tt, &mut stats)
+                {
+                    return finish(Status::StepUnderflow, t, state, stats, sampler);
                 }
                 t = tt;
                 state = ss;
             }
-            Some(Stop::LoopEnd) => {
-                stats.events += 1;
-                return match locate::<N, M>(
-                    field,
-                    frozen,
-                    Crossing::Midline,
-                    (watch.prev_t, &watch.prev),
-                    (watch.last_t, &watch.last),
-                    settings,
-                    &mut stats,
-                ) {
-                    Ok(end) => LoopRun {
-                        status: Status::Ok,
-                        t: end.t,
-                        state: to_cell(end.state),
-                        stats,
-                    },
-                    Err(s) => give_up(s, watch.prev_t, watch.prev, stats),
+            Some(Stop::LoopEnd) | Some(Stop::Boundary(..)) => {
+                let (crossing, to) = match watch.stop {
+                    Some(Stop::Boundary(to, c)) => (c, Some(to)),
+                    _ => (Crossing::Midline, None),
                 };
-            }
-            Some(Stop::Boundary(to, crossing)) => {
                 stats.events += 1;
-                match locate::<N, M>(
+                let at = match locate::<N, M>(
                     field,
                     frozen,
                     crossing,
@@ -639,7 +777,17 @@ pub fn run_loop<const N: usize, const M: usize>(
                     settings,
                     &mut stats,
                 ) {
-                    Ok(at) => {
+                    Ok(at) => at,
+                    Err(s) => return finish(s, watch.prev_t, watch.prev, stats, sampler),
+                };
+                if let Some(sm) = sampler.as_mut()
+                    && !sm.fill(field, frozen, settings, valid(true), at.t, &mut stats)
+                {
+                    return finish(Status::StepUnderflow, t, state, stats, sampler);
+                }
+                match to {
+                    None => return finish(Status::Ok, at.t, at.state, stats, sampler),
+                    Some(to) => {
                         t = at.t;
                         state = at.state;
                         watch.place = to;
@@ -647,14 +795,31 @@ pub fn run_loop<const N: usize, const M: usize>(
                         h_cap = h_limit;
                         retries = 0;
                     }
-                    Err(s) => return give_up(s, watch.prev_t, watch.prev, stats),
                 }
             }
             Some(Stop::Ambiguous) => {
                 // Two boundaries in one step (near a fan centre): go back and take shorter steps.
                 retries += 1;
                 if retries > 40 || last_step <= 1e-14 {
-                    return give_up(Status::StepUnderflow, watch.prev_t, watch.prev, stats);
+                    return finish(
+                        Status::StepUnderflow,
+                        watch.prev_t,
+                        watch.prev,
+                        stats,
+                        sampler,
+                    );
+                }
+                if let Some(sm) = sampler.as_mut()
+                    && !sm.fill(
+                        field,
+                        frozen,
+                        settings,
+                        valid(true),
+                        watch.prev_t,
+                        &mut stats,
+                    )
+                {
+                    return finish(Status::StepUnderflow, t, state, stats, sampler);
                 }
                 t = watch.prev_t;
                 state = watch.prev;
@@ -662,6 +827,15 @@ pub fn run_loop<const N: usize, const M: usize>(
                 h = h_cap;
             }
         }
+    }
+}
+
+/// The crate's accepted outputs as `(t, state)` pairs, when they are needed.
+fn collect<const N: usize>(ts: &[f64], ys: &[State<N>], keep: bool) -> Vec<(f64, State<N>)> {
+    if keep {
+        ts.iter().copied().zip(ys.iter().copied()).collect()
+    } else {
+        Vec::new()
     }
 }
 

@@ -156,7 +156,15 @@ fn period_prints_one_object_per_start_and_refuses_bad_input() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let arr = v.as_array().unwrap();
     assert_eq!(arr.len(), 2);
-    for k in ["y0", "period", "closure_error", "rhs_evals", "steps", "rejected", "status"] {
+    for k in [
+        "y0",
+        "period",
+        "closure_error",
+        "rhs_evals",
+        "steps",
+        "rejected",
+        "status",
+    ] {
         assert!(arr[0].get(k).is_some(), "{k}");
     }
     assert_eq!(arr[0]["status"], "ok");
@@ -169,9 +177,27 @@ fn period_prints_one_object_per_start_and_refuses_bad_input() {
         (vec!["--species", "small", "--y0", "1.7"], "y0 = 1.7"),
         (vec!["--species", "large", "--y0", "0.5"], "y0 = 0.5"),
         (vec!["--species", "bulk", "--y0", "2"], "y0 = 2"),
-        (vec!["--species", "bulk", "--y0", "0.5", "--rtol", "0"], "--rtol = 0"),
-        (vec!["--species", "bulk", "--y0", "0.5", "--method", "rk4", "--step", "-1"], "--step = -1"),
-        (vec!["--species", "bulk", "--y0", "0.5", "--method", "euler"], "euler"),
+        (
+            vec!["--species", "bulk", "--y0", "0.5", "--rtol", "0"],
+            "--rtol = 0",
+        ),
+        (
+            vec![
+                "--species",
+                "bulk",
+                "--y0",
+                "0.5",
+                "--method",
+                "rk4",
+                "--step",
+                "-1",
+            ],
+            "--step = -1",
+        ),
+        (
+            vec!["--species", "bulk", "--y0", "0.5", "--method", "euler"],
+            "euler",
+        ),
         (vec!["--species", "pebbles", "--y0", "0.5"], "pebbles"),
     ] {
         let o = run(&extra);
