@@ -18,6 +18,9 @@ pub struct LoopResult {
     pub period: Option<f64>,
     /// `|y_return - y0|`; `None` unless `status` is ok.
     pub closure_error: Option<f64>,
+    /// Mean downslope speed over the loop, `Δx/T` (in the `x` units of the README); measured
+    /// only when asked for, since it needs the 3-D system.
+    pub drift: Option<f64>,
     pub rhs_evals: u64,
     pub steps: u64,
     pub rejected: u64,
@@ -76,12 +79,18 @@ pub fn even_starts(species: Species, width: f64, wave: Option<&Wave>, n: usize) 
 
 /// Measures one loop of the projected system (or gives the exact one, for `Method::Exact`).
 pub fn measure(field: &Field, y0: f64, settings: &Settings) -> LoopResult {
+    measure_with(field, y0, settings, false)
+}
+
+/// [`measure`], integrating `x` too when `drift` is set (the 3-D system) to give `Δx/T`.
+pub fn measure_with(field: &Field, y0: f64, settings: &Settings, drift: bool) -> LoopResult {
     if settings.method == Method::Exact {
         let exact = crate::reference::exact_loop(field, y0);
         return LoopResult {
             species: field.species(),
             y0,
             period: exact.as_ref().ok().map(|e| e.period),
+            drift: exact.as_ref().ok().filter(|_| drift).map(|e| e.drift),
             // The closed-form paths close exactly, (A20) and (B7).
             closure_error: exact.as_ref().ok().map(|_| 0.0),
             rhs_evals: 0,
@@ -91,18 +100,26 @@ pub fn measure(field: &Field, y0: f64, settings: &Settings) -> LoopResult {
             status: exact.map(|_| Status::Ok).unwrap_or_else(|e| e.status()),
         };
     }
-    let run = run_loop::<2, 3>(field, y0, settings);
-    let ok = run.status == Status::Ok;
+    // (status, end time, y at the end, statistics, Δx)
+    let (status, t, y_end, stats, dx) = if drift {
+        let r = run_loop::<3, 4>(field, y0, settings);
+        (r.status, r.t, r.state[0], r.stats, Some(r.state[2]))
+    } else {
+        let r = run_loop::<2, 3>(field, y0, settings);
+        (r.status, r.t, r.state[0], r.stats, None)
+    };
+    let ok = status == Status::Ok;
     LoopResult {
         species: field.species(),
         y0,
-        period: ok.then_some(run.t),
-        closure_error: ok.then_some((run.state[0] - y0).abs()),
-        rhs_evals: run.stats.rhs_evals,
-        steps: run.stats.steps,
-        rejected: run.stats.rejected,
-        events: run.stats.events,
-        status: run.status,
+        period: ok.then_some(t),
+        drift: dx.filter(|_| ok).map(|dx| dx / t),
+        closure_error: ok.then_some((y_end - y0).abs()),
+        rhs_evals: stats.rhs_evals,
+        steps: stats.steps,
+        rejected: stats.rejected,
+        events: stats.events,
+        status: status,
     }
 }
 
@@ -114,10 +131,21 @@ pub fn sweep(
     settings: &Settings,
     observer: &dyn Observer,
 ) -> Vec<LoopResult> {
+    sweep_with(field, starts, settings, false, observer)
+}
+
+/// [`sweep`], measuring the drift `Δx/T` too when `drift` is set.
+pub fn sweep_with(
+    field: &Field,
+    starts: &[f64],
+    settings: &Settings,
+    drift: bool,
+    observer: &dyn Observer,
+) -> Vec<LoopResult> {
     starts
         .par_iter()
         .map(|&y0| {
-            let r = measure(field, y0, settings);
+            let r = measure_with(field, y0, settings, drift);
             observer.advance(1);
             r
         })
@@ -150,6 +178,10 @@ pub struct LoopsSpec {
     /// Upper end of the period axis in the figure. Default 16.
     #[serde(default)]
     pub period_axis_max: Option<f64>,
+    /// Also integrate `x` (the 3-D system) and report each loop's mean downslope speed
+    /// `Δx/T`, with its own figure. Default false: periods need only the projected system.
+    #[serde(default)]
+    pub drift: bool,
 }
 
 fn all_species() -> Vec<Species> {
@@ -254,7 +286,7 @@ pub fn run_block(
     observer.begin("loops", jobs.iter().map(|j| j.1.len() as u64).sum());
     let mut results = Vec::new();
     for (field, starts) in &jobs {
-        results.extend(sweep(field, starts, &settings, observer));
+        results.extend(sweep_with(field, starts, &settings, spec.drift, observer));
     }
     observer.end();
     Ok(LoopsData {
@@ -278,15 +310,17 @@ pub enum LoopsError {
 
 /// The results as CSV, one row per loop.
 pub fn csv(results: &[LoopResult]) -> String {
-    let mut s =
-        String::from("species,y0,period,closure_error,rhs_evals,steps,rejected,events,status\n");
+    let mut s = String::from(
+        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status\n",
+    );
     let opt = |v: Option<f64>| v.map(|x| format!("{x:e}")).unwrap_or_default();
     for r in results {
         s.push_str(&format!(
-            "{},{:e},{},{},{},{},{},{},{}\n",
+            "{},{:e},{},{},{},{},{},{},{},{}\n",
             r.species.name(),
             r.y0,
             opt(r.period),
+            opt(r.drift),
             opt(r.closure_error),
             r.rhs_evals,
             r.steps,

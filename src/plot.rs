@@ -344,11 +344,27 @@ fn dot_dash(x: f64, y0: f64, y1: f64) -> Vec<Vec<(f64, f64)>> {
     out
 }
 
-/// Figure 15: loop period against start `ỹ` for each species, `ỹ_A` and `ỹ_C` dashed, the cell
-/// centre dot-dashed.
-pub fn loops_svg(data: &crate::loops::LoopsData, title: &str) -> Result<String, PlotError> {
+/// What a loop chart shows against the start `ỹ`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopQuantity {
+    /// Figure 15.
+    Period,
+    /// The mean downslope speed `Δx/T` of each loop.
+    Drift,
+}
+
+/// Figure 15 (or the drift beside it): a loop quantity against start `ỹ` for each species,
+/// `ỹ_A` and `ỹ_C` dashed, the cell centre dot-dashed.
+pub fn loops_svg(
+    data: &crate::loops::LoopsData,
+    title: &str,
+    quantity: LoopQuantity,
+) -> Result<String, PlotError> {
     let mut svg = String::new();
-    let top = data.period_axis_max;
+    let top = match quantity {
+        LoopQuantity::Period => data.period_axis_max,
+        LoopQuantity::Drift => 1.0,
+    };
     (|| -> Result<(), String> {
         let root = SVGBackend::with_string(&mut svg, (900, 560)).into_drawing_area();
         root.fill(&WHITE).map_err(|e| e.to_string())?;
@@ -364,7 +380,10 @@ pub fn loops_svg(data: &crate::loops::LoopsData, title: &str) -> Result<String, 
             .configure_mesh()
             .disable_mesh()
             .x_desc("ỹ (start on z̃ = 1/2)")
-            .y_desc("loop period t̃")
+            .y_desc(match quantity {
+                LoopQuantity::Period => "loop period t̃",
+                LoopQuantity::Drift => "mean downslope speed Δx̃/T̃",
+            })
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 17))
             .draw()
@@ -401,7 +420,15 @@ pub fn loops_svg(data: &crate::loops::LoopsData, title: &str) -> Result<String, 
                 .results
                 .iter()
                 .filter(|r| r.species == sp)
-                .map(|r| (r.y0, r.period))
+                .map(|r| {
+                    (
+                        r.y0,
+                        match quantity {
+                            LoopQuantity::Period => r.period,
+                            LoopQuantity::Drift => r.drift,
+                        },
+                    )
+                })
                 .collect();
             if pts.is_empty() {
                 continue;

@@ -8,7 +8,7 @@
 //! `s + 4ψ = σd Q(d)`, `Q(d) = (s(ξ_t + σd) - s(ξ_t))/(σd) + 4m`, where the difference quotient is
 //! computed as a product of sines (no cancellation); `d = D u²` then makes the integrand smooth.
 
-use crate::flow::{Cell, Sheet};
+use crate::flow::{Cell, Sheet, bagnold};
 use crate::integrate::Status;
 use crate::roots::bisect;
 use crate::tracer::{Field, Species};
@@ -27,6 +27,8 @@ pub struct Piece {
     pub psi_start: f64,
     pub psi_end: f64,
     pub time: f64,
+    /// Downslope advance `∫ u dt` along the piece (7.4).
+    pub x: f64,
 }
 
 /// The crossing points of appendix A (small) or B (large) for a loop through a pure start.
@@ -53,9 +55,30 @@ pub struct ExactLoop {
     /// The pure start on the same loop as `y0` (itself unless `y0` is in the eye).
     pub pure_start: f64,
     pub period: f64,
+    /// Mean downslope speed over the loop, `Δx/T`.
+    pub drift: f64,
     /// Present when the loop passes through the wave.
     pub crossings: Option<Crossings>,
     pub pieces: Vec<Piece>,
+}
+
+fn piece(
+    name: &'static str,
+    sheet: Sheet,
+    (xi_start, xi_end): (f64, f64),
+    (psi_start, psi_end): (f64, f64),
+    span: Span,
+) -> Piece {
+    Piece {
+        name,
+        sheet,
+        xi_start,
+        xi_end,
+        psi_start,
+        psi_end,
+        time: span.time,
+        x: span.x,
+    }
 }
 
 /// `(s(a + h) - s(a))/h` for `s = sin(πξ/W)`, as a product of sines.
@@ -67,28 +90,55 @@ fn sin_quotient(width: f64, a: f64, h: f64) -> f64 {
     2.0 * (k * (a + 0.5 * h)).cos() * (0.5 * k * h).sin() / h
 }
 
-/// Time along the line of slope `m` through the midline point `ξ_t`, from `ξ_t` to `ξ_t + σD`.
-fn turning_time(cell: &Cell, xi_t: f64, m: f64, sigma: f64, d_total: f64) -> f64 {
-    if d_total <= 0.0 {
-        return 0.0;
+/// Time and downslope advance along a piece of path.
+#[derive(Debug, Clone, Copy, PartialEq, Default)]
+struct Span {
+    time: f64,
+    /// `∫ u dt` with the Bagnold profile (7.4), in the units of `x` of the README.
+    x: f64,
+}
+
+fn sheet_sign(sheet: Sheet) -> f64 {
+    match sheet {
+        Sheet::Upper => 1.0,
+        Sheet::Lower => -1.0,
     }
-    let f = |u: f64| {
+}
+
+/// Along the line of slope `m` through the midline point `ξ_t`, from `ξ_t` to `ξ_t + σD` on
+/// `sheet`. There `z - 1/2 = ±(1/2)√((s + 4ψ)/s) = ±(u/2)√(DσQ/s)`.
+fn turning_span(cell: &Cell, sheet: Sheet, xi_t: f64, m: f64, sigma: f64, d_total: f64) -> Span {
+    if d_total <= 0.0 {
+        return Span::default();
+    }
+    let pm = sheet_sign(sheet);
+    let parts = |u: f64| {
         let d = d_total * u * u;
         let q = sin_quotient(cell.width, xi_t, sigma * d) + 4.0 * m;
         let s = cell.s(xi_t + sigma * d);
-        2.0 * d_total.sqrt() / (s * sigma * q).sqrt()
+        let dt = 2.0 * d_total.sqrt() / (s * sigma * q).sqrt();
+        let z = 0.5 + pm * 0.5 * u * (d_total * sigma * q / s).sqrt();
+        (dt, dt * bagnold(z))
     };
-    quadrature::double_exponential::integrate(f, 0.0, 1.0, 1e-15).integral
+    let time = quadrature::double_exponential::integrate(|u| parts(u).0, 0.0, 1.0, 1e-15).integral;
+    let x = quadrature::double_exponential::integrate(|u| parts(u).1, 0.0, 1.0, 1e-15).integral;
+    Span { time, x }
 }
 
-/// Time along `ψ = psi(ξ)` between `a` and `b`, a piece that stays clear of the midline.
-fn regular_time(cell: &Cell, psi: impl Fn(f64) -> f64, a: f64, b: f64) -> f64 {
+/// Along `ψ = psi(ξ)` between `a` and `b` on `sheet`, a piece that stays clear of the midline.
+fn regular_span(cell: &Cell, sheet: Sheet, psi: impl Fn(f64) -> f64, a: f64, b: f64) -> Span {
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
-    let f = |x: f64| {
+    let pm = sheet_sign(sheet);
+    let parts = |x: f64| {
         let s = cell.s(x);
-        1.0 / (s * (s + 4.0 * psi(x))).sqrt()
+        let p = psi(x);
+        let dt = 1.0 / (s * (s + 4.0 * p)).sqrt();
+        let z = 0.5 + pm * 0.5 * ((s + 4.0 * p) / s).max(0.0).sqrt();
+        (dt, dt * bagnold(z))
     };
-    quadrature::double_exponential::integrate(f, lo, hi, 1e-15).integral
+    let time = quadrature::double_exponential::integrate(|x| parts(x).0, lo, hi, 1e-15).integral;
+    let x = quadrature::double_exponential::integrate(|x| parts(x).1, lo, hi, 1e-15).integral;
+    Span { time, x }
 }
 
 /// Why no exact loop could be given.
@@ -118,33 +168,38 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     };
     let psi0 = cell.psi_mid(y0);
     // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
-    let t_half =
-        turning_time(cell, y0, 0.0, sigma, half) + turning_time(cell, w - y0, 0.0, -sigma, half);
+    let half_span = |sheet| {
+        let (a, b) = (
+            turning_span(cell, sheet, y0, 0.0, sigma, half),
+            turning_span(cell, sheet, w - y0, 0.0, -sigma, half),
+        );
+        Span {
+            time: a.time + b.time,
+            x: a.x + b.x,
+        }
+    };
     let pieces = vec![
-        Piece {
-            name: "streamline-upper",
-            sheet: Sheet::Upper,
-            xi_start: left,
-            xi_end: right,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: t_half,
-        },
-        Piece {
-            name: "streamline-lower",
-            sheet: Sheet::Lower,
-            xi_start: right,
-            xi_end: left,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: t_half,
-        },
+        piece(
+            "streamline-upper",
+            Sheet::Upper,
+            (left, right),
+            (psi0, psi0),
+            half_span(Sheet::Upper),
+        ),
+        piece(
+            "streamline-lower",
+            Sheet::Lower,
+            (right, left),
+            (psi0, psi0),
+            half_span(Sheet::Lower),
+        ),
     ];
     ExactLoop {
         species,
         y0,
         pure_start: y0,
-        period: 2.0 * t_half,
+        period: pieces.iter().map(|p| p.time).sum(),
+        drift: pieces.iter().map(|p| p.x).sum::<f64>() / pieces.iter().map(|p| p.time).sum::<f64>(),
         crossings: None,
         pieces,
     }
@@ -210,62 +265,50 @@ fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     };
     let lower_fan =
         move |x: f64| w.psi_c + l * (w.xi_c - x) - 2.0 * (-psi0).sqrt() * (l * (w.xi_c - x)).sqrt();
-    let eye_time = turning_time(&cell, xi3, eye_slope, -1.0, xi3 - xi2);
+    let eye_span = |sheet| turning_span(&cell, sheet, xi3, eye_slope, -1.0, xi3 - xi2);
     let pieces = vec![
-        Piece {
-            name: "pure-small-upper",
-            sheet: Sheet::Upper,
-            xi_start: pure,
-            xi_end: xi1,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: turning_time(&cell, pure, 0.0, 1.0, xi1 - pure),
-        },
-        Piece {
-            name: "upper-fan",
-            sheet: Sheet::Upper,
-            xi_start: xi1,
-            xi_end: xi2,
-            psi_start: upper_fan(xi1),
-            psi_end: upper_fan(xi2),
-            time: regular_time(&cell, upper_fan, xi1, xi2),
-        },
-        Piece {
-            name: "upper-eye",
-            sheet: Sheet::Upper,
-            xi_start: xi2,
-            xi_end: xi3,
-            psi_start: eye(xi2),
-            psi_end: eye(xi3),
-            time: eye_time,
-        },
-        Piece {
-            name: "lower-eye",
-            sheet: Sheet::Lower,
-            xi_start: xi3,
-            xi_end: xi2,
-            psi_start: eye(xi3),
-            psi_end: eye(xi2),
-            time: eye_time,
-        },
-        Piece {
-            name: "lower-fan",
-            sheet: Sheet::Lower,
-            xi_start: xi2,
-            xi_end: xi5,
-            psi_start: lower_fan(xi2),
-            psi_end: lower_fan(xi5),
-            time: regular_time(&cell, lower_fan, xi5, xi2),
-        },
-        Piece {
-            name: "pure-small-lower",
-            sheet: Sheet::Lower,
-            xi_start: xi5,
-            xi_end: pure,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: turning_time(&cell, pure, 0.0, 1.0, xi5 - pure),
-        },
+        piece(
+            "pure-small-upper",
+            Sheet::Upper,
+            (pure, xi1),
+            (psi0, psi0),
+            turning_span(&cell, Sheet::Upper, pure, 0.0, 1.0, xi1 - pure),
+        ),
+        piece(
+            "upper-fan",
+            Sheet::Upper,
+            (xi1, xi2),
+            (upper_fan(xi1), upper_fan(xi2)),
+            regular_span(&cell, Sheet::Upper, upper_fan, xi1, xi2),
+        ),
+        piece(
+            "upper-eye",
+            Sheet::Upper,
+            (xi2, xi3),
+            (eye(xi2), eye(xi3)),
+            eye_span(Sheet::Upper),
+        ),
+        piece(
+            "lower-eye",
+            Sheet::Lower,
+            (xi3, xi2),
+            (eye(xi3), eye(xi2)),
+            eye_span(Sheet::Lower),
+        ),
+        piece(
+            "lower-fan",
+            Sheet::Lower,
+            (xi2, xi5),
+            (lower_fan(xi2), lower_fan(xi5)),
+            regular_span(&cell, Sheet::Lower, lower_fan, xi5, xi2),
+        ),
+        piece(
+            "pure-small-lower",
+            Sheet::Lower,
+            (xi5, pure),
+            (psi0, psi0),
+            turning_span(&cell, Sheet::Lower, pure, 0.0, 1.0, xi5 - pure),
+        ),
     ];
     finish(
         Species::Small,
@@ -323,62 +366,50 @@ fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     };
     let upper_fan =
         move |x: f64| w.psi_a + l * (x - w.xi_a) - 2.0 * (-psi0).sqrt() * (l * (x - w.xi_a)).sqrt();
-    let eye_time = turning_time(&cell, xi3, eye_slope, 1.0, xi2 - xi3);
+    let eye_span = |sheet| turning_span(&cell, sheet, xi3, eye_slope, 1.0, xi2 - xi3);
     let pieces = vec![
-        Piece {
-            name: "pure-large-lower",
-            sheet: Sheet::Lower,
-            xi_start: pure,
-            xi_end: xi1,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: turning_time(&cell, pure, 0.0, -1.0, pure - xi1),
-        },
-        Piece {
-            name: "lower-fan",
-            sheet: Sheet::Lower,
-            xi_start: xi1,
-            xi_end: xi2,
-            psi_start: lower_fan(xi1),
-            psi_end: lower_fan(xi2),
-            time: regular_time(&cell, lower_fan, xi2, xi1),
-        },
-        Piece {
-            name: "lower-eye",
-            sheet: Sheet::Lower,
-            xi_start: xi2,
-            xi_end: xi3,
-            psi_start: eye(xi2),
-            psi_end: eye(xi3),
-            time: eye_time,
-        },
-        Piece {
-            name: "upper-eye",
-            sheet: Sheet::Upper,
-            xi_start: xi3,
-            xi_end: xi2,
-            psi_start: eye(xi3),
-            psi_end: eye(xi2),
-            time: eye_time,
-        },
-        Piece {
-            name: "upper-fan",
-            sheet: Sheet::Upper,
-            xi_start: xi2,
-            xi_end: xi5,
-            psi_start: upper_fan(xi2),
-            psi_end: upper_fan(xi5),
-            time: regular_time(&cell, upper_fan, xi2, xi5),
-        },
-        Piece {
-            name: "pure-large-upper",
-            sheet: Sheet::Upper,
-            xi_start: xi5,
-            xi_end: pure,
-            psi_start: psi0,
-            psi_end: psi0,
-            time: turning_time(&cell, pure, 0.0, -1.0, pure - xi5),
-        },
+        piece(
+            "pure-large-lower",
+            Sheet::Lower,
+            (pure, xi1),
+            (psi0, psi0),
+            turning_span(&cell, Sheet::Lower, pure, 0.0, -1.0, pure - xi1),
+        ),
+        piece(
+            "lower-fan",
+            Sheet::Lower,
+            (xi1, xi2),
+            (lower_fan(xi1), lower_fan(xi2)),
+            regular_span(&cell, Sheet::Lower, lower_fan, xi2, xi1),
+        ),
+        piece(
+            "lower-eye",
+            Sheet::Lower,
+            (xi2, xi3),
+            (eye(xi2), eye(xi3)),
+            eye_span(Sheet::Lower),
+        ),
+        piece(
+            "upper-eye",
+            Sheet::Upper,
+            (xi3, xi2),
+            (eye(xi3), eye(xi2)),
+            eye_span(Sheet::Upper),
+        ),
+        piece(
+            "upper-fan",
+            Sheet::Upper,
+            (xi2, xi5),
+            (upper_fan(xi2), upper_fan(xi5)),
+            regular_span(&cell, Sheet::Upper, upper_fan, xi2, xi5),
+        ),
+        piece(
+            "pure-large-upper",
+            Sheet::Upper,
+            (xi5, pure),
+            (psi0, psi0),
+            turning_span(&cell, Sheet::Upper, pure, 0.0, -1.0, pure - xi5),
+        ),
     ];
     finish(
         Species::Large,
@@ -412,6 +443,7 @@ fn finish(
         y0,
         pure_start: pure,
         period,
+        drift: pieces.iter().map(|p| p.x).sum::<f64>() / period,
         crossings: Some(crossings),
         pieces,
     })

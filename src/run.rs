@@ -104,7 +104,21 @@ pub fn run_scene(scene: &Scene, observer: &dyn Observer) -> Result<SceneOutput, 
             field::lambda_label(Some(lambda)),
             width
         );
-        out.push(Artefact::text("loops.svg", plot::loops_svg(&data, &title)?));
+        out.push(Artefact::text(
+            "loops.svg",
+            plot::loops_svg(&data, &title, plot::LoopQuantity::Period)?,
+        ));
+        if spec.drift {
+            let title = format!(
+                "Mean downslope speed per loop, {} mix, {}",
+                scene.flow.mix,
+                field::lambda_label(Some(lambda))
+            );
+            out.push(Artefact::text(
+                "drift.svg",
+                plot::loops_svg(&data, &title, plot::LoopQuantity::Drift)?,
+            ));
+        }
         out.push(Artefact::text(
             "loops.csv",
             crate::loops::csv(&data.results),

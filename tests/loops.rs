@@ -371,3 +371,68 @@ fn a_method_that_fails_reports_its_status_not_a_number() {
     let r = measure(&small, 0.4, &rk4);
     assert!(r.status != Status::Ok || r.period.is_some());
 }
+
+/// `⟨u⟩ = (1/T)∮ u dt` over the bulk streamline through `(y0, 1/2)`, by the same substitution as
+/// [`bulk_period_by_quadrature`]; on each sheet `z = 1/2 ± (1/2)√((s - s0)/s)`.
+fn bulk_drift_by_quadrature(y0: f64) -> f64 {
+    let eta0 = (y0 - 0.5 * W).abs();
+    let k = PI / W;
+    let a = 0.5 * k * eta0;
+    let sinc = |t: f64| if t == 0.0 { a } else { (a * t).sin() / t };
+    let u = |z: f64| 1.0 - (1.0 - z).powf(1.5);
+    let parts = |x: f64| {
+        let eta = eta0 * x.sin();
+        let sv = (k * eta).cos();
+        let q = 0.25 * PI - 0.5 * x;
+        let (one_minus, one_plus) = (2.0 * q.sin().powi(2), 2.0 * q.cos().powi(2));
+        let diff = 2.0 * (a * one_plus).sin() * (a * one_minus).sin();
+        let dd = 2.0 * sinc(one_plus) * sinc(one_minus);
+        let dt = eta0 / (sv * dd).sqrt();
+        let r = 0.5 * (diff / sv).max(0.0).sqrt();
+        (dt, dt * (u(0.5 + r) + u(0.5 - r)))
+    };
+    let t = 2.0 * common::adaptive(&|x| parts(x).0, -0.5 * PI, 0.5 * PI, 1e-14);
+    let x = common::adaptive(&|x| parts(x).1, -0.5 * PI, 0.5 * PI, 1e-14);
+    x / t
+}
+
+#[test]
+fn bulk_drift_is_the_time_average_of_u_over_the_streamline() {
+    let field = Field::Bulk(Cell::new(W));
+    let tight = settings(Method::Dop853Regions, 1e-12);
+    for &y0 in &[0.02, 0.3, 0.7, 1.1, 1.6, 1.83] {
+        let exact = bulk_drift_by_quadrature(y0);
+        let r = stripes::loops::measure_with(&field, y0, &tight, true);
+        let d = r.drift.unwrap();
+        assert!((d - exact).abs() < 1e-10, "y0={y0}: {d} vs {exact}");
+        // The projected run gives no drift.
+        assert_eq!(measure(&field, y0, &tight).drift, None);
+    }
+}
+
+#[test]
+fn species_drift_matches_the_exact_paths() {
+    let tight = settings(Method::Dop853Regions, 1e-12);
+    for frac in [0.7, 0.5] {
+        let w = Wave::solve(1.5, W, frac).unwrap();
+        for sp in Species::ALL {
+            let field = Field::new(sp, Some(w), w.cell);
+            for y0 in even_starts(sp, W, Some(&w), 20) {
+                let exact = stripes::reference::exact_loop(&field, y0).unwrap().drift;
+                let d = stripes::loops::measure_with(&field, y0, &tight, true)
+                    .drift
+                    .unwrap();
+                assert!(
+                    (d - exact).abs() < 1e-9,
+                    "{frac} {sp:?} y0={y0}: {d} vs {exact}"
+                );
+            }
+        }
+    }
+    // Bulk drift by the reference agrees with the test's own quadrature.
+    let bulk = Field::Bulk(Cell::new(W));
+    for y0 in [0.2, 0.8, 1.5] {
+        let r = stripes::reference::exact_loop(&bulk, y0).unwrap().drift;
+        assert!((r - bulk_drift_by_quadrature(y0)).abs() < 1e-12, "y0={y0}");
+    }
+}
