@@ -119,7 +119,7 @@ pub fn measure_with(field: &Field, y0: f64, settings: &Settings, drift: bool) ->
         steps: stats.steps,
         rejected: stats.rejected,
         events: stats.events,
-        status: status,
+        status,
     }
 }
 
