@@ -6,6 +6,8 @@ pub mod flow;
 pub mod integrate;
 pub mod loops;
 pub mod observe;
+pub mod output;
+pub mod paths;
 pub mod plot;
 pub mod record;
 pub mod reference;

@@ -145,12 +145,13 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
     let bars = Bars {
         bar: std::sync::Mutex::new(None),
     };
+    let memory = stripes::paths::machine_memory().unwrap_or(24 << 30);
     for (path, scene) in &loaded {
         let start = std::time::Instant::now();
-        let output = stripes::run::run_scene(scene, &bars)
+        let output = stripes::run::run_scene(scene, memory, &bars)
             .with_context(|| format!("running scene {}", path.display()))?;
         let dir = out.join(&scene.name);
-        let written = stripes::record::write_all(&dir, &output.artefacts)
+        let written = stripes::output::write_all(&dir, &output.artefacts)
             .with_context(|| format!("writing into {}", dir.display()))?;
         eprintln!(
             "{:<28} {:>7.2} s  {} files in {}",
@@ -161,6 +162,14 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
         );
         for line in &output.summary {
             eprintln!("    {line}");
+        }
+        if scene.paths.is_some()
+            && let Some(peak) = peak_memory()
+        {
+            eprintln!(
+                "    peak memory so far {}",
+                stripes::paths::human_bytes(peak)
+            );
         }
     }
     Ok(())
@@ -229,6 +238,14 @@ fn real_main() -> Result<()> {
             Ok(())
         }
     }
+}
+
+/// Peak resident memory of this process (Linux `VmHWM`).
+fn peak_memory() -> Option<u64> {
+    let text = std::fs::read_to_string("/proc/self/status").ok()?;
+    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+    let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
+    Some(kib * 1024)
 }
 
 fn wave_json(w: &Wave) -> serde_json::Value {

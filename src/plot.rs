@@ -763,3 +763,207 @@ pub fn cost_along_y_svg(data: &crate::study::StudyData, rtol: f64) -> Result<Str
     .map_err(failed("cost"))?;
     Ok(svg)
 }
+
+const HIGHLIGHT_COLOURS: [RGBColor; 5] = [
+    RGBColor(255, 0, 255),
+    RGBColor(255, 235, 0),
+    RGBColor(0, 230, 255),
+    RGBColor(255, 255, 255),
+    RGBColor(0, 200, 30),
+];
+const RELEASE: RGBColor = RGBColor(255, 140, 0);
+const END_LINE: RGBColor = RGBColor(230, 15, 15);
+
+/// Figures 14/17: the paths viewed down the vortex axis, closed loops in `(ỹ, z̃)` over the field
+/// (the release line orange, the positions at the end time red, five highlighted paths).
+pub fn paths_axis_svg(data: &crate::paths::PathsData, title: &str) -> Result<String, PlotError> {
+    let n = data.species.len().max(1);
+    let mut svg = String::new();
+    (|| -> Result<(), String> {
+        let root = SVGBackend::with_string(&mut svg, (520 * n as u32, 360)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (top, body) = root.split_vertically(30);
+        top.titled(title, ("sans-serif", 18))
+            .map_err(|e| e.to_string())?;
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{} paths", sp.species.name()), ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(40)
+                .build_cartesian_2d(0.0..data.width, 0.0..1.0)
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("ỹ")
+                .y_desc("z̃")
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 15))
+                .draw()
+                .map_err(e)?;
+            match &data.wave {
+                Some(w) => {
+                    for (poly, colour) in wave_polygons(w, 32) {
+                        chart
+                            .draw_series([
+                                Polygon::new(poly.clone(), colour.mix(0.55).filled()),
+                                Polygon::new(poly, colour.mix(0.55).stroke_width(1)),
+                            ])
+                            .map_err(e)?;
+                    }
+                }
+                None => {
+                    chart
+                        .draw_series([Rectangle::new(
+                            [(0.0, 0.0), (data.width, 1.0)],
+                            RGBColor(235, 235, 235).filled(),
+                        )])
+                        .map_err(e)?;
+                }
+            }
+            let release: Vec<(f64, f64)> = sp.starts.iter().map(|&y| (y, 0.5)).collect();
+            chart
+                .draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))
+                .map_err(e)?;
+            let end: Vec<(f64, f64)> = sp
+                .samples
+                .iter()
+                .filter(|p| p.len() == data.samples)
+                .map(|p| (p[p.len() - 1][1], p[p.len() - 1][2]))
+                .collect();
+            chart
+                .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
+                .map_err(e)?;
+            for (h, &i) in crate::paths::highlighted(sp, data.width, data.wave.as_ref())
+                .iter()
+                .enumerate()
+            {
+                let pts: Vec<(f64, f64)> = sp.samples[i].iter().map(|p| (p[1], p[2])).collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(3)))
+                    .map_err(e)?;
+                chart
+                    .draw_series(LineSeries::new(pts, HIGHLIGHT_COLOURS[h].stroke_width(2)))
+                    .map_err(e)?;
+            }
+        }
+        root.present().map_err(|e| e.to_string())
+    })()
+    .map_err(failed("paths-axis"))?;
+    Ok(svg)
+}
+
+/// Figures 13/16: a perspective view per species of the surface swept out by the released line,
+/// shaded by depth `z̃`, with the release line (orange), the line at the end time (red) and five
+/// highlighted paths. Faces are drawn far to near.
+pub fn paths_3d_svg(data: &crate::paths::PathsData, title: &str) -> Result<String, PlotError> {
+    let n = data.species.len().max(1);
+    let x_max = data
+        .species
+        .iter()
+        .flat_map(|s| s.samples.iter().flat_map(|p| p.iter().map(|q| q[0])))
+        .fold(1.0, f64::max);
+    let mut svg = String::new();
+    (|| -> Result<(), String> {
+        let root = SVGBackend::with_string(&mut svg, (560 * n as u32, 500)).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        let (top, body) = root.split_vertically(30);
+        top.titled(title, ("sans-serif", 18))
+            .map_err(|e| e.to_string())?;
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
+            // Plotters' 3-D y axis is vertical: (x̃, z̃, ỹ).
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{}: x̃ downslope, ỹ across, z̃ up", sp.species.name()),
+                    ("sans-serif", 15),
+                )
+                .margin(12)
+                .build_cartesian_3d(0.0..x_max, 0.0..1.0, 0.0..data.width)
+                .map_err(e)?;
+            chart.with_projection(|mut pb| {
+                pb.yaw = 0.55;
+                pb.pitch = 0.35;
+                pb.scale = 0.85;
+                pb.into_matrix()
+            });
+            chart
+                .configure_axes()
+                .label_style(("sans-serif", 11))
+                .light_grid_style(RGBColor(230, 230, 230))
+                .max_light_lines(3)
+                .draw()
+                .map_err(e)?;
+            let full: Vec<&Vec<[f64; 3]>> = sp
+                .samples
+                .iter()
+                .filter(|p| p.len() == data.samples)
+                .collect();
+            if full.len() >= 2 {
+                let ti = full.len().div_ceil(60).max(1);
+                let tk = data.samples.div_ceil(120).max(1);
+                let rows: Vec<usize> = (0..full.len()).step_by(ti).collect();
+                let cols: Vec<usize> = (0..data.samples).step_by(tk).collect();
+                let at = |i: usize, k: usize| {
+                    let p = full[i][k];
+                    (p[0], p[2], p[1])
+                };
+                let mut quads = Vec::new();
+                for r in rows.windows(2) {
+                    for c in cols.windows(2) {
+                        let pts = vec![
+                            at(r[0], c[0]),
+                            at(r[1], c[0]),
+                            at(r[1], c[1]),
+                            at(r[0], c[1]),
+                        ];
+                        let (cx, cy, cz) = pts.iter().fold((0.0, 0.0, 0.0), |a, p| {
+                            (a.0 + 0.25 * p.0, a.1 + 0.25 * p.1, a.2 + 0.25 * p.2)
+                        });
+                        let depth = chart.as_coord_spec().projected_depth(&cx, &cy, &cz);
+                        quads.push((depth, cy, pts));
+                    }
+                }
+                quads.sort_by_key(|q| std::cmp::Reverse(q.0));
+                chart
+                    .draw_series(quads.iter().flat_map(|(_, z, pts)| {
+                        let c = phi_colour(*z);
+                        [
+                            Polygon::new(pts.clone(), c.filled()),
+                            Polygon::new(pts.clone(), c.stroke_width(1)),
+                        ]
+                    }))
+                    .map_err(e)?;
+            }
+            let release: Vec<(f64, f64, f64)> = sp.starts.iter().map(|&y| (0.0, 0.5, y)).collect();
+            chart
+                .draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))
+                .map_err(e)?;
+            let end: Vec<(f64, f64, f64)> = full
+                .iter()
+                .map(|p| {
+                    let q = p[p.len() - 1];
+                    (q[0], q[2], q[1])
+                })
+                .collect();
+            chart
+                .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
+                .map_err(e)?;
+            for (h, &i) in crate::paths::highlighted(sp, data.width, data.wave.as_ref())
+                .iter()
+                .enumerate()
+            {
+                let pts: Vec<(f64, f64, f64)> =
+                    sp.samples[i].iter().map(|p| (p[0], p[2], p[1])).collect();
+                chart
+                    .draw_series(LineSeries::new(pts, HIGHLIGHT_COLOURS[h].stroke_width(2)))
+                    .map_err(e)?;
+            }
+        }
+        root.present().map_err(|e| e.to_string())
+    })()
+    .map_err(failed("paths-3d"))?;
+    Ok(svg)
+}

@@ -2,8 +2,8 @@
 
 use crate::field;
 use crate::observe::Observer;
+use crate::output::Artefact;
 use crate::plot;
-use crate::record::Artefact;
 use crate::scenario::Scene;
 
 #[derive(Debug, thiserror::Error)]
@@ -16,6 +16,8 @@ pub enum RunError {
     Plot(#[from] plot::PlotError),
     #[error(transparent)]
     Loops(#[from] crate::loops::LoopsError),
+    #[error(transparent)]
+    Record(#[from] crate::record::RecordError),
     #[error("serialising: {0}")]
     Json(#[from] serde_json::Error),
 }
@@ -82,8 +84,13 @@ pub fn study_summary(b: &crate::study::Bars) -> Vec<String> {
     out
 }
 
-/// Computes every block of `scene`; nothing is written here.
-pub fn run_scene(scene: &Scene, observer: &dyn Observer) -> Result<SceneOutput, RunError> {
+/// Computes every block of `scene`; nothing is written here. `memory_available` bounds what a
+/// `paths` block may hold.
+pub fn run_scene(
+    scene: &Scene,
+    memory_available: u64,
+    observer: &dyn Observer,
+) -> Result<SceneOutput, RunError> {
     scene.validate()?;
     let (lambda, width, fraction) = scene.flow.resolve()?;
     let mut out = vec![Artefact::json_pretty("scene.json", scene)?];
@@ -169,6 +176,76 @@ pub fn run_scene(scene: &Scene, observer: &dyn Observer) -> Result<SceneOutput, 
             out.push(Artefact::json_pretty("bars.json", bars)?);
             summary.extend(study_summary(bars));
         }
+    }
+    if let Some(spec) = &scene.paths {
+        let data =
+            crate::paths::run_block(spec, lambda, width, fraction, memory_available, observer)?;
+        let scene_json = serde_json::to_string_pretty(scene)?;
+        let (bytes, rec) = crate::record::write_mcap(&data, &scene_json, &scene.flow.mix)?;
+        let tracers: usize = data.species.iter().map(|s| s.samples.len()).sum();
+        let failed: usize = data
+            .species
+            .iter()
+            .map(|s| {
+                s.status
+                    .iter()
+                    .filter(|st| **st != crate::integrate::Status::Ok)
+                    .count()
+            })
+            .sum();
+        summary.push(format!(
+            "paths.mcap: {}, {} species × {} tracers × {} samples ({tracers} tracers, {failed} failed); \
+             integration {:.2} s, recording {:.2} s ({}/s)",
+            crate::paths::human_bytes(rec.bytes),
+            data.species.len(),
+            spec.tracers,
+            data.samples,
+            data.seconds,
+            rec.seconds,
+            crate::paths::human_bytes((rec.bytes as f64 / rec.seconds.max(1e-9)) as u64)
+        ));
+        if spec.figures {
+            let what = format!(
+                "{} mix, {}, t̃ = 0 to {}",
+                scene.flow.mix,
+                field::lambda_label(Some(lambda)),
+                spec.t_end
+            );
+            out.push(Artefact::text(
+                "paths-3d.svg",
+                plot::paths_3d_svg(
+                    &data,
+                    &format!("Paths released along x̃ = 0, z̃ = 1/2 ({what})"),
+                )?,
+            ));
+            out.push(Artefact::text(
+                "paths-axis.svg",
+                plot::paths_axis_svg(
+                    &data,
+                    &format!("Paths viewed down the vortex axis ({what})"),
+                )?,
+            ));
+        }
+        out.push(Artefact {
+            name: "paths.mcap".into(),
+            bytes,
+        });
+        out.push(Artefact::json_pretty(
+            "paths-summary.json",
+            &serde_json::json!({
+                "recording": rec,
+                "integration_seconds": data.seconds,
+                "samples_per_tracer": data.samples,
+                "dt": data.dt,
+                "t_end": data.t_end,
+                "species": data.species.iter().map(|s| serde_json::json!({
+                    "species": s.species,
+                    "tracers": s.samples.len(),
+                    "stats": s.stats,
+                    "failed": s.status.iter().filter(|st| **st != crate::integrate::Status::Ok).count(),
+                })).collect::<Vec<_>>(),
+            }),
+        )?);
     }
     Ok(SceneOutput {
         artefacts: out,

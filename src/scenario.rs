@@ -17,6 +17,8 @@ pub struct Scene {
     pub loops: Option<crate::loops::LoopsSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub study: Option<crate::study::StudySpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub paths: Option<crate::paths::PathsSpec>,
 }
 
 /// The vortex and the mixture.
@@ -181,6 +183,9 @@ impl Scene {
         }
         if let Some(study) = &self.study {
             study.validate()?;
+        }
+        if let Some(paths) = &self.paths {
+            paths.validate()?;
         }
         Ok(())
     }
