@@ -1,0 +1,230 @@
+//! MCAP recordings read back with the `mcap` crate, and the sampled paths they hold.
+
+use std::collections::HashMap;
+use stripes::integrate::{Goal, Settings, run};
+use stripes::observe::Silent;
+use stripes::paths::{PathsSpec, run_block};
+use stripes::record::write_mcap;
+use stripes::tracer::{Field, Species};
+use stripes::wave::Wave;
+
+const W: f64 = 1.85;
+
+fn spec(tracers: usize, t_end: f64, dt: f64) -> PathsSpec {
+    PathsSpec {
+        species: Species::ALL.to_vec(),
+        tracers,
+        t_end,
+        dt,
+        method: None,
+        rtol: None,
+        atol: None,
+        step: None,
+        figures: false,
+    }
+}
+
+/// Every key a schema object lists as required is present in the value, recursively through
+/// object properties and array items.
+fn check_required(schema: &serde_json::Value, value: &serde_json::Value, at: &str) {
+    if let Some(req) = schema.get("required").and_then(|r| r.as_array()) {
+        for k in req {
+            let k = k.as_str().unwrap();
+            assert!(value.get(k).is_some(), "{at}: missing required field {k}");
+        }
+    }
+    if let (Some(props), Some(obj)) = (
+        schema.get("properties").and_then(|p| p.as_object()),
+        value.as_object(),
+    ) {
+        for (k, sub) in props {
+            if let Some(v) = obj.get(k) {
+                check_required(sub, v, &format!("{at}.{k}"));
+            }
+        }
+    }
+    if let (Some(items), Some(arr)) = (schema.get("items"), value.as_array()) {
+        for (i, v) in arr.iter().enumerate() {
+            check_required(items, v, &format!("{at}[{i}]"));
+        }
+    }
+}
+
+#[test]
+fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
+    let s = spec(12, 3.0, 0.05);
+    let data = run_block(&s, 1.5, W, 0.7, 1 << 34, &Silent).unwrap();
+    let (bytes, rec) = write_mcap(&data, "{\"name\":\"t\"}", "30:70").unwrap();
+    assert_eq!(rec.bytes as usize, bytes.len());
+    let summary = mcap::Summary::read(&bytes)
+        .unwrap()
+        .expect("a summary section");
+    let schemas: HashMap<String, String> = summary
+        .schemas
+        .values()
+        .map(|s| (s.name.clone(), s.encoding.clone()))
+        .collect();
+    assert_eq!(
+        schemas.get("foxglove.SceneUpdate").map(String::as_str),
+        Some("jsonschema")
+    );
+    assert_eq!(
+        schemas.get("stripes.TracerSamples").map(String::as_str),
+        Some("jsonschema")
+    );
+    let mut topics: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
+    topics.sort();
+    assert_eq!(
+        topics,
+        [
+            "/paths",
+            "/tracers/bulk",
+            "/tracers/large",
+            "/tracers/small"
+        ]
+    );
+    assert!(
+        summary
+            .channels
+            .values()
+            .all(|c| c.message_encoding == "json")
+    );
+    let samples = s.samples();
+    assert_eq!(samples, 61);
+    let stats = summary.stats.expect("statistics");
+    assert_eq!(stats.message_count, 1 + 3 * samples as u64);
+    assert!(!summary.chunk_indexes.is_empty(), "chunked, with indexes");
+    for (id, count) in &stats.channel_message_counts {
+        let topic = &summary.channels[id].topic;
+        assert_eq!(
+            *count,
+            if topic == "/paths" { 1 } else { samples as u64 },
+            "{topic}"
+        );
+    }
+    // Messages: time order, valid JSON with every required field, samples inside the cell, bulk
+    // tracers on their streamlines.
+    let wave = data.wave.unwrap();
+    let bulk_starts = &data.species[0].starts;
+    let mut last = 0u64;
+    let mut seen = 0;
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        assert!(m.log_time >= last, "log times must not go back");
+        last = m.log_time;
+        let schema: serde_json::Value =
+            serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
+        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
+        check_required(&schema, &v, &m.channel.topic);
+        seen += 1;
+        if m.channel.topic == "/paths" {
+            let entities = v["entities"].as_array().unwrap();
+            assert_eq!(entities.len(), 3);
+            for e in entities {
+                let lines = e["lines"].as_array().unwrap();
+                // every tracer, five highlighted paths, the release line and the end line
+                assert_eq!(lines.len(), 12 + 5 + 2);
+                assert!(
+                    lines
+                        .iter()
+                        .all(|l| l["type"] == 0 && !l["points"].as_array().unwrap().is_empty())
+                );
+            }
+            continue;
+        }
+        let t = v["t"].as_f64().unwrap();
+        assert_eq!(m.log_time, (t * 1e9).round() as u64);
+        let species = v["species"].as_str().unwrap();
+        assert_eq!(m.channel.topic, format!("/tracers/{species}"));
+        let tracers = v["tracers"].as_array().unwrap();
+        assert_eq!(tracers.len(), 12);
+        for tr in tracers {
+            let (x, y, z) = (
+                tr["x"].as_f64().unwrap(),
+                tr["y"].as_f64().unwrap(),
+                tr["z"].as_f64().unwrap(),
+            );
+            assert!(
+                (0.0..=W).contains(&y) && (0.0..=1.0).contains(&z) && x >= 0.0,
+                "{species} at t={t}: ({x},{y},{z})"
+            );
+            let phi = tr["phi"].as_f64().unwrap();
+            assert_eq!(phi, wave.phi(y, z));
+            if species == "bulk" {
+                let y0 = bulk_starts[tr["id"].as_u64().unwrap() as usize];
+                let drift = wave.cell.psi(y, z) - wave.cell.psi_mid(y0);
+                assert!(
+                    drift.abs() < 1e-9,
+                    "bulk tracer off its streamline by {drift:e} at t={t}"
+                );
+            }
+        }
+    }
+    assert_eq!(seen, stats.message_count);
+    // The metadata record and the scene attachment.
+    assert_eq!(summary.metadata_indexes.len(), 1);
+    let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
+    assert_eq!(meta.name, "stripes.wave");
+    assert_eq!(meta.metadata["y_a"].parse::<f64>().unwrap(), wave.xi_a);
+    assert_eq!(
+        meta.metadata["phi_eye"].parse::<f64>().unwrap(),
+        wave.phi_eye
+    );
+    assert!(meta.metadata["time_scale"].contains("1e9"));
+    assert_eq!(summary.attachment_indexes.len(), 1);
+    let att = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
+    assert_eq!(
+        (att.name.as_str(), att.media_type.as_str()),
+        ("scene.json", "application/json")
+    );
+    assert_eq!(&att.data[..], b"{\"name\":\"t\"}");
+}
+
+#[test]
+fn samples_are_the_integrated_states_at_the_sample_times() {
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let settings = Settings::default();
+    for sp in Species::ALL {
+        let field = Field::new(sp, Some(w), w.cell);
+        let y0 = match sp {
+            Species::Large => 1.6,
+            _ => 0.4,
+        };
+        let sampled = run::<3, 4>(&field, y0, &settings, Goal::Until(4.0), Some(0.1));
+        assert_eq!(sampled.samples.len(), 41);
+        // t = 0 is the release point.
+        assert_eq!(
+            (
+                sampled.samples[0][0],
+                sampled.samples[0][1],
+                sampled.samples[0][2]
+            ),
+            (y0, 0.5, 0.0)
+        );
+        for k in [3usize, 17, 29, 40] {
+            let direct = run::<3, 4>(&field, y0, &settings, Goal::Until(k as f64 * 0.1), None);
+            let d = (sampled.samples[k] - direct.state).norm();
+            assert!(
+                d < 1e-8,
+                "{sp:?} sample {k}: {d:e} from a run that ends there"
+            );
+        }
+    }
+}
+
+#[test]
+fn a_scene_too_large_for_memory_is_refused_with_the_need() {
+    let s = spec(100_000, 20.0, 1e-4);
+    let e = s.check_memory(24 << 30).unwrap_err();
+    assert_eq!(e.field, "paths.tracers");
+    assert!(
+        e.allowed.contains("would need") && e.allowed.contains("TiB"),
+        "{}",
+        e.allowed
+    );
+    assert!(spec(200, 20.0, 0.01).check_memory(24 << 30).is_ok());
+    let e = run_block(&s, 1.5, W, 0.7, 24 << 30, &Silent)
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("would need"), "{e}");
+}
