@@ -147,6 +147,25 @@ pub struct SettingsError {
 }
 
 impl Settings {
+    /// The defaults, overridden by whatever a scene gives.
+    pub fn from_parts(
+        method: Option<Method>,
+        rtol: Option<f64>,
+        atol: Option<f64>,
+        step: Option<f64>,
+        t_max: Option<f64>,
+    ) -> Settings {
+        let d = Settings::default();
+        Settings {
+            method: method.unwrap_or(d.method),
+            rtol: rtol.unwrap_or(d.rtol),
+            atol: atol.unwrap_or(d.atol),
+            step: step.unwrap_or(d.step),
+            t_max: t_max.unwrap_or(d.t_max),
+            max_steps: d.max_steps,
+        }
+    }
+
     pub fn validate(&self) -> Result<(), SettingsError> {
         let check = |ok: bool, field, value, allowed| {
             if ok {

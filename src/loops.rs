@@ -1,7 +1,7 @@
 //! Loop periods (figure 15): the time a tracer takes from the midline `z = 1/2` at `y0` back to
 //! the midline in the same direction, for sweeps of starts run in parallel.
 
-use crate::integrate::{Method, Settings, SettingsError, Status, run_loop};
+use crate::integrate::{Method, Settings, Status, run_loop};
 use crate::observe::Observer;
 use crate::scenario::SceneError;
 use crate::tracer::{Field, Species};
@@ -188,21 +188,9 @@ fn all_species() -> Vec<Species> {
     Species::ALL.to_vec()
 }
 
-fn scene_error(e: SettingsError) -> SceneError {
-    SceneError::new(format!("loops.{}", e.field), e.value, e.allowed)
-}
-
 impl LoopsSpec {
     pub fn settings(&self) -> Settings {
-        let d = Settings::default();
-        Settings {
-            method: self.method.unwrap_or(d.method),
-            rtol: self.rtol.unwrap_or(d.rtol),
-            atol: self.atol.unwrap_or(d.atol),
-            step: self.step.unwrap_or(d.step),
-            t_max: self.t_max.unwrap_or(d.t_max),
-            max_steps: d.max_steps,
-        }
+        Settings::from_parts(self.method, self.rtol, self.atol, self.step, self.t_max)
     }
 
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -237,7 +225,9 @@ impl LoopsSpec {
         if let Some(m) = self.period_axis_max {
             crate::scenario::positive("loops.period_axis_max", m)?;
         }
-        self.settings().validate().map_err(scene_error)
+        self.settings()
+            .validate()
+            .map_err(|e| SceneError::settings("loops", e))
     }
 }
 

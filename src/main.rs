@@ -36,13 +36,8 @@ enum Command {
     },
     /// Print the exact steady wave (§6.4) as one JSON object.
     Wave {
-        #[arg(long, allow_hyphen_values = true)]
-        lambda: f64,
-        #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
-        width: f64,
-        /// LARGE:SMALL, e.g. 30:70.
-        #[arg(long)]
-        mix: String,
+        #[command(flatten)]
+        flow: FlowArgs,
     },
     /// Measure projected loop periods (figure 15) and print a JSON array, one object per start.
     Period {
@@ -56,13 +51,8 @@ enum Command {
             allow_hyphen_values = true
         )]
         y0: Vec<f64>,
-        #[arg(long, allow_hyphen_values = true)]
-        lambda: f64,
-        #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
-        width: f64,
-        /// LARGE:SMALL, e.g. 30:70.
-        #[arg(long)]
-        mix: String,
+        #[command(flatten)]
+        flow: FlowArgs,
         #[arg(long, default_value = "dop853-regions")]
         method: Method,
         #[arg(long, default_value_t = Settings::default().rtol, allow_hyphen_values = true)]
@@ -75,6 +65,18 @@ enum Command {
         #[arg(long, default_value_t = Settings::default().t_max, allow_hyphen_values = true)]
         t_max: f64,
     },
+}
+
+/// The flow: `Λ`, the cell width and the mix.
+#[derive(clap::Args)]
+struct FlowArgs {
+    #[arg(long, allow_hyphen_values = true)]
+    lambda: f64,
+    #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
+    width: f64,
+    /// LARGE:SMALL, e.g. 30:70.
+    #[arg(long)]
+    mix: String,
 }
 
 /// Progress on stderr, shown only for stages that last over a second.
@@ -192,7 +194,9 @@ fn real_main() -> Result<()> {
         out: PathBuf::from("output"),
     }) {
         Command::Run { scenes, out } => run(scenes, &out),
-        Command::Wave { lambda, width, mix } => {
+        Command::Wave {
+            flow: FlowArgs { lambda, width, mix },
+        } => {
             let fraction = parse_mix("--mix", &mix)?;
             let wave = Wave::solve(lambda, width, fraction)?;
             println!("{}", serde_json::to_string_pretty(&wave_json(&wave))?);
@@ -201,9 +205,7 @@ fn real_main() -> Result<()> {
         Command::Period {
             species,
             y0,
-            lambda,
-            width,
-            mix,
+            flow: FlowArgs { lambda, width, mix },
             method,
             rtol,
             atol,

@@ -66,15 +66,13 @@ impl PathsSpec {
     }
 
     pub fn settings(&self) -> Settings {
-        let d = Settings::default();
-        Settings {
-            method: self.method.unwrap_or(d.method),
-            rtol: self.rtol.unwrap_or(d.rtol),
-            atol: self.atol.unwrap_or(d.atol),
-            step: self.step.unwrap_or(d.step),
-            t_max: self.t_end,
-            max_steps: d.max_steps,
-        }
+        Settings::from_parts(
+            self.method,
+            self.rtol,
+            self.atol,
+            self.step,
+            Some(self.t_end),
+        )
     }
 
     /// Memory the scene's samples would need while it runs.

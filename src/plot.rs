@@ -76,59 +76,59 @@ fn wave_polygons(wave: &Wave, bands: usize) -> Vec<(Vec<(f64, f64)>, RGBColor)> 
     let mut eye = boundary(wave, Boundary::EyeUpper, false);
     eye.extend(boundary(wave, Boundary::EyeLower, true));
     out.push((eye, phi_colour(wave.phi_eye)));
-    let m = 24;
-    for k in 0..bands {
-        // Upper fan: the characteristic of concentration φ from A meets BC at ξ_A + a/(Λφ²).
-        let f0 = wave.phi_eye + (1.0 - wave.phi_eye) * k as f64 / bands as f64;
-        let f1 = wave.phi_eye + (1.0 - wave.phi_eye) * (k + 1) as f64 / bands as f64;
-        let end = |f: f64| wave.xi_a + a / (l * f * f);
+    // Each fan as bands between its characteristics: those from a fan centre `(ξ0, ψ0)` are
+    // `ψ = ψ0 + Λ(2φ - 1)(ξ - ξ0)` (6.14) for both fans, and end on the fan's shock.
+    let fan = |out: &mut Vec<(Vec<(f64, f64)>, RGBColor)>,
+               (xi0, psi0): (f64, f64),
+               (lo, hi): (f64, f64),
+               end: &dyn Fn(f64) -> f64,
+               shock: Boundary,
+               sheet: Sheet| {
+        let m = 24;
         let chr = |f: f64| {
             curve(
                 wave,
-                move |xi| wave.psi_a + l * (2.0 * f - 1.0) * (xi - wave.xi_a),
-                wave.xi_a,
+                move |xi| psi0 + l * (2.0 * f - 1.0) * (xi - xi0),
+                xi0,
                 end(f),
-                Sheet::Upper,
+                sheet,
                 m,
             )
         };
-        let mut poly = chr(f0);
-        poly.extend(curve(
-            wave,
-            |xi| wave.boundary_psi(Boundary::ShockBc, xi),
-            end(f0),
-            end(f1),
-            Sheet::Upper,
-            m,
-        ));
-        poly.extend(chr(f1).into_iter().rev());
-        out.push((poly, phi_colour(0.5 * (f0 + f1))));
-        // Lower fan: the characteristic of φ from C meets DA at ξ_C - c/(Λ(1-φ)²).
-        let g0 = wave.phi_eye * k as f64 / bands as f64;
-        let g1 = wave.phi_eye * (k + 1) as f64 / bands as f64;
-        let end = |f: f64| wave.xi_c - c / (l * (1.0 - f) * (1.0 - f));
-        let chr = |f: f64| {
-            curve(
+        for k in 0..bands {
+            let f0 = lo + (hi - lo) * k as f64 / bands as f64;
+            let f1 = lo + (hi - lo) * (k + 1) as f64 / bands as f64;
+            let mut poly = chr(f0);
+            poly.extend(curve(
                 wave,
-                move |xi| wave.psi_c - l * (2.0 * f - 1.0) * (wave.xi_c - xi),
-                wave.xi_c,
-                end(f),
-                Sheet::Lower,
+                |xi| wave.boundary_psi(shock, xi),
+                end(f0),
+                end(f1),
+                sheet,
                 m,
-            )
-        };
-        let mut poly = chr(g0);
-        poly.extend(curve(
-            wave,
-            |xi| wave.boundary_psi(Boundary::ShockDa, xi),
-            end(g0),
-            end(g1),
-            Sheet::Lower,
-            m,
-        ));
-        poly.extend(chr(g1).into_iter().rev());
-        out.push((poly, phi_colour(0.5 * (g0 + g1))));
-    }
+            ));
+            poly.extend(chr(f1).into_iter().rev());
+            out.push((poly, phi_colour(0.5 * (f0 + f1))));
+        }
+    };
+    // Upper fan: the characteristic of φ from A meets BC at ξ_A + a/(Λφ²).
+    fan(
+        &mut out,
+        (wave.xi_a, wave.psi_a),
+        (wave.phi_eye, 1.0),
+        &|f| wave.xi_a + a / (l * f * f),
+        Boundary::ShockBc,
+        Sheet::Upper,
+    );
+    // Lower fan: the characteristic of φ from C meets DA at ξ_C - c/(Λ(1-φ)²).
+    fan(
+        &mut out,
+        (wave.xi_c, wave.psi_c),
+        (0.0, wave.phi_eye),
+        &|f| wave.xi_c - c / (l * (1.0 - f) * (1.0 - f)),
+        Boundary::ShockDa,
+        Sheet::Lower,
+    );
     out
 }
 

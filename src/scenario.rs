@@ -74,6 +74,11 @@ pub struct SceneError {
 }
 
 impl SceneError {
+    /// A bad integration setting inside the scene block `block`.
+    pub fn settings(block: &str, e: crate::integrate::SettingsError) -> Self {
+        SceneError::new(format!("{block}.{}", e.field), e.value, e.allowed)
+    }
+
     pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         SceneError {
             field: field.into(),
