@@ -105,9 +105,35 @@ fn sheet_sign(sheet: Sheet) -> f64 {
     }
 }
 
+/// The frame a path is traced in: the cell itself, or the cell turned half round the vortex
+/// axis, `(y, z) ↦ (W - y, 1 - z)`, where the downslope speed at height `z'` is `u(1 - z')`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+enum Frame {
+    Cell,
+    Turned,
+}
+
+impl Frame {
+    fn u(self, z: f64) -> f64 {
+        match self {
+            Frame::Cell => bagnold(z),
+            Frame::Turned => bagnold(1.0 - z),
+        }
+    }
+}
+
 /// Along the line of slope `m` through the midline point `ξ_t`, from `ξ_t` to `ξ_t + σD` on
 /// `sheet`. There `z - 1/2 = ±(1/2)√((s + 4ψ)/s) = ±(u/2)√(DσQ/s)`.
-fn turning_span(cell: &Cell, sheet: Sheet, xi_t: f64, m: f64, sigma: f64, d_total: f64) -> Span {
+#[allow(clippy::too_many_arguments)]
+fn turning_span(
+    cell: &Cell,
+    frame: Frame,
+    sheet: Sheet,
+    xi_t: f64,
+    m: f64,
+    sigma: f64,
+    d_total: f64,
+) -> Span {
     if d_total <= 0.0 {
         return Span::default();
     }
@@ -118,7 +144,7 @@ fn turning_span(cell: &Cell, sheet: Sheet, xi_t: f64, m: f64, sigma: f64, d_tota
         let s = cell.s(xi_t + sigma * d);
         let dt = 2.0 * d_total.sqrt() / (s * sigma * q).sqrt();
         let z = 0.5 + pm * 0.5 * u * (d_total * sigma * q / s).sqrt();
-        (dt, dt * bagnold(z))
+        (dt, dt * frame.u(z))
     };
     let time = quadrature::double_exponential::integrate(|u| parts(u).0, 0.0, 1.0, 1e-15).integral;
     let x = quadrature::double_exponential::integrate(|u| parts(u).1, 0.0, 1.0, 1e-15).integral;
@@ -126,7 +152,14 @@ fn turning_span(cell: &Cell, sheet: Sheet, xi_t: f64, m: f64, sigma: f64, d_tota
 }
 
 /// Along `ψ = psi(ξ)` between `a` and `b` on `sheet`, a piece that stays clear of the midline.
-fn regular_span(cell: &Cell, sheet: Sheet, psi: impl Fn(f64) -> f64, a: f64, b: f64) -> Span {
+fn regular_span(
+    cell: &Cell,
+    frame: Frame,
+    sheet: Sheet,
+    psi: impl Fn(f64) -> f64,
+    a: f64,
+    b: f64,
+) -> Span {
     let (lo, hi) = if a < b { (a, b) } else { (b, a) };
     let pm = sheet_sign(sheet);
     let parts = |x: f64| {
@@ -134,7 +167,7 @@ fn regular_span(cell: &Cell, sheet: Sheet, psi: impl Fn(f64) -> f64, a: f64, b: 
         let p = psi(x);
         let dt = 1.0 / (s * (s + 4.0 * p)).sqrt();
         let z = 0.5 + pm * 0.5 * ((s + 4.0 * p) / s).max(0.0).sqrt();
-        (dt, dt * bagnold(z))
+        (dt, dt * frame.u(z))
     };
     let time = quadrature::double_exponential::integrate(|x| parts(x).0, lo, hi, 1e-15).integral;
     let x = quadrature::double_exponential::integrate(|x| parts(x).1, lo, hi, 1e-15).integral;
@@ -170,8 +203,8 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
     let half_span = |sheet| {
         let (a, b) = (
-            turning_span(cell, sheet, y0, 0.0, sigma, half),
-            turning_span(cell, sheet, w - y0, 0.0, -sigma, half),
+            turning_span(cell, Frame::Cell, sheet, y0, 0.0, sigma, half),
+            turning_span(cell, Frame::Cell, sheet, w - y0, 0.0, -sigma, half),
         );
         Span {
             time: a.time + b.time,
@@ -218,12 +251,13 @@ pub fn exact_loop(field: &Field, y0: f64) -> Result<ExactLoop, ReferenceError> {
     };
     match species {
         Species::Bulk => Ok(bulk_loop(&cell, species, y0)),
-        Species::Small => small_loop(wave, y0),
+        Species::Small => small_loop(wave, y0, Frame::Cell),
         Species::Large => large_loop(wave, y0),
     }
 }
 
-fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
+/// The small-grain loop of appendix A through `(y0, 1/2)` of wave `w`, traced in `frame`.
+fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceError> {
     let cell = w.cell;
     let (l, e) = (w.lambda, w.phi_eye);
     // An eye start is the second midline crossing of a loop from a pure start: follow the eye
@@ -265,21 +299,21 @@ fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     };
     let lower_fan =
         move |x: f64| w.psi_c + l * (w.xi_c - x) - 2.0 * (-psi0).sqrt() * (l * (w.xi_c - x)).sqrt();
-    let eye_span = |sheet| turning_span(&cell, sheet, xi3, eye_slope, -1.0, xi3 - xi2);
+    let eye_span = |sheet| turning_span(&cell, frame, sheet, xi3, eye_slope, -1.0, xi3 - xi2);
     let pieces = vec![
         piece(
             "pure-small-upper",
             Sheet::Upper,
             (pure, xi1),
             (psi0, psi0),
-            turning_span(&cell, Sheet::Upper, pure, 0.0, 1.0, xi1 - pure),
+            turning_span(&cell, frame, Sheet::Upper, pure, 0.0, 1.0, xi1 - pure),
         ),
         piece(
             "upper-fan",
             Sheet::Upper,
             (xi1, xi2),
             (upper_fan(xi1), upper_fan(xi2)),
-            regular_span(&cell, Sheet::Upper, upper_fan, xi1, xi2),
+            regular_span(&cell, frame, Sheet::Upper, upper_fan, xi1, xi2),
         ),
         piece(
             "upper-eye",
@@ -300,14 +334,14 @@ fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
             Sheet::Lower,
             (xi2, xi5),
             (lower_fan(xi2), lower_fan(xi5)),
-            regular_span(&cell, Sheet::Lower, lower_fan, xi5, xi2),
+            regular_span(&cell, frame, Sheet::Lower, lower_fan, xi5, xi2),
         ),
         piece(
             "pure-small-lower",
             Sheet::Lower,
             (xi5, pure),
             (psi0, psi0),
-            turning_span(&cell, Sheet::Lower, pure, 0.0, 1.0, xi5 - pure),
+            turning_span(&cell, frame, Sheet::Lower, pure, 0.0, 1.0, xi5 - pure),
         ),
     ];
     finish(
@@ -326,105 +360,54 @@ fn small_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     )
 }
 
+/// The large-grain loop of appendix B. Turning the cell half round its axis,
+/// `(y, z) ↦ (W - y, 1 - z)`, keeps the vortex and `ψ` and maps the wave of small fraction `f`
+/// onto the wave of fraction `1 - f` with `φ ↦ 1 - φ` (the mapping (6.37), shifted by `W`), and the
+/// large-grain path equation (A2b) onto the small-grain one (A2c). So a large loop is a small
+/// loop of the turned wave, traced back; only the downslope speed sees the turn, as `u(1 - z)`.
 fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
-    let cell = w.cell;
-    let width = cell.width;
-    let (l, e) = (w.lambda, w.phi_eye);
-    // An eye start: follow the eye path (B4) back to the lower eye boundary (6.36) and read ψ_0
-    // off (B3a).
-    let pure = if y0 < w.xi_c {
-        let xi2 = (cell.psi_mid(y0) - l * e * y0 - w.psi_a + (2.0 * e - 1.0) * l * w.xi_a)
-            / (l * (e - 1.0));
-        let psi0 = w.psi_c + (1.0 - e) * (1.0 - e) * l * (w.xi_c - xi2);
-        width - width / PI * (-4.0 * psi0).clamp(-1.0, 1.0).asin()
-    } else {
-        y0
+    let width = w.width;
+    let turned = Wave::from_xi_a(w.cell, w.lambda, width - w.xi_c, 1.0 - w.small_fraction)
+        .map_err(|_| ReferenceError::NoLoop(y0))?;
+    let t = small_loop(&turned, width - y0, Frame::Turned)?;
+    let back = |xi: f64| width - xi;
+    let swap = |sheet: Sheet| match sheet {
+        Sheet::Upper => Sheet::Lower,
+        Sheet::Lower => Sheet::Upper,
     };
-    let psi0 = cell.psi_mid(pure);
-    if psi0 <= w.psi_c {
-        let mut b = bulk_loop(&cell, Species::Large, pure);
-        b.y0 = y0;
-        return Ok(b);
-    }
-    if psi0 >= 0.0 || pure >= width {
-        return Err(ReferenceError::NoLoop(y0));
-    }
-    let q = (1.0 - e) * (1.0 - e);
-    // (B1), (B3), (B7)
-    let xi1 = w.xi_c - (psi0 - w.psi_c) / l;
-    let xi2 = w.xi_c - (psi0 - w.psi_c) / (q * l);
-    let psi2 = w.psi_c - (2.0 * e - 1.0) * (psi0 - w.psi_c) / q;
-    let xi5 = w.xi_a + ((-psi0).sqrt() + (-w.psi_a).sqrt()).powi(2) / l;
-    // (B4) and its midline crossing
-    let eye_slope = l * e;
-    let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
-    let xi3 =
-        bisect(|x| cell.psi_mid(x) - eye(x), w.xi_a, xi2).ok_or(ReferenceError::NoLoop(y0))?;
-    // (B2), (B6)
-    let lower_fan = move |x: f64| {
-        w.psi_c - l * (w.xi_c - x) + 2.0 * (psi0 - w.psi_c).sqrt() * (l * (w.xi_c - x)).sqrt()
-    };
-    let upper_fan =
-        move |x: f64| w.psi_a + l * (x - w.xi_a) - 2.0 * (-psi0).sqrt() * (l * (x - w.xi_a)).sqrt();
-    let eye_span = |sheet| turning_span(&cell, sheet, xi3, eye_slope, 1.0, xi2 - xi3);
-    let pieces = vec![
-        piece(
-            "pure-large-lower",
-            Sheet::Lower,
-            (pure, xi1),
-            (psi0, psi0),
-            turning_span(&cell, Sheet::Lower, pure, 0.0, -1.0, pure - xi1),
-        ),
-        piece(
-            "lower-fan",
-            Sheet::Lower,
-            (xi1, xi2),
-            (lower_fan(xi1), lower_fan(xi2)),
-            regular_span(&cell, Sheet::Lower, lower_fan, xi2, xi1),
-        ),
-        piece(
-            "lower-eye",
-            Sheet::Lower,
-            (xi2, xi3),
-            (eye(xi2), eye(xi3)),
-            eye_span(Sheet::Lower),
-        ),
-        piece(
-            "upper-eye",
-            Sheet::Upper,
-            (xi3, xi2),
-            (eye(xi3), eye(xi2)),
-            eye_span(Sheet::Upper),
-        ),
-        piece(
-            "upper-fan",
-            Sheet::Upper,
-            (xi2, xi5),
-            (upper_fan(xi2), upper_fan(xi5)),
-            regular_span(&cell, Sheet::Upper, upper_fan, xi2, xi5),
-        ),
-        piece(
-            "pure-large-upper",
-            Sheet::Upper,
-            (xi5, pure),
-            (psi0, psi0),
-            turning_span(&cell, Sheet::Upper, pure, 0.0, -1.0, pure - xi5),
-        ),
-    ];
-    finish(
-        Species::Large,
+    let pieces = t
+        .pieces
+        .iter()
+        .map(|p| Piece {
+            name: match p.name {
+                "pure-small-upper" => "pure-large-lower",
+                "upper-fan" => "lower-fan",
+                "upper-eye" => "lower-eye",
+                "lower-eye" => "upper-eye",
+                "lower-fan" => "upper-fan",
+                "pure-small-lower" => "pure-large-upper",
+                other => other,
+            },
+            sheet: swap(p.sheet),
+            xi_start: back(p.xi_start),
+            xi_end: back(p.xi_end),
+            ..*p
+        })
+        .collect();
+    Ok(ExactLoop {
+        species: Species::Large,
         y0,
-        pure,
-        Crossings {
-            psi0,
-            xi1,
-            xi2,
-            psi2,
-            xi3,
-            xi5,
-        },
+        pure_start: back(t.pure_start),
+        crossings: t.crossings.map(|c| Crossings {
+            xi1: back(c.xi1),
+            xi2: back(c.xi2),
+            xi3: back(c.xi3),
+            xi5: back(c.xi5),
+            ..c
+        }),
         pieces,
-    )
+        ..t
+    })
 }
 
 fn finish(
