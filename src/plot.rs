@@ -901,65 +901,85 @@ pub fn paths_3d_svg(data: &crate::paths::PathsData, title: &str) -> Result<Strin
                 .iter()
                 .filter(|p| p.len() == data.samples)
                 .collect();
+            // Faces of the surface and segments of the lines, drawn together far to near so
+            // that the surface hides what lies behind it.
+            type P3 = (f64, f64, f64);
+            enum Item {
+                Face(Vec<P3>, RGBColor),
+                Segment(P3, P3, RGBColor, u32),
+            }
+            let mut items: Vec<(i32, Item)> = Vec::new();
+            let depth = |pts: &[P3]| {
+                let n = pts.len() as f64;
+                let (cx, cy, cz) = pts.iter().fold((0.0, 0.0, 0.0), |a, p| {
+                    (a.0 + p.0 / n, a.1 + p.1 / n, a.2 + p.2 / n)
+                });
+                chart.as_coord_spec().projected_depth(&cx, &cy, &cz)
+            };
+            let to3 = |p: &[f64; 3]| (p[0], p[2], p[1]);
             if full.len() >= 2 {
                 let ti = full.len().div_ceil(60).max(1);
                 let tk = data.samples.div_ceil(120).max(1);
                 let rows: Vec<usize> = (0..full.len()).step_by(ti).collect();
                 let cols: Vec<usize> = (0..data.samples).step_by(tk).collect();
-                let at = |i: usize, k: usize| {
-                    let p = full[i][k];
-                    (p[0], p[2], p[1])
-                };
-                let mut quads = Vec::new();
                 for r in rows.windows(2) {
                     for c in cols.windows(2) {
                         let pts = vec![
-                            at(r[0], c[0]),
-                            at(r[1], c[0]),
-                            at(r[1], c[1]),
-                            at(r[0], c[1]),
+                            to3(&full[r[0]][c[0]]),
+                            to3(&full[r[1]][c[0]]),
+                            to3(&full[r[1]][c[1]]),
+                            to3(&full[r[0]][c[1]]),
                         ];
-                        let (cx, cy, cz) = pts.iter().fold((0.0, 0.0, 0.0), |a, p| {
-                            (a.0 + 0.25 * p.0, a.1 + 0.25 * p.1, a.2 + 0.25 * p.2)
-                        });
-                        let depth = chart.as_coord_spec().projected_depth(&cx, &cy, &cz);
-                        quads.push((depth, cy, pts));
+                        let z = pts.iter().map(|p| p.1).sum::<f64>() / 4.0;
+                        items.push((depth(&pts), Item::Face(pts, phi_colour(z))));
                     }
                 }
-                quads.sort_by_key(|q| std::cmp::Reverse(q.0));
-                chart
-                    .draw_series(quads.iter().flat_map(|(_, z, pts)| {
-                        let c = phi_colour(*z);
-                        [
-                            Polygon::new(pts.clone(), c.filled()),
-                            Polygon::new(pts.clone(), c.stroke_width(1)),
-                        ]
-                    }))
-                    .map_err(e)?;
             }
-            let release: Vec<(f64, f64, f64)> = sp.starts.iter().map(|&y| (0.0, 0.5, y)).collect();
-            chart
-                .draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))
-                .map_err(e)?;
-            let end: Vec<(f64, f64, f64)> = full
-                .iter()
-                .map(|p| {
-                    let q = p[p.len() - 1];
-                    (q[0], q[2], q[1])
-                })
-                .collect();
-            chart
-                .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
-                .map_err(e)?;
+            // Lines lie on the surface they sweep: pulled a little towards the viewer they win
+            // over the faces they lie on, and still hide behind faces well in front of them.
+            let bias = 25;
+            let mut line = |pts: Vec<P3>, colour: RGBColor, width: u32| {
+                for w in pts.windows(2) {
+                    items.push((depth(w) - bias, Item::Segment(w[0], w[1], colour, width)));
+                }
+            };
+            line(
+                sp.starts.iter().map(|&y| (0.0, 0.5, y)).collect(),
+                RELEASE,
+                3,
+            );
+            line(
+                full.iter().map(|p| to3(&p[p.len() - 1])).collect(),
+                END_LINE,
+                2,
+            );
+            let stride = data.samples.div_ceil(600).max(1);
             for (h, &i) in crate::paths::highlighted(sp, data.width, data.wave.as_ref())
                 .iter()
                 .enumerate()
             {
-                let pts: Vec<(f64, f64, f64)> =
-                    sp.samples[i].iter().map(|p| (p[0], p[2], p[1])).collect();
-                chart
-                    .draw_series(LineSeries::new(pts, HIGHLIGHT_COLOURS[h].stroke_width(2)))
-                    .map_err(e)?;
+                let path = &sp.samples[i];
+                let pts = (0..path.len())
+                    .step_by(stride)
+                    .chain(path.len().checked_sub(1))
+                    .map(|k| to3(&path[k]))
+                    .collect();
+                line(pts, HIGHLIGHT_COLOURS[h], 2);
+            }
+            items.sort_by_key(|it| std::cmp::Reverse(it.0));
+            for (_, item) in &items {
+                match item {
+                    Item::Face(pts, c) => chart
+                        .draw_series([
+                            Polygon::new(pts.clone(), c.filled()),
+                            Polygon::new(pts.clone(), c.stroke_width(1)),
+                        ])
+                        .map(|_| ()),
+                    Item::Segment(a, b, c, w) => chart
+                        .draw_series([PathElement::new(vec![*a, *b], c.stroke_width(*w))])
+                        .map(|_| ()),
+                }
+                .map_err(e)?;
             }
         }
         root.present().map_err(|e| e.to_string())
