@@ -2,7 +2,7 @@
 
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
-use stripes::integrate::{Method, Settings};
+use stripes::integrate::{Goal, Method, Settings, run};
 use stripes::loops::{even_starts, measure, sweep};
 use stripes::observe::Silent;
 use stripes::tracer::{Field, Species};
@@ -56,5 +56,32 @@ fn fig15_sweep(c: &mut Criterion) {
     g.finish();
 }
 
-criterion_group!(benches, one_loop, fig15_sweep);
+fn one_path(c: &mut Criterion) {
+    let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let settings = Settings::default();
+    let mut g = c.benchmark_group("path");
+    for (sp, y0) in [
+        (Species::Bulk, 0.3),
+        (Species::Small, 0.3),
+        (Species::Large, 1.7),
+    ] {
+        let field = Field::new(sp, Some(w), w.cell);
+        g.bench_function(format!("{}/t20-dt0.01", sp.name()), |b| {
+            b.iter(|| {
+                run::<3, 4>(
+                    black_box(&field),
+                    black_box(y0),
+                    &settings,
+                    Goal::Until(20.0),
+                    Some(0.01),
+                )
+                .samples
+                .len()
+            })
+        });
+    }
+    g.finish();
+}
+
+criterion_group!(benches, one_loop, fig15_sweep, one_path);
 criterion_main!(benches);
