@@ -67,8 +67,13 @@ impl Method {
         }
     }
 
+    /// `Exact` integrates nothing where periods are asked for (`loops::measure` answers it from
+    /// `reference`); a run that must integrate (a sampled path) treats it as `dop853-regions`.
     pub fn uses_regions(self) -> bool {
-        matches!(self, Method::Dopri5Regions | Method::Dop853Regions)
+        matches!(
+            self,
+            Method::Dopri5Regions | Method::Dop853Regions | Method::Exact
+        )
     }
 
     pub fn is_fixed_step(self) -> bool {
