@@ -739,9 +739,17 @@ pub fn run<const N: usize, const M: usize>(
         };
         let keep = sampler.is_some();
         let (result, points) = if settings.method.is_fixed_step() {
-            // rk4 in chunks, so the crate never preallocates the whole run.
-            let chunk = (settings.step * 4096.0).min(t_end - t);
-            let mut s = Rk4::new(seg, t, state, t + chunk, settings.step);
+            // rk4 in chunks of whole steps, so the crate never preallocates the whole run and
+            // never steps past the end (it rounds the step count up); what is left at the end
+            // is one shorter step.
+            let h = settings.step;
+            let whole = ((t_end - t) / h * (1.0 + 1e-12)).floor().min(4096.0);
+            let (chunk, h) = if whole >= 1.0 {
+                (whole * h, h)
+            } else {
+                (t_end - t, t_end - t)
+            };
+            let mut s = Rk4::new(seg, t, state, t + chunk, h);
             let r = s.integrate();
             (r, collect(s.x_out(), s.y_out(), keep))
         } else {

@@ -228,3 +228,20 @@ fn a_scene_too_large_for_memory_is_refused_with_the_need() {
         .to_string();
     assert!(e.contains("would need"), "{e}");
 }
+
+#[test]
+fn fixed_step_paths_end_at_the_end_time_with_every_sample() {
+    // A step that does not divide the end time must not carry the run past it.
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let settings = Settings {
+        method: stripes::integrate::Method::Rk4,
+        step: 0.03,
+        ..Settings::default()
+    };
+    let field = Field::new(Species::Small, Some(w), w.cell);
+    let r = run::<3, 4>(&field, 0.4, &settings, Goal::Until(2.0), Some(0.1));
+    assert_eq!(r.status, stripes::integrate::Status::Ok);
+    assert_eq!(r.t, 2.0);
+    assert_eq!(r.samples.len(), 21);
+    assert_eq!(r.samples[20], r.state);
+}
