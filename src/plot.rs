@@ -30,24 +30,6 @@ const SHOCK: RGBColor = RGBColor(220, 30, 40);
 const LEAD: RGBColor = RGBColor(0, 215, 230);
 const EYE: RGBColor = WHITE;
 
-/// Points along `ψ = psi(ξ)` on a sheet from `ξ0` to `ξ1`, clustered at both ends.
-fn curve(
-    wave: &Wave,
-    psi: impl Fn(f64) -> f64,
-    xi0: f64,
-    xi1: f64,
-    sheet: Sheet,
-    n: usize,
-) -> Vec<(f64, f64)> {
-    (0..=n)
-        .map(|k| {
-            let t = 0.5 - 0.5 * (std::f64::consts::PI * k as f64 / n as f64).cos();
-            let xi = xi0 + (xi1 - xi0) * t;
-            (xi, wave.cell.z_of(xi, psi(xi).min(0.0), sheet))
-        })
-        .collect()
-}
-
 fn boundary(wave: &Wave, b: Boundary, reversed: bool) -> Vec<(f64, f64)> {
     let mut pts = wave.boundary_curve(b, 96);
     if reversed {
@@ -86,8 +68,7 @@ fn wave_polygons(wave: &Wave, bands: usize) -> Vec<(Vec<(f64, f64)>, RGBColor)> 
                sheet: Sheet| {
         let m = 24;
         let chr = |f: f64| {
-            curve(
-                wave,
+            wave.curve(
                 move |xi| psi0 + l * (2.0 * f - 1.0) * (xi - xi0),
                 xi0,
                 end(f),
@@ -99,8 +80,7 @@ fn wave_polygons(wave: &Wave, bands: usize) -> Vec<(Vec<(f64, f64)>, RGBColor)> 
             let f0 = lo + (hi - lo) * k as f64 / bands as f64;
             let f1 = lo + (hi - lo) * (k + 1) as f64 / bands as f64;
             let mut poly = chr(f0);
-            poly.extend(curve(
-                wave,
+            poly.extend(wave.curve(
                 |xi| wave.boundary_psi(shock, xi),
                 end(f0),
                 end(f1),

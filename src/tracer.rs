@@ -109,40 +109,7 @@ impl Field {
     /// The region and sheet of `(y, z)`; bulk tracers live in one region.
     #[inline]
     pub fn place(&self, y: f64, z: f64) -> Place {
-        let sheet = Sheet::of(z);
-        let region = match self {
-            Field::Bulk(_) => Region::PureSmall,
-            Field::Species(_, w) => w.region(y, z),
-        };
-        Place { region, sheet }
-    }
-
-    /// `(dy/dt, dz/dt)` with the concentration formula of `region`, continued beyond it (7.1)-(7.2).
-    #[inline]
-    pub fn velocity_in(&self, region: Region, y: f64, z: f64) -> (f64, f64) {
-        let cell = self.cell();
-        let s = cell.s(y);
-        let v = s * (2.0 * z - 1.0);
-        let w = cell.ds(y) * z * (1.0 - z);
-        match self {
-            Field::Bulk(_) => (v, w),
-            Field::Species(sp, wave) => {
-                let psi = s * (z * z - z);
-                let phi = wave.phi_in(region, y, psi);
-                // Continuing a fan formula far past its region can leave [0, 1] or divide by 0
-                // at a fan centre; the clamp keeps the continuation finite where a rejected
-                // trial step might probe it, and changes nothing inside the region.
-                let phi = if phi.is_finite() {
-                    phi.clamp(0.0, 1.0)
-                } else {
-                    wave.phi(y, z)
-                };
-                match sp {
-                    Species::Small => (v, w - wave.lambda * (1.0 - phi)),
-                    _ => (v, w + wave.lambda * phi),
-                }
-            }
-        }
+        self.place_centred(y - 0.5 * self.cell().width, z - 0.5)
     }
 
     /// `(dη/dt, dζ/dt)` in coordinates centred on the vortex, `η = y - W/2`, `ζ = z - 1/2`, with
@@ -164,20 +131,11 @@ impl Field {
             Field::Species(sp, wave) => {
                 let y = 0.5 * cell.width + eta;
                 let psi = -s * q;
-                let region = match frozen {
-                    Some(r) => r,
-                    None => wave.region_at(
-                        y,
-                        psi,
-                        if zeta >= 0.0 {
-                            Sheet::Upper
-                        } else {
-                            Sheet::Lower
-                        },
-                    ),
-                };
+                let region = frozen.unwrap_or_else(|| self.place_centred(eta, zeta).region);
                 let phi = wave.phi_in(region, y, psi);
-                // See `velocity_in` for the clamp.
+                // Continuing a fan formula far past its region can leave [0, 1] or divide by 0
+                // at a fan centre; the clamp keeps the continuation finite where a rejected
+                // trial step might probe it, and changes nothing inside the region.
                 let phi = if phi.is_finite() {
                     phi.clamp(0.0, 1.0)
                 } else {
@@ -226,10 +184,10 @@ impl Field {
         }
     }
 
-    /// `(dy/dt, dz/dt)` with the true, discontinuous field.
+    /// `(dy/dt, dz/dt)` at `(y, z)` with the true, discontinuous field.
     #[inline]
     pub fn velocity(&self, y: f64, z: f64) -> (f64, f64) {
-        self.velocity_in(self.place(y, z).region, y, z)
+        self.velocity_centred(None, y - 0.5 * self.cell().width, z - 0.5)
     }
 
     /// Downslope velocity (7.4).

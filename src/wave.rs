@@ -473,13 +473,24 @@ impl Wave {
     /// A boundary as a polyline of `n + 1` physical points `(y, z)`.
     pub fn boundary_curve(&self, b: Boundary, n: usize) -> Vec<(f64, f64)> {
         let (x0, x1) = self.boundary_span(b);
+        self.curve(|xi| self.boundary_psi(b, xi), x0, x1, b.sheet(), n)
+    }
+
+    /// The curve `ψ = psi(ξ)` on a sheet from `ξ0` to `ξ1` as `n + 1` physical points `(y, z)`,
+    /// clustered towards both ends, where the wave's curves meet the midline steeply.
+    pub fn curve(
+        &self,
+        psi: impl Fn(f64) -> f64,
+        xi0: f64,
+        xi1: f64,
+        sheet: Sheet,
+        n: usize,
+    ) -> Vec<(f64, f64)> {
         (0..=n)
             .map(|k| {
-                // Cluster points towards both ends, where the curves meet the midline steeply.
                 let t = 0.5 - 0.5 * (std::f64::consts::PI * k as f64 / n as f64).cos();
-                let xi = x0 + (x1 - x0) * t;
-                let psi = self.boundary_psi(b, xi).min(0.0);
-                (xi, self.cell.z_of(xi, psi, b.sheet()))
+                let xi = xi0 + (xi1 - xi0) * t;
+                (xi, self.cell.z_of(xi, psi(xi).min(0.0), sheet))
             })
             .collect()
     }
