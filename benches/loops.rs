@@ -3,15 +3,15 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use stripes::integrate::{Goal, Method, Settings, run};
-use stripes::loops::{even_starts, measure, sweep};
+use stripes::loops::{Measure, Solver, measure, sweep};
 use stripes::observe::Silent;
-use stripes::tracer::{Field, Species};
+use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
 fn one_loop(c: &mut Criterion) {
     let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
     let mut g = c.benchmark_group("loop");
-    for method in Method::INTEGRATORS {
+    for method in Method::ALL {
         let settings = Settings {
             method,
             step: 1e-3,
@@ -23,7 +23,7 @@ fn one_loop(c: &mut Criterion) {
             (Species::Small, 0.3),
             (Species::Large, 1.7),
         ] {
-            let field = Field::new(sp, Some(w), w.cell);
+            let field = Tracer::new(sp, Some(w), w.cell);
             g.bench_function(format!("{}/{}", method.name(), sp.name()), |b| {
                 b.iter(|| measure(black_box(&field), black_box(y0), &settings))
             });
@@ -34,12 +34,12 @@ fn one_loop(c: &mut Criterion) {
 
 fn fig15_sweep(c: &mut Criterion) {
     let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
-    let jobs: Vec<(Field, Vec<f64>)> = Species::ALL
+    let jobs: Vec<(Tracer, Vec<f64>)> = Species::ALL
         .iter()
         .map(|&sp| {
             (
-                Field::new(sp, Some(w), w.cell),
-                even_starts(sp, 1.85, Some(&w), 400),
+                Tracer::new(sp, Some(w), w.cell),
+                Tracer::new(sp, Some(w), w.cell).even_starts(400),
             )
         })
         .collect();
@@ -49,7 +49,9 @@ fn fig15_sweep(c: &mut Criterion) {
     g.bench_function("fig15a-30-70 (3 x 400 loops)", |b| {
         b.iter(|| {
             jobs.iter()
-                .map(|(f, s)| sweep(f, s, &settings, &Silent).len())
+                .map(|(f, s)| {
+                    sweep(f, s, &Solver::Integrate(settings), Measure::Period, &Silent).len()
+                })
                 .sum::<usize>()
         })
     });
@@ -65,7 +67,7 @@ fn one_path(c: &mut Criterion) {
         (Species::Small, 0.3),
         (Species::Large, 1.7),
     ] {
-        let field = Field::new(sp, Some(w), w.cell);
+        let field = Tracer::new(sp, Some(w), w.cell);
         g.bench_function(format!("{}/t20-dt0.01", sp.name()), |b| {
             b.iter(|| {
                 run::<3, 4>(

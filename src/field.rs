@@ -1,6 +1,6 @@
 //! The `field` block: the numbers behind figures 11 and 12(b), one panel per `Λ`.
 
-use crate::scenario::{FieldSpec, LambdaSpec};
+use crate::flow::Flow;
 use crate::wave::{Boundary, Wave, WaveError};
 use serde::Serialize;
 
@@ -69,35 +69,30 @@ pub fn lambda_label(lambda: Option<f64>) -> String {
     }
 }
 
+/// The panels of a figure, one per `Λ` (`None` for `Λ = ∞`), each with a `[ny, nz]` grid of
+/// `φ^s` at cell centres, laid out `columns` to a row.
 pub fn compute(
-    spec: &FieldSpec,
-    lambda: f64,
-    width: f64,
-    small_fraction: f64,
+    lambdas: &[Option<f64>],
+    [ny, nz]: [usize; 2],
+    columns: usize,
+    flow: &Flow,
 ) -> Result<FieldData, WaveError> {
-    let lambdas = spec
-        .lambdas
-        .clone()
-        .unwrap_or_else(|| vec![LambdaSpec::Value(lambda)]);
-    let [ny, nz] = spec.grid.unwrap_or([75, 41]);
+    let (width, small_fraction) = (flow.width, flow.small_fraction);
     let panels = lambdas
         .iter()
-        .map(|l| {
-            let (lam, panel) = match *l {
-                LambdaSpec::Infinite(_) => (
-                    None,
-                    Panel::Flat {
-                        small_fraction,
-                        width,
-                    },
-                ),
-                LambdaSpec::Value(v) => {
+        .map(|&lam| {
+            let panel = match lam {
+                None => Panel::Flat {
+                    small_fraction,
+                    width,
+                },
+                Some(v) => {
                     let wave = Wave::solve(v, width, small_fraction)?;
                     let boundaries = Boundary::ALL
                         .iter()
                         .map(|&b| (b, wave.boundary_curve(b, 96)))
                         .collect();
-                    (Some(v), Panel::Wave { wave, boundaries })
+                    Panel::Wave { wave, boundaries }
                 }
             };
             let y: Vec<f64> = (0..ny)
@@ -116,7 +111,6 @@ pub fn compute(
             })
         })
         .collect::<Result<Vec<_>, WaveError>>()?;
-    let columns = spec.columns.unwrap_or(if panels.len() > 1 { 2 } else { 1 });
     Ok(FieldData {
         width,
         small_fraction,

@@ -6,6 +6,21 @@
 
 use std::f64::consts::PI;
 
+/// The flow a scene describes: `Λ` (4.15), the cell width `W̃` (5.1) and the small-particle
+/// volume fraction of the mix.
+#[derive(Debug, Clone, Copy, PartialEq, serde::Serialize)]
+pub struct Flow {
+    pub lambda: f64,
+    pub width: f64,
+    pub small_fraction: f64,
+}
+
+impl Flow {
+    pub fn cell(&self) -> Cell {
+        Cell::new(self.width)
+    }
+}
+
 /// Which of the two streamfunction domains a point lies in (§6.1): above or below `z = 1/2`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, serde::Serialize)]
 #[serde(rename_all = "lowercase")]
@@ -95,6 +110,56 @@ impl Cell {
             Sheet::Upper => 0.5 * (1.0 + r),
             Sheet::Lower => 0.5 * (1.0 - r),
         }
+    }
+}
+
+/// The vortex at a point given in coordinates centred on it, `η = y - W/2`, `ζ = z - 1/2`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Centred {
+    /// `sin(πy/W) = cos(πη/W)`.
+    pub s: f64,
+    /// Cross-slope velocity (4.16), `v = 2ζ s`.
+    pub v: f64,
+    /// Normal velocity (4.17), `w = s' (1/4 - ζ²)`.
+    pub w: f64,
+    /// Streamfunction (6.5), `ψ = -s (1/4 - ζ²)`.
+    pub psi: f64,
+}
+
+impl Cell {
+    /// (4.16), (4.17) and (6.5) at a centred point. Near the centre they are computed without
+    /// cancellation (`s = cos(πη/W)`, `z(1-z) = 1/4 - ζ²`), which is why integrators work in
+    /// these coordinates: their tolerances then act relative to a loop's own size.
+    #[inline]
+    pub fn centred(&self, eta: f64, zeta: f64) -> Centred {
+        let k = PI / self.width;
+        let (sn, cs) = (k * eta).sin_cos();
+        let (s, ds) = (cs, -k * sn);
+        let q = 0.25 - zeta * zeta;
+        Centred {
+            s,
+            v: 2.0 * zeta * s,
+            w: ds * q,
+            psi: -s * q,
+        }
+    }
+
+    /// The root `ξ <= W/2` of `ψ_m(ξ) = ψ` (6.7): where the streamline `ψ` meets the midline on
+    /// the upwelling side.
+    #[inline]
+    pub fn xi_mid_left(&self, psi: f64) -> f64 {
+        self.width / PI * (-4.0 * psi).clamp(-1.0, 1.0).asin()
+    }
+
+    /// `(s(a + h) - s(a))/h` for `s = sin(πξ/W)`, written as a product of sines so that nothing
+    /// cancels for small `h` (the turning-point substitution of `reference`).
+    #[inline]
+    pub fn s_quotient(&self, a: f64, h: f64) -> f64 {
+        let k = PI / self.width;
+        if h == 0.0 {
+            return k * (k * a).cos();
+        }
+        2.0 * (k * (a + 0.5 * h)).cos() * (0.5 * k * h).sin() / h
     }
 }
 

@@ -6,11 +6,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use stripes::flow::Cell;
-use stripes::integrate::{Method, Settings};
-use stripes::loops::{check_start, sweep};
+use stripes::integrate::Settings;
+use stripes::loops::{LoopMethod, Measure, Solver, sweep};
 use stripes::observe::Observer;
 use stripes::scenario::{Scene, parse_mix};
-use stripes::tracer::{Field, Species};
+use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
 #[derive(Parser)]
@@ -53,8 +53,9 @@ enum Command {
         y0: Vec<f64>,
         #[command(flatten)]
         flow: FlowArgs,
+        /// An integrator, or `exact` for the closed-form paths.
         #[arg(long, default_value = "dop853-regions")]
-        method: Method,
+        method: LoopMethod,
         #[arg(long, default_value_t = Settings::default().rtol, allow_hyphen_values = true)]
         rtol: f64,
         #[arg(long, default_value_t = Settings::default().atol, allow_hyphen_values = true)]
@@ -80,11 +81,11 @@ struct FlowArgs {
 }
 
 /// Progress on stderr, shown only for stages that last over a second.
-struct Bars {
+struct ProgressBars {
     bar: std::sync::Mutex<Option<ProgressBar>>,
 }
 
-impl Observer for Bars {
+impl Observer for ProgressBars {
     fn begin(&self, stage: &str, total: u64) {
         let bar = ProgressBar::new(total);
         bar.set_draw_target(indicatif::ProgressDrawTarget::hidden());
@@ -144,16 +145,16 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             );
         }
     }
-    let bars = Bars {
+    let bars = ProgressBars {
         bar: std::sync::Mutex::new(None),
     };
-    let memory = stripes::paths::machine_memory().unwrap_or(24 << 30);
+    let memory = proc_bytes("/proc/meminfo", "MemTotal:").unwrap_or(24 << 30);
     for (path, scene) in &loaded {
         let start = std::time::Instant::now();
         let output = stripes::run::run_scene(scene, memory, &bars)
             .with_context(|| format!("running scene {}", path.display()))?;
         let dir = out.join(&scene.name);
-        let written = stripes::output::write_all(&dir, &output.artefacts)
+        let written = stripes::export::write_all(&dir, &output.artefacts)
             .with_context(|| format!("writing into {}", dir.display()))?;
         eprintln!(
             "{:<28} {:>7.2} s  {} files in {}",
@@ -166,7 +167,7 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             eprintln!("    {line}");
         }
         if scene.paths.is_some()
-            && let Some(peak) = peak_memory()
+            && let Some(peak) = proc_bytes("/proc/self/status", "VmHWM:")
         {
             eprintln!(
                 "    peak memory so far {}",
@@ -199,7 +200,7 @@ fn real_main() -> Result<()> {
         } => {
             let fraction = parse_mix("--mix", &mix)?;
             let wave = Wave::solve(lambda, width, fraction)?;
-            println!("{}", serde_json::to_string_pretty(&wave_json(&wave))?);
+            println!("{}", serde_json::to_string_pretty(&wave_json(&wave)?)?);
             Ok(())
         }
         Command::Period {
@@ -213,7 +214,10 @@ fn real_main() -> Result<()> {
             t_max,
         } => {
             let settings = Settings {
-                method,
+                method: match method {
+                    LoopMethod::Integrator(m) => m,
+                    LoopMethod::Exact => Settings::default().method,
+                },
                 rtol,
                 atol,
                 step,
@@ -223,6 +227,10 @@ fn real_main() -> Result<()> {
             settings
                 .validate()
                 .map_err(|e| anyhow::anyhow!("--{}", e.to_string().replace('_', "-")))?;
+            let solver = match method {
+                LoopMethod::Integrator(_) => Solver::Integrate(settings),
+                LoopMethod::Exact => Solver::Exact,
+            };
             let fraction = parse_mix("--mix", &mix)?;
             stripes::scenario::positive("--width", width)?;
             stripes::scenario::positive("--lambda", lambda)?;
@@ -231,37 +239,37 @@ fn real_main() -> Result<()> {
                 Species::Bulk => None,
                 _ => Some(Wave::solve(lambda, width, fraction)?),
             };
-            let field = Field::new(species, wave, Cell::new(width));
+            let tracer = Tracer::new(species, wave, Cell::new(width));
             for &y in &y0 {
-                check_start(&field, y).map_err(|e| anyhow::anyhow!("--{e}"))?;
+                tracer
+                    .check_start(y)
+                    .map_err(|e| anyhow::anyhow!("--{e}"))?;
             }
-            let results = sweep(&field, &y0, &settings, &stripes::observe::Silent);
+            let results = sweep(
+                &tracer,
+                &y0,
+                &solver,
+                Measure::Period,
+                &stripes::observe::Silent,
+            );
             println!("{}", serde_json::to_string_pretty(&results)?);
             Ok(())
         }
     }
 }
 
-/// Peak resident memory of this process (Linux `VmHWM`).
-fn peak_memory() -> Option<u64> {
-    let text = std::fs::read_to_string("/proc/self/status").ok()?;
-    let line = text.lines().find(|l| l.starts_with("VmHWM:"))?;
+/// A size in kB from a Linux `/proc` file (`VmHWM:` of `/proc/self/status`, the peak resident
+/// memory; `MemTotal:` of `/proc/meminfo`), in bytes.
+fn proc_bytes(file: &str, key: &str) -> Option<u64> {
+    let text = std::fs::read_to_string(file).ok()?;
+    let line = text.lines().find(|l| l.starts_with(key))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
 }
 
-fn wave_json(w: &Wave) -> serde_json::Value {
-    serde_json::json!({
-        "lambda": w.lambda,
-        "width": w.width,
-        "small_fraction": w.small_fraction,
-        "y_a": w.xi_a,
-        "y_b": w.xi_b,
-        "y_c": w.xi_c,
-        "y_d": w.xi_d,
-        "psi_a": w.psi_a,
-        "psi_c": w.psi_c,
-        "phi_eye": w.phi_eye,
-        "mass": w.mass(),
-    })
+/// The wave under the same names as in every JSON file (`xi_a` ...), with its mass recomputed.
+fn wave_json(w: &Wave) -> Result<serde_json::Value> {
+    let mut v = serde_json::to_value(w)?;
+    v["mass"] = w.mass().into();
+    Ok(v)
 }

@@ -11,10 +11,9 @@
 use crate::flow::{Cell, Sheet, bagnold};
 use crate::integrate::Status;
 use crate::roots::bisect;
-use crate::tracer::{Field, Species};
+use crate::tracer::{Species, StartError, Tracer};
 use crate::wave::Wave;
 use serde::Serialize;
-use std::f64::consts::PI;
 
 /// One piece of a projected path: its formula `ψ(ξ)` between two crossing points, in path order.
 #[derive(Debug, Clone, Copy, PartialEq, Serialize)]
@@ -81,15 +80,6 @@ fn piece(
     }
 }
 
-/// `(s(a + h) - s(a))/h` for `s = sin(πξ/W)`, as a product of sines.
-fn sin_quotient(width: f64, a: f64, h: f64) -> f64 {
-    let k = PI / width;
-    if h == 0.0 {
-        return k * (k * a).cos();
-    }
-    2.0 * (k * (a + 0.5 * h)).cos() * (0.5 * k * h).sin() / h
-}
-
 /// Time and downslope advance along a piece of path.
 #[derive(Debug, Clone, Copy, PartialEq, Default)]
 struct Span {
@@ -140,7 +130,7 @@ fn turning_span(
     let pm = sheet_sign(sheet);
     let parts = |u: f64| {
         let d = d_total * u * u;
-        let q = sin_quotient(cell.width, xi_t, sigma * d) + 4.0 * m;
+        let q = cell.s_quotient(xi_t, sigma * d) + 4.0 * m;
         let s = cell.s(xi_t + sigma * d);
         let dt = 2.0 * d_total.sqrt() / (s * sigma * q).sqrt();
         let z = 0.5 + pm * 0.5 * u * (d_total * sigma * q / s).sqrt();
@@ -178,7 +168,7 @@ fn regular_span(
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum ReferenceError {
     #[error(transparent)]
-    Start(#[from] crate::loops::StartError),
+    Start(#[from] StartError),
     /// A stagnation point, or a degenerate start on a point of the wave.
     #[error("y0 = {0}: no loop starts here")]
     NoLoop(f64),
@@ -239,14 +229,14 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
 }
 
 /// The exact loop through `(y0, 1/2)`.
-pub fn exact_loop(field: &Field, y0: f64) -> Result<ExactLoop, ReferenceError> {
-    crate::loops::check_start(field, y0)?;
-    let cell = field.cell();
-    let species = field.species();
+pub fn exact_loop(tracer: &Tracer, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    tracer.check_start(y0)?;
+    let cell = tracer.cell();
+    let species = tracer.species();
     if (y0 - 0.5 * cell.width).abs() <= 1e-12 * cell.width {
         return Err(ReferenceError::NoLoop(y0));
     }
-    let Some(wave) = field.wave() else {
+    let Some(wave) = tracer.wave() else {
         return Ok(bulk_loop(&cell, species, y0));
     };
     match species {
@@ -266,7 +256,7 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
         let xi2 = (cell.psi_mid(y0) - w.psi_a + (2.0 * e - 1.0) * l * w.xi_a + l * (1.0 - e) * y0)
             / (l * e);
         let psi0 = w.psi_a + e * e * l * (xi2 - w.xi_a);
-        cell.width / PI * (-4.0 * psi0).clamp(-1.0, 1.0).asin()
+        cell.xi_mid_left(psi0)
     } else {
         y0
     };

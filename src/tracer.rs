@@ -1,10 +1,11 @@
-//! Tracer velocities (7.1)-(7.2) and (7.4): bulk `(v, w)`, small `(v, w - Λ(1-φ^s))`, large
-//! `(v, w + Λφ^s)`, and `dx/dt = u(z)` when a path needs `x`.
+//! Tracers: bulk, small and large grains with their velocities (7.1)-(7.2), bulk `(v, w)`,
+//! small `(v, w - Λ(1-φ^s))`, large `(v, w + Λφ^s)`, and where on the midline each may start
+//! (figure 15). `dx/dt = u(z)` (7.4) is [`crate::flow::bagnold`].
 //!
-//! A bulk-only problem carries just the cell and never builds the wave.
+//! A bulk tracer carries just the cell and never builds the wave.
 
-use crate::flow::{Cell, Sheet, bagnold};
-use crate::wave::{Boundary, Region, Wave};
+use crate::flow::{Cell, Sheet};
+use crate::wave::{Region, Wave};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -24,6 +25,11 @@ impl Species {
             Species::Small => "small",
             Species::Large => "large",
         }
+    }
+
+    /// Every species, for a block that names none.
+    pub fn all() -> Vec<Species> {
+        Species::ALL.to_vec()
     }
 }
 
@@ -46,63 +52,65 @@ pub struct Place {
     pub sheet: Sheet,
 }
 
-/// What a tracer of one species moves through.
+impl Place {
+    /// Does the velocity formula change between these places? Eye halves and pure regions
+    /// share theirs across the midline.
+    pub fn same_formula(self, other: Place) -> bool {
+        self.region == other.region
+            || matches!(
+                (self.region, other.region),
+                (Region::UpperEye, Region::LowerEye) | (Region::LowerEye, Region::UpperEye)
+            )
+    }
+}
+
+/// A tracer of one species and what it moves through.
 #[derive(Debug, Clone, Copy)]
-pub enum Field {
+pub enum Tracer {
     /// Bulk tracers: the vortex alone.
     Bulk(Cell),
     /// Small or large tracers through the exact wave.
     Species(Species, Wave),
 }
 
-/// Which event function locates a crossing; see [`Field::event`].
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum EventForm {
-    Height,
-    Stream,
+/// Why a start was refused.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+#[error("y0 = {y0}: {species} tracers start on the midline where {rule}, i.e. {lo} < y0 < {hi}")]
+pub struct StartError {
+    pub y0: f64,
+    pub species: &'static str,
+    pub rule: &'static str,
+    pub lo: f64,
+    pub hi: f64,
 }
 
-/// Which end of a step a crossing is located from.
-#[derive(Debug, Clone, Copy, PartialEq, Eq)]
-pub enum End {
-    Before,
-    After,
-}
-
-/// A boundary a tracer crosses where its velocity changes formula (or the loop ends).
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
-#[serde(rename_all = "kebab-case")]
-pub enum Crossing {
-    Midline,
-    Wave(Boundary),
-}
-
-impl Field {
-    pub fn new(species: Species, wave: Option<Wave>, cell: Cell) -> Field {
+impl Tracer {
+    /// A tracer of `species`; bulk tracers, and any tracer without a wave, see the vortex alone.
+    pub fn new(species: Species, wave: Option<Wave>, cell: Cell) -> Tracer {
         match (species, wave) {
-            (Species::Bulk, _) | (_, None) => Field::Bulk(cell),
-            (s, Some(w)) => Field::Species(s, w),
+            (Species::Bulk, _) | (_, None) => Tracer::Bulk(cell),
+            (s, Some(w)) => Tracer::Species(s, w),
         }
     }
 
     pub fn cell(&self) -> Cell {
         match self {
-            Field::Bulk(c) => *c,
-            Field::Species(_, w) => w.cell,
+            Tracer::Bulk(c) => *c,
+            Tracer::Species(_, w) => w.cell,
         }
     }
 
     pub fn species(&self) -> Species {
         match self {
-            Field::Bulk(_) => Species::Bulk,
-            Field::Species(s, _) => *s,
+            Tracer::Bulk(_) => Species::Bulk,
+            Tracer::Species(s, _) => *s,
         }
     }
 
     pub fn wave(&self) -> Option<&Wave> {
         match self {
-            Field::Bulk(_) => None,
-            Field::Species(_, w) => Some(w),
+            Tracer::Bulk(_) => None,
+            Tracer::Species(_, w) => Some(w),
         }
     }
 
@@ -112,27 +120,36 @@ impl Field {
         self.place_centred(y - 0.5 * self.cell().width, z - 0.5)
     }
 
-    /// `(dη/dt, dζ/dt)` in coordinates centred on the vortex, `η = y - W/2`, `ζ = z - 1/2`, with
-    /// the formula of `frozen` (continued) or, for `None`, of the true region. Near the centre
-    /// the velocity is then computed without cancellation (`s = cos(πη/W)`, `z(1-z) = 1/4 - ζ²`),
-    /// and the integrators' tolerances act relative to a loop's own size.
+    /// The place of a point in coordinates centred on the vortex, `η = y - W/2`, `ζ = z - 1/2`.
+    #[inline]
+    pub fn place_centred(&self, eta: f64, zeta: f64) -> Place {
+        let sheet = if zeta >= 0.0 {
+            Sheet::Upper
+        } else {
+            Sheet::Lower
+        };
+        let region = match self {
+            Tracer::Bulk(_) => Region::PureSmall,
+            Tracer::Species(_, w) => {
+                let y = 0.5 * w.width + eta;
+                w.region_at(y, w.cell.centred(eta, zeta).psi, sheet)
+            }
+        };
+        Place { region, sheet }
+    }
+
+    /// `(dη/dt, dζ/dt)` at a centred point, (7.1)-(7.2), with the concentration formula of
+    /// `frozen` (continued past its region) or, for `None`, of the true region.
     #[inline]
     pub fn velocity_centred(&self, frozen: Option<Region>, eta: f64, zeta: f64) -> (f64, f64) {
         let cell = self.cell();
-        let k = std::f64::consts::PI / cell.width;
-        let (sn, cs) = (k * eta).sin_cos();
-        let (s, ds) = (cs, -k * sn);
-        let q = 0.25 - zeta * zeta;
-        // (4.16), (4.17)
-        let v = 2.0 * zeta * s;
-        let w = ds * q;
+        let at = cell.centred(eta, zeta);
         match self {
-            Field::Bulk(_) => (v, w),
-            Field::Species(sp, wave) => {
+            Tracer::Bulk(_) => (at.v, at.w),
+            Tracer::Species(sp, wave) => {
                 let y = 0.5 * cell.width + eta;
-                let psi = -s * q;
                 let region = frozen.unwrap_or_else(|| self.place_centred(eta, zeta).region);
-                let phi = wave.phi_in(region, y, psi);
+                let phi = wave.phi_in(region, y, at.psi);
                 // Continuing a fan formula far past its region can leave [0, 1] or divide by 0
                 // at a fan centre; the clamp keeps the continuation finite where a rejected
                 // trial step might probe it, and changes nothing inside the region.
@@ -143,150 +160,49 @@ impl Field {
                 };
                 // (7.2)
                 match sp {
-                    Species::Small => (v, w - wave.lambda * (1.0 - phi)),
-                    _ => (v, w + wave.lambda * phi),
+                    Species::Small => (at.v, at.w - wave.lambda * (1.0 - phi)),
+                    _ => (at.v, at.w + wave.lambda * phi),
                 }
             }
         }
     }
 
-    /// The place of a centred point.
-    #[inline]
-    pub fn place_centred(&self, eta: f64, zeta: f64) -> Place {
-        let sheet = if zeta >= 0.0 {
-            Sheet::Upper
-        } else {
-            Sheet::Lower
-        };
-        let region = match self {
-            Field::Bulk(_) => Region::PureSmall,
-            Field::Species(_, w) => {
-                let y = 0.5 * w.width + eta;
-                let k = std::f64::consts::PI / w.width;
-                w.region_at(y, -(k * eta).cos() * (0.25 - zeta * zeta), sheet)
-            }
-        };
-        Place { region, sheet }
-    }
-
-    /// [`Field::event`] at a centred point; the midline is exactly `ζ`.
-    #[inline]
-    pub fn event_centred(
-        &self,
-        c: Crossing,
-        form: EventForm,
-        eta: f64,
-        zeta: f64,
-    ) -> (f64, (f64, f64)) {
-        match c {
-            Crossing::Midline => (zeta, (0.0, 1.0)),
-            _ => self.event(c, form, 0.5 * self.cell().width + eta, 0.5 + zeta),
+    /// The open interval of starts `y0` on the midline (figure 15): bulk anywhere in the cell,
+    /// small where `φ^s(y0, 1/2) > 0` (`0 < y0 < ξ_C`), large where `φ^s(y0, 1/2) < 1`
+    /// (`ξ_A < y0 < W`).
+    pub fn domain(&self) -> (f64, f64) {
+        match self {
+            Tracer::Species(Species::Small, w) => (0.0, w.xi_c),
+            Tracer::Species(Species::Large, w) => (w.xi_a, w.width),
+            _ => (0.0, self.cell().width),
         }
     }
 
-    /// `(dy/dt, dz/dt)` at `(y, z)` with the true, discontinuous field.
-    #[inline]
-    pub fn velocity(&self, y: f64, z: f64) -> (f64, f64) {
-        self.velocity_centred(None, y - 0.5 * self.cell().width, z - 0.5)
-    }
-
-    /// Downslope velocity (7.4).
-    #[inline]
-    pub fn downslope(&self, z: f64) -> f64 {
-        bagnold(z)
-    }
-
-    /// The boundary between two places, when they are neighbours across exactly one curve.
-    pub fn crossing(&self, from: Place, to: Place) -> Option<Crossing> {
-        use Region::*;
-        if from.sheet != to.sheet {
-            let same = from.region == to.region
-                || matches!(
-                    (from.region, to.region),
-                    (UpperEye, LowerEye) | (LowerEye, UpperEye)
-                );
-            return same.then_some(Crossing::Midline);
+    /// Refuses a start outside [`Tracer::domain`].
+    pub fn check_start(&self, y0: f64) -> Result<(), StartError> {
+        let species = self.species();
+        let (lo, hi) = self.domain();
+        if y0.is_finite() && y0 > lo && y0 < hi {
+            return Ok(());
         }
-        let pair = |a: Region, b: Region| {
-            (from.region == a && to.region == b) || (from.region == b && to.region == a)
-        };
-        let b = match from.sheet {
-            Sheet::Upper if pair(PureSmall, UpperFan) => Boundary::LeadAb,
-            Sheet::Upper if pair(UpperFan, PureLarge) => Boundary::ShockBc,
-            Sheet::Upper if pair(UpperFan, UpperEye) => Boundary::EyeUpper,
-            Sheet::Lower if pair(LowerFan, PureLarge) => Boundary::LeadCd,
-            Sheet::Lower if pair(LowerFan, PureSmall) => Boundary::ShockDa,
-            Sheet::Lower if pair(LowerFan, LowerEye) => Boundary::EyeLower,
-            _ => return None,
-        };
-        Some(Crossing::Wave(b))
+        Err(StartError {
+            y0,
+            species: species.name(),
+            rule: match species {
+                Species::Bulk => "the cell is (0 < y < W)",
+                Species::Small => "φ^s(y0, 1/2) > 0",
+                Species::Large => "φ^s(y0, 1/2) < 1",
+            },
+            lo,
+            hi,
+        })
     }
 
-    /// The event function of a crossing and its gradient. The midline is `z - 1/2`. A wave
-    /// boundary `b` has two forms, both zero exactly on it:
-    /// - [`EventForm::Height`], `z - z_b(y)` with the height from §6.4 through (6.6): a good
-    ///   independent variable, since paths cross the curves at a finite angle, but real only
-    ///   where the curve's formula stays on its sheet;
-    /// - [`EventForm::Stream`], `ψ - ψ_b(y)`: defined everywhere, but its rate along a path is
-    ///   proportional to `v`, which vanishes at the midline.
-    #[inline]
-    pub fn event(&self, c: Crossing, form: EventForm, y: f64, z: f64) -> (f64, (f64, f64)) {
-        match c {
-            Crossing::Midline => (z - 0.5, (0.0, 1.0)),
-            Crossing::Wave(b) => {
-                let wave = self.wave().expect("wave boundaries need a wave");
-                match form {
-                    EventForm::Height => {
-                        let (zb, dzb) = wave.boundary_height(b, y);
-                        (z - zb, (-dzb, 1.0))
-                    }
-                    EventForm::Stream => {
-                        let cell = self.cell();
-                        let (py, pz) = cell.grad_psi(y, z);
-                        (
-                            cell.psi(y, z) - wave.boundary_psi(b, y),
-                            (py - wave.boundary_slope(b, y), pz),
-                        )
-                    }
-                }
-            }
-        }
-    }
-
-    /// How to locate crossing `c` on a step from `y_before` to `y_after`: from which end, and with
-    /// which form of the event function. The height form is preferred wherever the curve's
-    /// formula is real (`1 + 4ψ_b/S > 0`) at the starting end; it always is at the crossing
-    /// itself. Starting before the crossing is preferred to starting after it. Only when neither
-    /// end will do is the streamfunction form used. (A path that starts on the midline left of A
-    /// has `v = 0` and AB's continued formula below the midline there: it is located backwards
-    /// from the state after the crossing.)
-    pub fn locate_plan(&self, c: Crossing, y_before: f64, y_after: f64) -> (End, EventForm) {
-        match (c, self.wave()) {
-            (Crossing::Wave(b), Some(wave)) => {
-                let real = |y: f64| {
-                    let s = self.cell().s(y);
-                    s > 0.0 && s + 4.0 * wave.boundary_psi(b, y) > 0.0
-                };
-                if real(y_before) {
-                    (End::Before, EventForm::Height)
-                } else if real(y_after) {
-                    (End::After, EventForm::Height)
-                } else {
-                    (End::Before, EventForm::Stream)
-                }
-            }
-            _ => (End::Before, EventForm::Height),
-        }
-    }
-
-    /// Does the velocity formula change across this boundary? Eye halves and pure regions share
-    /// theirs across the midline.
-    pub fn changes_formula(from: Place, to: Place) -> bool {
-        let same = from.region == to.region
-            || matches!(
-                (from.region, to.region),
-                (Region::UpperEye, Region::LowerEye) | (Region::LowerEye, Region::UpperEye)
-            );
-        !same
+    /// `n` evenly spaced starts across the open domain (cell-centred, so no start sits on an end).
+    pub fn even_starts(&self, n: usize) -> Vec<f64> {
+        let (lo, hi) = self.domain();
+        (0..n)
+            .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64)
+            .collect()
     }
 }

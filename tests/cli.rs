@@ -28,10 +28,10 @@ fn wave_prints_one_json_object_matching_the_library() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     let w = stripes::wave::Wave::solve(1.5, 1.85, 0.7).unwrap();
     for (k, x) in [
-        ("y_a", w.xi_a),
-        ("y_b", w.xi_b),
-        ("y_c", w.xi_c),
-        ("y_d", w.xi_d),
+        ("xi_a", w.xi_a),
+        ("xi_b", w.xi_b),
+        ("xi_c", w.xi_c),
+        ("xi_d", w.xi_d),
         ("psi_a", w.psi_a),
         ("psi_c", w.psi_c),
         ("phi_eye", w.phi_eye),

@@ -5,38 +5,16 @@ mod common;
 use std::f64::consts::PI;
 use stripes::flow::Cell;
 use stripes::integrate::{Method, Settings, Status};
-use stripes::loops::{check_start, even_starts, measure, sweep};
+use stripes::loops::{Measure, Solver, measure, sweep};
 use stripes::observe::Silent;
 use stripes::roots::bisect;
-use stripes::tracer::{Field, Species};
+use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
 const W: f64 = 1.85;
 
 fn s(y: f64) -> f64 {
     (PI * y / W).sin()
-}
-
-/// The bulk period `T = 2∫ dξ / √(s² + 4ψ0 s)` over the streamline through `(y0, 1/2)`, with
-/// `ψ0 = -s0/4`. With `η = ξ - W/2 = η0 sin u` the inverse-square-root ends at the turning points
-/// `η = ±η0` go away and the integrand is smooth on `[-π/2, π/2]`.
-fn bulk_period_by_quadrature(y0: f64) -> f64 {
-    let eta0 = (y0 - 0.5 * W).abs();
-    let k = PI / W;
-    let a = 0.5 * k * eta0;
-    // sin(a t)/t, finite as t -> 0.
-    let sinc = |t: f64| if t == 0.0 { a } else { (a * t).sin() / t };
-    let f = |u: f64| {
-        let eta = eta0 * u.sin();
-        let sv = (k * eta).cos();
-        // s - s0 = cos(kη) - cos(kη0) = 2 sin(a(1+σ)) sin(a(1-σ)) with σ = sin u, and
-        // (1+σ)(1-σ) = cos²u cancels the cos u of dη = η0 cos u du.
-        let q = 0.25 * PI - 0.5 * u;
-        let (one_minus, one_plus) = (2.0 * q.sin().powi(2), 2.0 * q.cos().powi(2));
-        let dd = 2.0 * sinc(one_plus) * sinc(one_minus);
-        eta0 / (sv * dd).sqrt()
-    };
-    2.0 * common::adaptive(&f, -0.5 * PI, 0.5 * PI, 1e-14)
 }
 
 fn settings(method: Method, rtol: f64) -> Settings {
@@ -50,9 +28,9 @@ fn settings(method: Method, rtol: f64) -> Settings {
 
 #[test]
 fn bulk_periods_match_the_streamline_quadrature() {
-    let field = Field::Bulk(Cell::new(W));
+    let field = Tracer::Bulk(Cell::new(W));
     for &y0 in &[0.01, 0.1, 0.3, 0.6, 0.9, 1.0, 1.3, 1.6, 1.8, 1.84] {
-        let exact = bulk_period_by_quadrature(y0);
+        let exact = common::bulk_period(W, y0);
         let r = measure(&field, y0, &settings(Method::Dop853Regions, 1e-12));
         assert_eq!(r.status, Status::Ok);
         let t = r.period.unwrap();
@@ -68,7 +46,7 @@ fn bulk_periods_match_the_streamline_quadrature() {
 
 #[test]
 fn bulk_periods_tend_to_two_root_two_w_at_the_centre() {
-    let field = Field::Bulk(Cell::new(W));
+    let field = Tracer::Bulk(Cell::new(W));
     let limit = 2.0 * 2f64.sqrt() * W;
     let mut last = f64::INFINITY;
     for &d in &[1e-1, 1e-2, 1e-3] {
@@ -89,8 +67,8 @@ fn bulk_periods_tend_to_two_root_two_w_at_the_centre() {
 fn small_core_loops_are_bulk_loops_for_30_70() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
     let (small, bulk) = (
-        Field::new(Species::Small, Some(w), w.cell),
-        Field::Bulk(w.cell),
+        Tracer::new(Species::Small, Some(w), w.cell),
+        Tracer::Bulk(w.cell),
     );
     let (lo, hi) = (W - w.xi_a, w.xi_a);
     assert!(lo < hi, "30:70 at Λ = 3/2 has a core");
@@ -139,8 +117,8 @@ fn partner(w: &Wave, species: Species, y0: f64) -> f64 {
 fn an_eye_start_and_its_partner_start_share_one_period() {
     for &frac in &[0.7, 0.5] {
         let w = Wave::solve(1.5, W, frac).unwrap();
-        let small = Field::new(Species::Small, Some(w), w.cell);
-        let large = Field::new(Species::Large, Some(w), w.cell);
+        let small = Tracer::new(Species::Small, Some(w), w.cell);
+        let large = Tracer::new(Species::Large, Some(w), w.cell);
         // Small starts left of the core, and in (ξ_A, ...) right of it on the pure side
         // (ψ0 between ψ_A and 0); large starts right of C.
         let small_starts: Vec<f64> = (1..6).map(|k| w.xi_a * k as f64 / 14.0).collect();
@@ -173,9 +151,15 @@ fn closure_errors_stay_below_1e_9_with_the_default_method() {
     for &frac in &[0.7, 0.5] {
         let w = Wave::solve(1.5, W, frac).unwrap();
         for sp in Species::ALL {
-            let field = Field::new(sp, Some(w), w.cell);
-            let starts = even_starts(sp, W, Some(&w), 200);
-            for r in sweep(&field, &starts, &Settings::default(), &Silent) {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            let starts = field.even_starts(200);
+            for r in sweep(
+                &field,
+                &starts,
+                &Solver::Integrate(Settings::default()),
+                Measure::Period,
+                &Silent,
+            ) {
                 if r.status != Status::Ok {
                     // Only a stagnation point may fail: the centre for bulk (and core) tracers.
                     assert!(
@@ -193,14 +177,14 @@ fn closure_errors_stay_below_1e_9_with_the_default_method() {
     }
 }
 
-fn period(field: &Field, y0: f64) -> f64 {
+fn period(field: &Tracer, y0: f64) -> f64 {
     let r = measure(field, y0, &Settings::default());
     assert_eq!(r.status, Status::Ok, "y0={y0}");
     r.period.unwrap()
 }
 
 /// Periods along starts approaching a point: strictly growing without bound, or shrinking to 0.
-fn grows(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
+fn grows(field: &Tracer, at: impl Fn(f64) -> f64, what: &str) {
     let t: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6]
         .iter()
         .map(|&d| period(field, at(d)))
@@ -210,7 +194,7 @@ fn grows(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
     }
 }
 
-fn shrinks(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
+fn shrinks(field: &Tracer, at: impl Fn(f64) -> f64, what: &str) {
     let t: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5]
         .iter()
         .map(|&d| period(field, at(d)))
@@ -224,9 +208,9 @@ fn shrinks(field: &Field, at: impl Fn(f64) -> f64, what: &str) {
 #[test]
 fn periods_blow_up_at_corners_and_vanish_at_fan_centres() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
-    let bulk = Field::Bulk(w.cell);
-    let small = Field::new(Species::Small, Some(w), w.cell);
-    let large = Field::new(Species::Large, Some(w), w.cell);
+    let bulk = Tracer::Bulk(w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
+    let large = Tracer::new(Species::Large, Some(w), w.cell);
     grows(&bulk, |d| d, "bulk y -> 0");
     grows(&bulk, |d| W - d, "bulk y -> W");
     grows(&small, |d| d, "small y -> 0");
@@ -237,8 +221,8 @@ fn periods_blow_up_at_corners_and_vanish_at_fan_centres() {
     shrinks(&large, |d| w.xi_c - d, "large y -> y_C through the eye");
     // 50:50: small grains now also wrap tightly round A.
     let w = Wave::solve(1.5, W, 0.5).unwrap();
-    let small = Field::new(Species::Small, Some(w), w.cell);
-    let large = Field::new(Species::Large, Some(w), w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
+    let large = Tracer::new(Species::Large, Some(w), w.cell);
     shrinks(&small, |d| w.xi_a - d, "50:50 small y -> y_A");
     shrinks(
         &small,
@@ -254,14 +238,22 @@ fn periods_blow_up_at_corners_and_vanish_at_fan_centres() {
 fn one_and_two_threads_give_identical_numbers() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
     for sp in Species::ALL {
-        let field = Field::new(sp, Some(w), w.cell);
-        let starts = even_starts(sp, W, Some(&w), 64);
+        let field = Tracer::new(sp, Some(w), w.cell);
+        let starts = field.even_starts(64);
         let run = |n: usize| {
             rayon::ThreadPoolBuilder::new()
                 .num_threads(n)
                 .build()
                 .unwrap()
-                .install(|| sweep(&field, &starts, &Settings::default(), &Silent))
+                .install(|| {
+                    sweep(
+                        &field,
+                        &starts,
+                        &Solver::Integrate(Settings::default()),
+                        Measure::Period,
+                        &Silent,
+                    )
+                })
         };
         let (one, two) = (run(1), run(2));
         for (a, b) in one.iter().zip(&two) {
@@ -279,9 +271,9 @@ fn one_and_two_threads_give_identical_numbers() {
 #[test]
 fn bad_starts_and_settings_are_refused() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
-    let small = Field::new(Species::Small, Some(w), w.cell);
-    let large = Field::new(Species::Large, Some(w), w.cell);
-    let bulk = Field::Bulk(w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
+    let large = Tracer::new(Species::Large, Some(w), w.cell);
+    let bulk = Tracer::Bulk(w.cell);
     for (f, y0) in [
         (&small, w.xi_c + 0.01),
         (&large, w.xi_a - 0.01),
@@ -290,10 +282,10 @@ fn bad_starts_and_settings_are_refused() {
         (&bulk, f64::NAN),
         (&small, -0.1),
     ] {
-        let e = check_start(f, y0).unwrap_err().to_string();
+        let e = f.check_start(y0).unwrap_err().to_string();
         assert!(e.starts_with("y0 = "), "{e}");
     }
-    assert!(check_start(&small, 0.5).is_ok() && check_start(&large, 1.7).is_ok());
+    assert!(small.check_start(0.5).is_ok() && large.check_start(1.7).is_ok());
     for (bad, field) in [
         (
             Settings {
@@ -338,14 +330,14 @@ fn bad_starts_and_settings_are_refused() {
             "t_max",
         ),
     ] {
-        assert_eq!(bad.validate().unwrap_err().field, field);
+        assert_eq!(bad.validate().unwrap_err().name, field);
     }
 }
 
 #[test]
 fn a_method_that_fails_reports_its_status_not_a_number() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
-    let small = Field::new(Species::Small, Some(w), w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
     let short = Settings {
         t_max: 1.0,
         ..Settings::default()
@@ -368,8 +360,9 @@ fn a_method_that_fails_reports_its_status_not_a_number() {
         t_max: 3.0,
         ..Settings::default()
     };
+    // A loop from 0.4 takes about 5 > t_max = 3: rk4 must say so rather than return a period.
     let r = measure(&small, 0.4, &rk4);
-    assert!(r.status != Status::Ok || r.period.is_some());
+    assert_eq!((r.status, r.period), (Status::NoReturn, None));
 }
 
 /// `⟨u⟩ = (1/T)∮ u dt` over the bulk streamline through `(y0, 1/2)`, by the same substitution as
@@ -398,11 +391,16 @@ fn bulk_drift_by_quadrature(y0: f64) -> f64 {
 
 #[test]
 fn bulk_drift_is_the_time_average_of_u_over_the_streamline() {
-    let field = Field::Bulk(Cell::new(W));
+    let field = Tracer::Bulk(Cell::new(W));
     let tight = settings(Method::Dop853Regions, 1e-12);
     for &y0 in &[0.02, 0.3, 0.7, 1.1, 1.6, 1.83] {
         let exact = bulk_drift_by_quadrature(y0);
-        let r = stripes::loops::measure_with(&field, y0, &tight, true);
+        let r = stripes::loops::measure_with(
+            &field,
+            y0,
+            &Solver::Integrate(tight),
+            Measure::PeriodAndDrift,
+        );
         let d = r.drift.unwrap();
         assert!((d - exact).abs() < 1e-10, "y0={y0}: {d} vs {exact}");
         // The projected run gives no drift.
@@ -416,12 +414,17 @@ fn species_drift_matches_the_exact_paths() {
     for frac in [0.7, 0.5] {
         let w = Wave::solve(1.5, W, frac).unwrap();
         for sp in Species::ALL {
-            let field = Field::new(sp, Some(w), w.cell);
-            for y0 in even_starts(sp, W, Some(&w), 20) {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            for y0 in field.even_starts(20) {
                 let exact = stripes::reference::exact_loop(&field, y0).unwrap().drift;
-                let d = stripes::loops::measure_with(&field, y0, &tight, true)
-                    .drift
-                    .unwrap();
+                let d = stripes::loops::measure_with(
+                    &field,
+                    y0,
+                    &Solver::Integrate(tight),
+                    Measure::PeriodAndDrift,
+                )
+                .drift
+                .unwrap();
                 assert!(
                     (d - exact).abs() < 1e-9,
                     "{frac} {sp:?} y0={y0}: {d} vs {exact}"
@@ -430,7 +433,7 @@ fn species_drift_matches_the_exact_paths() {
         }
     }
     // Bulk drift by the reference agrees with the test's own quadrature.
-    let bulk = Field::Bulk(Cell::new(W));
+    let bulk = Tracer::Bulk(Cell::new(W));
     for y0 in [0.2, 0.8, 1.5] {
         let r = stripes::reference::exact_loop(&bulk, y0).unwrap().drift;
         assert!((r - bulk_drift_by_quadrature(y0)).abs() < 1e-12, "y0={y0}");

@@ -1,28 +1,33 @@
 //! MCAP recordings read back with the `mcap` crate, and the sampled paths they hold.
 
 use std::collections::HashMap;
-use stripes::integrate::{Goal, Settings, run};
+use stripes::export::mcap::write_mcap;
+use stripes::flow::Flow;
+use stripes::integrate::Settings;
 use stripes::observe::Silent;
-use stripes::paths::{PathsSpec, run_block};
-use stripes::record::write_mcap;
-use stripes::tracer::{Field, Species};
-use stripes::wave::Wave;
+use stripes::paths::Release;
+use stripes::tracer::Species;
 
 const W: f64 = 1.85;
 
-fn spec(tracers: usize, t_end: f64, dt: f64) -> PathsSpec {
-    PathsSpec {
+fn release(tracers: usize, t_end: f64, dt: f64) -> Release {
+    Release {
         species: Species::ALL.to_vec(),
         tracers,
         t_end,
         dt,
-        method: None,
-        rtol: None,
-        atol: None,
-        step: None,
-        figures: false,
+        settings: Settings {
+            t_max: t_end,
+            ..Settings::default()
+        },
     }
 }
+
+const FLOW: Flow = Flow {
+    lambda: 1.5,
+    width: W,
+    small_fraction: 0.7,
+};
 
 /// Every key a schema object lists as required is present in the value, recursively through
 /// object properties and array items.
@@ -52,8 +57,7 @@ fn check_required(schema: &serde_json::Value, value: &serde_json::Value, at: &st
 
 #[test]
 fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
-    let s = spec(12, 3.0, 0.05);
-    let data = run_block(&s, 1.5, W, 0.7, 1 << 34, &Silent).unwrap();
+    let data = release(12, 3.0, 0.05).run(&FLOW, 1 << 34, &Silent).unwrap();
     let (bytes, rec) = write_mcap(&data, "{\"name\":\"t\"}", "30:70").unwrap();
     assert_eq!(rec.bytes as usize, bytes.len());
     let summary = mcap::Summary::read(&bytes)
@@ -89,7 +93,7 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
             .values()
             .all(|c| c.message_encoding == "json")
     );
-    let samples = s.samples();
+    let samples = data.samples;
     assert_eq!(samples, 61);
     let stats = summary.stats.expect("statistics");
     assert_eq!(stats.message_count, 1 + 3 * samples as u64);
@@ -178,70 +182,4 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         ("scene.json", "application/json")
     );
     assert_eq!(&att.data[..], b"{\"name\":\"t\"}");
-}
-
-#[test]
-fn samples_are_the_integrated_states_at_the_sample_times() {
-    let w = Wave::solve(1.5, W, 0.7).unwrap();
-    let settings = Settings::default();
-    for sp in Species::ALL {
-        let field = Field::new(sp, Some(w), w.cell);
-        let y0 = match sp {
-            Species::Large => 1.6,
-            _ => 0.4,
-        };
-        let sampled = run::<3, 4>(&field, y0, &settings, Goal::Until(4.0), Some(0.1));
-        assert_eq!(sampled.samples.len(), 41);
-        // t = 0 is the release point.
-        assert_eq!(
-            (
-                sampled.samples[0][0],
-                sampled.samples[0][1],
-                sampled.samples[0][2]
-            ),
-            (y0, 0.5, 0.0)
-        );
-        for k in [3usize, 17, 29, 40] {
-            let direct = run::<3, 4>(&field, y0, &settings, Goal::Until(k as f64 * 0.1), None);
-            let d = (sampled.samples[k] - direct.state).norm();
-            assert!(
-                d < 1e-8,
-                "{sp:?} sample {k}: {d:e} from a run that ends there"
-            );
-        }
-    }
-}
-
-#[test]
-fn a_scene_too_large_for_memory_is_refused_with_the_need() {
-    let s = spec(100_000, 20.0, 1e-4);
-    let e = s.check_memory(24 << 30).unwrap_err();
-    assert_eq!(e.field, "paths.tracers");
-    assert!(
-        e.allowed.contains("would need") && e.allowed.contains("TiB"),
-        "{}",
-        e.allowed
-    );
-    assert!(spec(200, 20.0, 0.01).check_memory(24 << 30).is_ok());
-    let e = run_block(&s, 1.5, W, 0.7, 24 << 30, &Silent)
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("would need"), "{e}");
-}
-
-#[test]
-fn fixed_step_paths_end_at_the_end_time_with_every_sample() {
-    // A step that does not divide the end time must not carry the run past it.
-    let w = Wave::solve(1.5, W, 0.7).unwrap();
-    let settings = Settings {
-        method: stripes::integrate::Method::Rk4,
-        step: 0.03,
-        ..Settings::default()
-    };
-    let field = Field::new(Species::Small, Some(w), w.cell);
-    let r = run::<3, 4>(&field, 0.4, &settings, Goal::Until(2.0), Some(0.1));
-    assert_eq!(r.status, stripes::integrate::Status::Ok);
-    assert_eq!(r.t, 2.0);
-    assert_eq!(r.samples.len(), 21);
-    assert_eq!(r.samples[20], r.state);
 }

@@ -1,9 +1,10 @@
 //! The exact reference periods of appendices A and B.
 
-use stripes::integrate::{Method, Settings, Status};
-use stripes::loops::{even_starts, measure};
+mod common;
+use stripes::integrate::{Settings, Status};
+use stripes::loops::{Measure, exact, measure};
 use stripes::reference::exact_loop;
-use stripes::tracer::{Field, Species};
+use stripes::tracer::{Species, Tracer};
 use stripes::wave::{Boundary, Wave};
 
 const W: f64 = 1.85;
@@ -18,8 +19,8 @@ fn reference_agrees_with_dop853_regions_at_rtol_1e_12() {
     for frac in [0.7, 0.5] {
         let w = Wave::solve(1.5, W, frac).unwrap();
         for sp in Species::ALL {
-            let field = Field::new(sp, Some(w), w.cell);
-            for y0 in even_starts(sp, W, Some(&w), 30) {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            for y0 in field.even_starts(30) {
                 let exact = exact_loop(&field, y0).unwrap().period;
                 let r = measure(&field, y0, &tight);
                 assert_eq!(r.status, Status::Ok);
@@ -39,8 +40,8 @@ fn pieces_join_end_to_end_and_close_the_loop() {
     for frac in [0.7, 0.5] {
         let w = Wave::solve(1.5, W, frac).unwrap();
         for sp in [Species::Small, Species::Large] {
-            let field = Field::new(sp, Some(w), w.cell);
-            for y0 in even_starts(sp, W, Some(&w), 40) {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            for y0 in field.even_starts(40) {
                 let e = exact_loop(&field, y0).unwrap();
                 if e.crossings.is_none() {
                     continue; // a core loop: one streamline
@@ -63,12 +64,30 @@ fn pieces_join_end_to_end_and_close_the_loop() {
                     );
                     assert!(a.time > 0.0 && a.time.is_finite());
                 }
-                // Turning points lie on the midline (6.7).
+                // The eye path (A9) turns on the midline (6.7) at ξ_3 (A10).
                 let m = |x: f64| w.cell.psi_mid(x);
-                assert!((e.pieces[0].psi_start - m(e.pieces[0].xi_start)).abs() < 1e-15);
                 assert!((e.pieces[2].psi_end - m(e.pieces[2].xi_end)).abs() < 1e-12);
-                // The two eye pieces retrace one line (A12), (A13), so they take equal times.
-                assert_eq!(e.pieces[2].time, e.pieces[3].time);
+                // The time along the upper eye piece against an independent quadrature of
+                // ∫ dξ/|v| on its straight line ψ(ξ), |v| = √(s² + 4ψs), with ξ = ξ_3 ∓ D u²
+                // taking away the inverse-square-root end at the turning point.
+                let p = &e.pieces[2];
+                let slope = (p.psi_end - p.psi_start) / (p.xi_end - p.xi_start);
+                let d = p.xi_end - p.xi_start;
+                let f = |u: f64| {
+                    let x = p.xi_end - d * u * u;
+                    let s = w.cell.s(x);
+                    let psi = p.psi_end + slope * (x - p.xi_end);
+                    2.0 * d.abs() * u / (s * (s + 4.0 * psi)).sqrt()
+                };
+                // Composite 8-point Gauss-Legendre on 400 panels: the integrand is smooth in u.
+                let t: f64 = (0..400)
+                    .map(|k| common::gauss8(&f, k as f64 / 400.0, (k + 1) as f64 / 400.0))
+                    .sum();
+                assert!(
+                    (t - p.time).abs() < 1e-8 * p.time,
+                    "{sp:?} y0={y0}: eye time {} against quadrature {t}",
+                    p.time
+                );
             }
         }
     }
@@ -81,8 +100,8 @@ fn crossing_points_satisfy_their_defining_equations() {
             let w = Wave::solve(lambda, W, frac).unwrap();
             let (l, e) = (w.lambda, w.phi_eye);
             for sp in [Species::Small, Species::Large] {
-                let field = Field::new(sp, Some(w), w.cell);
-                for y0 in even_starts(sp, W, Some(&w), 25) {
+                let field = Tracer::new(sp, Some(w), w.cell);
+                for y0 in field.even_starts(25) {
                     let loop_ = exact_loop(&field, y0).unwrap();
                     let Some(c) = loop_.crossings else { continue };
                     let p = |b: Boundary, x: f64| w.boundary_psi(b, x);
@@ -163,8 +182,8 @@ fn crossing_points_satisfy_their_defining_equations() {
 fn eye_starts_map_to_their_pure_partners_and_core_loops_are_bulk() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();
     for sp in [Species::Small, Species::Large] {
-        let field = Field::new(sp, Some(w), w.cell);
-        for y0 in even_starts(sp, W, Some(&w), 30) {
+        let field = Tracer::new(sp, Some(w), w.cell);
+        for y0 in field.even_starts(30) {
             let e = exact_loop(&field, y0).unwrap();
             if let Some(c) = e.crossings {
                 let in_eye = y0 > w.xi_a && y0 < w.xi_c;
@@ -177,27 +196,35 @@ fn eye_starts_map_to_their_pure_partners_and_core_loops_are_bulk() {
             }
         }
     }
-    let small = Field::new(Species::Small, Some(w), w.cell);
-    let bulk = Field::Bulk(w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
+    let bulk = Tracer::Bulk(w.cell);
     for y0 in [0.87, 0.9, 0.95, 0.99] {
         let a = exact_loop(&small, y0).unwrap();
         assert!(a.crossings.is_none());
-        assert_eq!(a.period, exact_loop(&bulk, y0).unwrap().period);
+        let q = common::bulk_period(W, y0);
+        let b = exact_loop(&bulk, y0).unwrap().period;
+        assert!(
+            (a.period - q).abs() < 1e-12 * q,
+            "{y0}: {} vs {q}",
+            a.period
+        );
+        assert!((b - q).abs() < 1e-12 * q, "{y0}: bulk {b} vs {q}");
     }
 }
 
 #[test]
-fn the_cli_method_exact_reports_no_work() {
+fn exact_loops_report_no_work_and_mirror_for_50_50() {
     let w = Wave::solve(1.5, W, 0.5).unwrap();
-    let s = Settings {
-        method: Method::Exact,
-        ..Settings::default()
-    };
-    let f = Field::new(Species::Large, Some(w), w.cell);
-    let r = measure(&f, 1.3, &s);
-    assert_eq!((r.status, r.rhs_evals, r.steps), (Status::Ok, 0, 0));
-    // 50:50 symmetry: a large loop from y0 is the mirror of a small loop from W - y0.
-    let small = Field::new(Species::Small, Some(w), w.cell);
-    let m = measure(&small, W - 1.3, &s);
-    assert!((m.period.unwrap() - r.period.unwrap()).abs() < 1e-12);
+    let large = Tracer::new(Species::Large, Some(w), w.cell);
+    let small = Tracer::new(Species::Small, Some(w), w.cell);
+    for y0 in [1.0, 1.3, 1.7] {
+        let r = exact(&large, y0, Measure::Period);
+        assert_eq!((r.status, r.rhs_evals, r.steps), (Status::Ok, 0, 0));
+        // 50:50 symmetry φ(W-y, 1-z) = 1 - φ(y, z): a large loop from y0 is the half-turned
+        // small loop from W - y0; the small one is traced in the cell itself, the large one
+        // through the turned wave, so the two agree only if both are right.
+        let m = exact(&small, W - y0, Measure::Period);
+        let rel = (m.period.unwrap() - r.period.unwrap()).abs() / m.period.unwrap();
+        assert!(rel < 1e-12, "y0={y0}: {rel:e}");
+    }
 }

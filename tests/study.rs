@@ -1,9 +1,21 @@
 //! The accuracy-cost study and its bars.
 
+use stripes::flow::Flow;
 use stripes::integrate::Method;
 use stripes::observe::Silent;
-use stripes::study::{StudySpec, run};
+use stripes::scenario::StudySpec;
+use stripes::study::{StudyData, run};
 use stripes::tracer::Species;
+
+fn study(s: &StudySpec, lambda: f64, width: f64, small_fraction: f64) -> StudyData {
+    s.validate().unwrap();
+    let flow = Flow {
+        lambda,
+        width,
+        small_fraction,
+    };
+    run(&s.plan(), &flow, &Silent).unwrap()
+}
 
 fn spec(methods: Vec<Method>, rtols: Vec<f64>, starts: usize) -> StudySpec {
     StudySpec {
@@ -24,7 +36,7 @@ fn dop853_regions_clears_the_bars_on_both_mixes() {
             vec![1e-12],
             100,
         );
-        let data = run(&s, 1.5, 1.85, frac, &Silent).unwrap();
+        let data = study(&s, 1.5, 1.85, frac);
         let bars = data.bars.expect("bars at rtol 1e-12");
         for (sp, e) in &bars.dop853_regions_max_error_at_1e_12 {
             let e = e.unwrap();
@@ -59,7 +71,7 @@ fn tighter_tolerances_give_smaller_errors_for_the_region_methods() {
         vec![1e-4, 1e-7, 1e-10],
         60,
     );
-    let data = run(&s, 1.5, 1.85, 0.7, &Silent).unwrap();
+    let data = study(&s, 1.5, 1.85, 0.7);
     for sp in Species::ALL {
         for m in [Method::Dopri5Regions, Method::Dop853Regions] {
             let errs: Vec<f64> = data
@@ -94,7 +106,7 @@ fn rk4_breaks_down_in_the_tiny_loops_round_a_fan_centre() {
         rk4_steps: vec![0.2, 0.05, 0.01],
         ..spec(vec![Method::Rk4], vec![], 200)
     };
-    let data = run(&s, 1.5, 1.85, 0.5, &Silent).unwrap();
+    let data = study(&s, 1.5, 1.85, 0.5);
     let w = data.wave;
     let special = [0.0, w.xi_a, w.xi_c, w.width];
     for (sp, centre) in [(Species::Small, w.xi_a), (Species::Large, w.xi_c)] {
@@ -138,10 +150,17 @@ fn bad_study_blocks_are_refused() {
         ),
         (
             StudySpec {
-                methods: vec![Method::Exact],
+                methods: vec![],
                 ..base.clone()
             },
             "study.methods",
+        ),
+        (
+            StudySpec {
+                species: vec![Species::Small, Species::Small],
+                ..base.clone()
+            },
+            "study.species[1]",
         ),
         (
             StudySpec {
@@ -173,6 +192,6 @@ fn bad_study_blocks_are_refused() {
             "study.singular_margin",
         ),
     ] {
-        assert_eq!(bad.validate().unwrap_err().field, field);
+        assert_eq!(bad.validate().unwrap_err().path, field);
     }
 }

@@ -351,6 +351,29 @@ fn phi_stays_in_the_unit_interval_and_fans_span_their_ranges() {
             }
             assert!(up_lo >= w.phi_eye - 1e-12 && up_hi <= 1.0);
             assert!(lo_lo >= 0.0 && lo_hi <= w.phi_eye + 1e-12);
+            // ... and the fans span their ranges (6.21), (6.27): just inside a fan next to its
+            // lead characteristic φ is 1 (upper) or 0 (lower), next to the eye it is φ_eye.
+            for (b, fan, end) in [
+                (Boundary::LeadAb, Region::UpperFan, 1.0),
+                (Boundary::EyeUpper, Region::UpperFan, w.phi_eye),
+                (Boundary::LeadCd, Region::LowerFan, 0.0),
+                (Boundary::EyeLower, Region::LowerFan, w.phi_eye),
+            ] {
+                let mut seen = 0;
+                for (y, z) in w.boundary_curve(b, 40).into_iter().skip(2).take(36) {
+                    for dz in [1e-9, -1e-9] {
+                        if w.region(y, z + dz) == fan {
+                            let p = w.phi(y, z + dz);
+                            assert!((p - end).abs() < 1e-6, "Λ={l} f={f} {b:?}: φ = {p}");
+                            seen += 1;
+                        }
+                    }
+                }
+                assert!(
+                    seen >= 30,
+                    "Λ={l} f={f} {b:?}: {seen} points inside the fan"
+                );
+            }
         }
     }
 }

@@ -77,3 +77,26 @@ impl Rng {
         a + (b - a) * self.uniform()
     }
 }
+
+/// The bulk period `T = 2∫ dξ / √(s² + 4ψ0 s)` over the streamline through `(y0, 1/2)` of a cell
+/// of width `w`, with `ψ0 = -s0/4`. With `η = ξ - W/2 = η0 sin u` the inverse-square-root ends
+/// at the turning points `η = ±η0` go away and the integrand is smooth on `[-π/2, π/2]`.
+pub fn bulk_period(w: f64, y0: f64) -> f64 {
+    use std::f64::consts::PI;
+    let eta0 = (y0 - 0.5 * w).abs();
+    let k = PI / w;
+    let a = 0.5 * k * eta0;
+    // sin(a t)/t, finite as t -> 0.
+    let sinc = |t: f64| if t == 0.0 { a } else { (a * t).sin() / t };
+    let f = |u: f64| {
+        let eta = eta0 * u.sin();
+        let sv = (k * eta).cos();
+        // s - s0 = cos(kη) - cos(kη0) = 2 sin(a(1+σ)) sin(a(1-σ)) with σ = sin u, and
+        // (1+σ)(1-σ) = cos²u cancels the cos u of dη = η0 cos u du.
+        let q = 0.25 * PI - 0.5 * u;
+        let (one_minus, one_plus) = (2.0 * q.sin().powi(2), 2.0 * q.cos().powi(2));
+        let dd = 2.0 * sinc(one_plus) * sinc(one_minus);
+        eta0 / (sv * dd).sqrt()
+    };
+    2.0 * adaptive(&f, -0.5 * PI, 0.5 * PI, 1e-14)
+}

@@ -1,6 +1,13 @@
 //! Scene files: JSON read with serde, unknown fields refused, every value checked by one
-//! `validate()` whose messages name the field, the value and what is allowed.
+//! `validate()` whose messages name the field, the value and what is allowed. The blocks'
+//! specs are in [`blocks`]; each turns itself into the library's own types there, so nothing
+//! downstream reads a spec.
 
+pub mod blocks;
+
+pub use blocks::{FieldSpec, IntegrationSpec, LambdaSpec, LoopsSpec, PathsSpec, StudySpec};
+
+use crate::flow::Flow;
 use serde::{Deserialize, Serialize};
 use std::path::Path;
 
@@ -14,11 +21,11 @@ pub struct Scene {
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub field: Option<FieldSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub loops: Option<crate::loops::LoopsSpec>,
+    pub loops: Option<LoopsSpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub study: Option<crate::study::StudySpec>,
+    pub study: Option<StudySpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
-    pub paths: Option<crate::paths::PathsSpec>,
+    pub paths: Option<PathsSpec>,
 }
 
 /// The vortex and the mixture.
@@ -33,42 +40,12 @@ pub struct FlowSpec {
     pub mix: String,
 }
 
-/// A `Λ` value in a figure: a positive number, or `"inf"` for the no-recirculation state of
-/// figure 11(a) (a flat interface, large above small).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
-#[serde(untagged)]
-pub enum LambdaSpec {
-    Value(f64),
-    Infinite(Infinity),
-}
-
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]
-pub enum Infinity {
-    #[serde(rename = "inf")]
-    Inf,
-}
-
-/// Draws `φ^s` over the cell (figures 11 and 12b).
-#[derive(Debug, Clone, Deserialize, Serialize)]
-#[serde(deny_unknown_fields)]
-pub struct FieldSpec {
-    /// One panel per value; default: the flow's own `Λ` alone.
-    #[serde(default)]
-    pub lambdas: Option<Vec<LambdaSpec>>,
-    /// Panels per row. Default 2 when there are several panels.
-    #[serde(default)]
-    pub columns: Option<usize>,
-    /// Grid of `φ^s` samples written to the JSON beside the figure, as `[ny, nz]`. Default
-    /// `[75, 41]`; at most 2000 each.
-    #[serde(default)]
-    pub grid: Option<[usize; 2]>,
-}
-
 /// A bad scene value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{field} = {value}: {allowed}")]
+#[error("{path} = {value}: {allowed}")]
 pub struct SceneError {
-    pub field: String,
+    /// Where in the scene, e.g. `loops.rtol` or `field.lambdas[2]`.
+    pub path: String,
     pub value: String,
     pub allowed: String,
 }
@@ -76,12 +53,12 @@ pub struct SceneError {
 impl SceneError {
     /// A bad integration setting inside the scene block `block`.
     pub fn settings(block: &str, e: crate::integrate::SettingsError) -> Self {
-        SceneError::new(format!("{block}.{}", e.field), e.value, e.allowed)
+        SceneError::new(format!("{block}.{}", e.name), e.value, e.allowed)
     }
 
-    pub fn new(field: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+    pub fn new(path: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
         SceneError {
-            field: field.into(),
+            path: path.into(),
             value: value.to_string(),
             allowed: allowed.into(),
         }
@@ -110,13 +87,13 @@ pub fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
 }
 
 impl FlowSpec {
-    /// `(Λ, W, small fraction)`, checked.
-    pub fn resolve(&self) -> Result<(f64, f64, f64), SceneError> {
-        Ok((
-            positive("flow.lambda", self.lambda)?,
-            positive("flow.width", self.width)?,
-            parse_mix("flow.mix", &self.mix)?,
-        ))
+    /// `Λ`, `W` and the small fraction, checked.
+    pub fn resolve(&self) -> Result<Flow, SceneError> {
+        Ok(Flow {
+            lambda: positive("flow.lambda", self.lambda)?,
+            width: positive("flow.width", self.width)?,
+            small_fraction: parse_mix("flow.mix", &self.mix)?,
+        })
     }
 }
 
@@ -154,34 +131,7 @@ impl Scene {
         }
         self.flow.resolve()?;
         if let Some(field) = &self.field {
-            if let Some(lambdas) = &field.lambdas {
-                if lambdas.is_empty() || lambdas.len() > 12 {
-                    return Err(SceneError::new(
-                        "field.lambdas",
-                        format!("{} values", lambdas.len()),
-                        "must hold 1 to 12 values",
-                    ));
-                }
-                for (i, l) in lambdas.iter().enumerate() {
-                    if let LambdaSpec::Value(v) = l {
-                        positive(&format!("field.lambdas[{i}]"), *v)?;
-                    }
-                }
-            }
-            if let Some(c) = field.columns
-                && !(1..=6).contains(&c)
-            {
-                return Err(SceneError::new("field.columns", c, "must be 1 to 6"));
-            }
-            if let Some([ny, nz]) = field.grid
-                && !((2..=2000).contains(&ny) && (2..=2000).contains(&nz))
-            {
-                return Err(SceneError::new(
-                    "field.grid",
-                    format!("[{ny}, {nz}]"),
-                    "each count must be 2 to 2000",
-                ));
-            }
+            field.validate()?;
         }
         if let Some(loops) = &self.loops {
             loops.validate()?;
@@ -206,7 +156,7 @@ mod tests {
         assert!((parse_mix("m", " 1 : 1 ").unwrap() - 0.5).abs() < 1e-15);
         for bad in ["70", "0:100", "100:0", "a:b", "-1:2", "inf:1", "1:2:3"] {
             let e = parse_mix("flow.mix", bad).unwrap_err();
-            assert_eq!(e.field, "flow.mix", "{bad}");
+            assert_eq!(e.path, "flow.mix", "{bad}");
         }
     }
 

@@ -6,7 +6,9 @@
 //! plays as one second. Messages are written in time order, with the crate's defaults (zstd
 //! chunks, message and chunk indexes, summary, CRCs), and `finish()` is checked.
 
-use crate::paths::{PathsData, highlighted};
+use super::palette::{END_LINE, HIGHLIGHT, RELEASE, phi_colour, unit_rgb};
+use super::{Artefact, Block, Context, ExportError, Exported, Exporter};
+use crate::paths::{PathsData, SpeciesPaths, human_bytes, thinned};
 use crate::tracer::Species;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -148,18 +150,6 @@ struct Samples<'a> {
     tracers: &'a [Tracer],
 }
 
-/// The paper's colours: release line orange, end line red, highlighted paths magenta, yellow,
-/// cyan, white, green.
-const ORANGE: [f64; 3] = [1.0, 0.55, 0.0];
-const RED: [f64; 3] = [0.9, 0.05, 0.05];
-const HIGHLIGHT: [[f64; 3]; 5] = [
-    [1.0, 0.0, 1.0],
-    [1.0, 0.95, 0.0],
-    [0.0, 0.9, 1.0],
-    [1.0, 1.0, 1.0],
-    [0.0, 0.8, 0.1],
-];
-
 fn color(c: [f64; 3], a: f64) -> serde_json::Value {
     json!({"r": c[0], "g": c[1], "b": c[2], "a": a})
 }
@@ -205,43 +195,26 @@ pub fn scene_update(data: &PathsData, max_points: usize) -> serde_json::Value {
             let stride = data.samples.div_ceil(max_points.max(2)).max(1);
             let mut lines = Vec::new();
             for path in &sp.samples {
-                let idx: Vec<usize> = (0..path.len())
-                    .step_by(stride)
-                    .chain(path.len().checked_sub(1))
-                    .collect();
+                let idx = thinned(path.len(), stride);
                 let pts = idx.iter().map(|&k| point(&path[k])).collect();
                 let cols = idx
                     .iter()
-                    .map(|&k| {
-                        let c = crate::plot::phi_colour(path[k][2]);
-                        color(
-                            [c.0 as f64 / 255.0, c.1 as f64 / 255.0, c.2 as f64 / 255.0],
-                            0.6,
-                        )
-                    })
+                    .map(|&k| color(unit_rgb(phi_colour(path[k][2])), 0.6))
                     .collect();
                 lines.push(line(pts, cols, [0.5, 0.5, 0.5], 0.004, off));
             }
-            for (h, &i) in highlighted(sp, data.width, data.wave.as_ref())
-                .iter()
-                .enumerate()
-            {
+            for (h, &i) in data.highlighted(sp).iter().enumerate() {
                 let path = &sp.samples[i];
-                let pts = (0..path.len())
-                    .step_by(stride.div_ceil(4).max(1))
+                let pts = thinned(path.len(), stride.div_ceil(4))
+                    .into_iter()
                     .map(|k| point(&path[k]))
                     .collect();
-                lines.push(line(pts, vec![], HIGHLIGHT[h], 0.02, off));
+                lines.push(line(pts, vec![], unit_rgb(HIGHLIGHT[h]), 0.02, off));
             }
             let release = sp.starts.iter().map(|&y| point(&[0.0, y, 0.5])).collect();
-            lines.push(line(release, vec![], ORANGE, 0.02, off));
-            let end = sp
-                .samples
-                .iter()
-                .filter(|p| p.len() == data.samples)
-                .map(|p| point(&p[p.len() - 1]))
-                .collect();
-            lines.push(line(end, vec![], RED, 0.02, off));
+            lines.push(line(release, vec![], unit_rgb(RELEASE), 0.02, off));
+            let end = data.end_line(sp).iter().map(point).collect();
+            lines.push(line(end, vec![], unit_rgb(END_LINE), 0.02, off));
             json!({
                 "timestamp": {"sec": 0, "nsec": 0},
                 "frame_id": "cell",
@@ -368,29 +341,28 @@ pub fn write_mcap(
     messages += 1;
     // Messages are encoded in parallel a batch of sample times at a time, then written in time
     // order.
-    let encode =
-        |k: usize, sp: &crate::paths::SpeciesPaths| -> Result<Vec<u8>, serde_json::Error> {
-            let t = data.time(k);
-            let tracers: Vec<Tracer> = sp
-                .samples
-                .iter()
-                .enumerate()
-                .filter_map(|(id, path)| {
-                    path.get(k).map(|p| Tracer {
-                        id,
-                        x: p[0],
-                        y: p[1],
-                        z: p[2],
-                        phi: data.wave.as_ref().map(|w| w.phi(p[1], p[2])),
-                    })
+    let encode = |k: usize, sp: &SpeciesPaths| -> Result<Vec<u8>, serde_json::Error> {
+        let t = data.time(k);
+        let tracers: Vec<Tracer> = sp
+            .samples
+            .iter()
+            .enumerate()
+            .filter_map(|(id, path)| {
+                path.get(k).map(|p| Tracer {
+                    id,
+                    x: p[0],
+                    y: p[1],
+                    z: p[2],
+                    phi: data.wave.as_ref().map(|w| w.phi(p[1], p[2])),
                 })
-                .collect();
-            serde_json::to_vec(&Samples {
-                t,
-                species: sp.species.name(),
-                tracers: &tracers,
             })
-        };
+            .collect();
+        serde_json::to_vec(&Samples {
+            t,
+            species: sp.species.name(),
+            tracers: &tracers,
+        })
+    };
     let batch = 64;
     for first in (0..data.samples).step_by(batch) {
         let ks: Vec<usize> = (first..(first + batch).min(data.samples)).collect();
@@ -438,4 +410,62 @@ pub fn write_mcap(
         seconds: start.elapsed().as_secs_f64(),
     };
     Ok((bytes, rec))
+}
+
+/// `paths.mcap` and `paths-summary.json`, with a line on what was recorded.
+pub struct Mcap;
+
+impl Exporter for Mcap {
+    fn export(&self, block: &Block, ctx: &Context) -> Result<Exported, ExportError> {
+        let Block::Paths(data) = block else {
+            return Ok(Exported::default());
+        };
+        let scene_json = serde_json::to_string_pretty(ctx.scene)?;
+        let (bytes, rec) = write_mcap(data, &scene_json, &ctx.scene.flow.mix)?;
+        let failed = |sp: &SpeciesPaths| {
+            sp.status
+                .iter()
+                .filter(|st| **st != crate::integrate::Status::Ok)
+                .count()
+        };
+        let tracers: usize = data.species.iter().map(|s| s.samples.len()).sum();
+        let all_failed: usize = data.species.iter().map(failed).sum();
+        let per_species = data.species.first().map_or(0, |s| s.samples.len());
+        let note = format!(
+            "paths.mcap: {}, {} species × {per_species} tracers × {} samples ({tracers} tracers, {all_failed} failed); \
+             integration {:.2} s, recording {:.2} s ({}/s)",
+            human_bytes(rec.bytes),
+            data.species.len(),
+            data.samples,
+            data.seconds,
+            rec.seconds,
+            human_bytes((rec.bytes as f64 / rec.seconds.max(1e-9)) as u64)
+        );
+        let summary = Artefact::json_pretty(
+            "paths-summary.json",
+            &json!({
+                "recording": rec,
+                "integration_seconds": data.seconds,
+                "samples_per_tracer": data.samples,
+                "dt": data.dt,
+                "t_end": data.t_end,
+                "species": data.species.iter().map(|s| json!({
+                    "species": s.species,
+                    "tracers": s.samples.len(),
+                    "stats": s.stats,
+                    "failed": failed(s),
+                })).collect::<Vec<_>>(),
+            }),
+        )?;
+        Ok(Exported {
+            artefacts: vec![
+                Artefact {
+                    name: "paths.mcap".into(),
+                    bytes,
+                },
+                summary,
+            ],
+            notes: vec![note],
+        })
+    }
 }

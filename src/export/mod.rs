@@ -1,0 +1,153 @@
+//! Everything a run writes. Each output format is one exporter behind [`Exporter`], in its own
+//! file; [`EXPORTERS`] lists them, and each decides which files it writes for a block. Files
+//! are written under a temporary name in their final folder and renamed into place, so a failed
+//! run never leaves a half-written file.
+
+pub mod csv;
+pub mod json;
+pub mod mcap;
+pub mod notes;
+pub mod palette;
+pub mod svg;
+
+use crate::field::FieldData;
+use crate::flow::Flow;
+use crate::loops::LoopsData;
+use crate::paths::PathsData;
+use crate::scenario::Scene;
+use crate::study::StudyData;
+use serde::Serialize;
+use std::io::Write;
+use std::path::{Path, PathBuf};
+
+/// What one block of a scene produced.
+#[derive(Debug, Clone)]
+pub enum Block {
+    Field(FieldData),
+    Loops(LoopsData),
+    Study(StudyData),
+    Paths(PathsData),
+}
+
+/// The scene a block belongs to: titles, labels and the scene itself for the recordings.
+pub struct Context<'a> {
+    pub scene: &'a Scene,
+    pub flow: Flow,
+}
+
+/// One output file: its name inside the scene's folder and its bytes.
+#[derive(Debug, Clone)]
+pub struct Artefact {
+    pub name: String,
+    pub bytes: Vec<u8>,
+}
+
+/// What an exporter made of a block: files, and lines for a person to read.
+#[derive(Debug, Clone, Default)]
+pub struct Exported {
+    pub artefacts: Vec<Artefact>,
+    pub notes: Vec<String>,
+}
+
+impl From<Vec<Artefact>> for Exported {
+    fn from(artefacts: Vec<Artefact>) -> Exported {
+        Exported {
+            artefacts,
+            notes: Vec::new(),
+        }
+    }
+}
+
+/// Why an output could not be made.
+#[derive(Debug, thiserror::Error)]
+pub enum ExportError {
+    #[error(transparent)]
+    Plot(#[from] svg::PlotError),
+    #[error(transparent)]
+    Record(#[from] mcap::RecordError),
+    #[error("serialising: {0}")]
+    Json(#[from] serde_json::Error),
+}
+
+/// One output format.
+pub trait Exporter: Sync {
+    /// The files (and notes) this format makes of `block`; none where it has nothing to say.
+    fn export(&self, block: &Block, ctx: &Context) -> Result<Exported, ExportError>;
+}
+
+/// Every format, in the order their files are written.
+pub const EXPORTERS: &[&dyn Exporter] = &[
+    &svg::Svg,
+    &csv::Csv,
+    &json::Json,
+    &mcap::Mcap,
+    &notes::Notes,
+];
+
+impl Artefact {
+    /// Compact JSON, for the numbers behind figures.
+    pub fn json<T: Serialize>(name: &str, value: &T) -> Result<Artefact, serde_json::Error> {
+        Artefact::json_as(name, value, false)
+    }
+
+    /// Indented JSON, for files people read.
+    pub fn json_pretty<T: Serialize>(name: &str, value: &T) -> Result<Artefact, serde_json::Error> {
+        Artefact::json_as(name, value, true)
+    }
+
+    fn json_as<T: Serialize>(
+        name: &str,
+        value: &T,
+        pretty: bool,
+    ) -> Result<Artefact, serde_json::Error> {
+        let mut bytes = if pretty {
+            serde_json::to_vec_pretty(value)?
+        } else {
+            serde_json::to_vec(value)?
+        };
+        bytes.push(b'\n');
+        Ok(Artefact {
+            name: name.to_string(),
+            bytes,
+        })
+    }
+
+    pub fn text(name: &str, text: String) -> Artefact {
+        Artefact {
+            name: name.to_string(),
+            bytes: text.into_bytes(),
+        }
+    }
+}
+
+/// Writes `bytes` to `path` through a temporary sibling and a rename.
+pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
+    let dir = path.parent().unwrap_or(Path::new("."));
+    std::fs::create_dir_all(dir)?;
+    let file_name = path
+        .file_name()
+        .map(|n| n.to_string_lossy().into_owned())
+        .unwrap_or_default();
+    let tmp: PathBuf = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
+    let result = (|| {
+        let mut f = std::fs::File::create(&tmp)?;
+        f.write_all(bytes)?;
+        f.sync_all()?;
+        std::fs::rename(&tmp, path)
+    })();
+    if result.is_err() {
+        let _ = std::fs::remove_file(&tmp);
+    }
+    result
+}
+
+/// Writes every artefact into `dir`, returning the paths written.
+pub fn write_all(dir: &Path, artefacts: &[Artefact]) -> std::io::Result<Vec<PathBuf>> {
+    artefacts
+        .iter()
+        .map(|a| {
+            let p = dir.join(&a.name);
+            write_atomic(&p, &a.bytes).map(|_| p)
+        })
+        .collect()
+}

@@ -1,0 +1,100 @@
+//! Lines for a person: what each sweep and study found, printed by the command line.
+
+use super::{Block, Context, ExportError, Exported, Exporter};
+use crate::study::Targets;
+use crate::tracer::Species;
+
+fn verdict(ok: bool) -> &'static str {
+    if ok { "met" } else { "MISSED" }
+}
+
+/// The study's targets as sentences.
+pub fn study_summary(b: &Targets) -> Vec<String> {
+    let fmt = |v: Option<f64>| {
+        v.map(|x| format!("{x:.2e}"))
+            .unwrap_or_else(|| "none".into())
+    };
+    let errs: Vec<String> = b
+        .dop853_regions_max_error_at_1e_12
+        .iter()
+        .map(|(s, e)| format!("{} {}", s.name(), fmt(*e)))
+        .collect();
+    let ok = b
+        .dop853_regions_max_error_at_1e_12
+        .iter()
+        .all(|(_, e)| e.is_some_and(|e| e <= 1e-10));
+    let ratios: Vec<String> = b
+        .eval_ratio_to_bulk_at_1e_12
+        .iter()
+        .map(|(s, r)| format!("{} {r:.2}", s.name()))
+        .collect();
+    let rok = b.eval_ratio_to_bulk_at_1e_12.iter().all(|(_, r)| *r <= 1.5);
+    let mut out = vec![
+        format!(
+            "dop853-regions at rtol 1e-12, max relative error away from singular points: {} (bar 1e-10: {})",
+            errs.join(", "),
+            verdict(ok)
+        ),
+        format!(
+            "dop853-regions RHS evaluations per loop over bulk's at rtol 1e-12: {} (bar 1.5: {})",
+            ratios.join(", "),
+            verdict(rok)
+        ),
+    ];
+    for p in &b.plain_vs_regions_at_1e_12 {
+        out.push(format!(
+            "{}: plain dop853 {:.0} evals per loop, max error {}; dop853-regions {:.0}, max error {}",
+            p.species.name(),
+            p.plain_evals,
+            fmt(p.plain_max_error),
+            p.regions_evals,
+            fmt(p.regions_max_error)
+        ));
+    }
+    out.push(format!(
+        "study wall time {:.1} s (bar 60 s: {})",
+        b.wall_seconds,
+        verdict(b.wall_seconds < 60.0)
+    ));
+    out
+}
+
+pub struct Notes;
+
+impl Exporter for Notes {
+    fn export(&self, block: &Block, _: &Context) -> Result<Exported, ExportError> {
+        let mut notes = Vec::new();
+        match block {
+            Block::Loops(data) => {
+                for sp in Species::ALL {
+                    let rs: Vec<_> = data.results.iter().filter(|r| r.species == sp).collect();
+                    if rs.is_empty() {
+                        continue;
+                    }
+                    let ok = rs.iter().filter(|r| r.period.is_some()).count();
+                    let evals =
+                        rs.iter().map(|r| r.rhs_evals).sum::<u64>() as f64 / rs.len() as f64;
+                    let closure = rs
+                        .iter()
+                        .filter_map(|r| r.closure_error)
+                        .fold(0.0, f64::max);
+                    notes.push(format!(
+                        "{}: {} loops, {ok} closed, mean {evals:.0} RHS evaluations, largest closure error {closure:.1e}",
+                        sp.name(),
+                        rs.len()
+                    ));
+                }
+            }
+            Block::Study(data) => {
+                if let Some(t) = &data.bars {
+                    notes.extend(study_summary(t));
+                }
+            }
+            Block::Field(_) | Block::Paths(_) => {}
+        }
+        Ok(Exported {
+            artefacts: Vec::new(),
+            notes,
+        })
+    }
+}

@@ -1,0 +1,171 @@
+//! Figure 15 and the drift beside it: a loop quantity against the start `ỹ`.
+
+use super::render;
+use crate::export::palette::{GUIDE, species_colour};
+use crate::export::svg::PlotError;
+use crate::loops::LoopsData;
+use crate::tracer::Species;
+use plotters::prelude::*;
+
+/// Splits a curve into runs that stay at or below `top`, ending each run where it leaves.
+fn clipped_runs(points: &[(f64, Option<f64>)], top: f64) -> Vec<Vec<(f64, f64)>> {
+    let mut runs = Vec::new();
+    let mut run: Vec<(f64, f64)> = Vec::new();
+    let mut prev: Option<(f64, f64)> = None;
+    for &(x, y) in points {
+        match y {
+            Some(y) if y <= top => {
+                if let Some((px, py)) = prev
+                    && run.is_empty()
+                    && py > top
+                {
+                    run.push((px + (x - px) * (py - top) / (py - y), top));
+                }
+                run.push((x, y));
+            }
+            Some(y) => {
+                if let (Some(&(px, py)), Some(_)) = (run.last(), prev) {
+                    run.push((px + (x - px) * (top - py) / (y - py), top));
+                }
+                if !run.is_empty() {
+                    runs.push(std::mem::take(&mut run));
+                }
+            }
+            None => {
+                if !run.is_empty() {
+                    runs.push(std::mem::take(&mut run));
+                }
+            }
+        }
+        prev = y.map(|y| (x, y));
+    }
+    if !run.is_empty() {
+        runs.push(run);
+    }
+    runs
+}
+
+/// A vertical dot-dashed line from `y0` to `y1` at `x`, as short segments.
+fn dot_dash(x: f64, y0: f64, y1: f64) -> Vec<Vec<(f64, f64)>> {
+    let len = y1 - y0;
+    let (dash, gap, dot) = (0.04 * len, 0.02 * len, 0.008 * len);
+    let mut out = Vec::new();
+    let mut y = y0;
+    while y < y1 {
+        out.push(vec![(x, y), (x, (y + dash).min(y1))]);
+        y += dash + gap;
+        if y < y1 {
+            out.push(vec![(x, y), (x, (y + dot).min(y1))]);
+        }
+        y += dot + gap;
+    }
+    out
+}
+
+/// What a loop chart shows against the start `ỹ`.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum LoopQuantity {
+    /// Figure 15.
+    Period,
+    /// The mean downslope speed `Δx/T` of each loop.
+    Drift,
+}
+
+/// Figure 15 (or the drift beside it): a loop quantity against start `ỹ` for each species,
+/// `ỹ_A` and `ỹ_C` dashed, the cell centre dot-dashed.
+pub fn loops_svg(
+    data: &LoopsData,
+    title: &str,
+    quantity: LoopQuantity,
+) -> Result<String, PlotError> {
+    let top = match quantity {
+        LoopQuantity::Period => data.period_axis_max,
+        LoopQuantity::Drift => 1.0,
+    };
+    render("loops", (900, 560), |root| {
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        let mut chart = ChartBuilder::on(root)
+            .caption(title, ("sans-serif", 20))
+            .margin(14)
+            .x_label_area_size(44)
+            .y_label_area_size(56)
+            .build_cartesian_2d(0.0..data.width, 0.0..top)
+            .map_err(e)?;
+        chart
+            .configure_mesh()
+            .disable_mesh()
+            .x_desc("ỹ (start on z̃ = 1/2)")
+            .y_desc(match quantity {
+                LoopQuantity::Period => "loop period t̃",
+                LoopQuantity::Drift => "mean downslope speed Δx̃/T̃",
+            })
+            .label_style(("sans-serif", 14))
+            .axis_desc_style(("sans-serif", 17))
+            .draw()
+            .map_err(e)?;
+        if let Some(w) = &data.wave {
+            for (x, name) in [(w.xi_a, "ỹ_A"), (w.xi_c, "ỹ_C")] {
+                chart
+                    .draw_series(DashedLineSeries::new(
+                        [(x, 0.0), (x, top)],
+                        8,
+                        6,
+                        GUIDE.stroke_width(1),
+                    ))
+                    .map_err(e)?;
+                chart
+                    .draw_series([Text::new(
+                        name,
+                        (x + 0.01, top * 0.97),
+                        ("sans-serif", 15).into_font(),
+                    )])
+                    .map_err(e)?;
+            }
+        }
+        for seg in dot_dash(0.5 * data.width, 0.0, top) {
+            chart
+                .draw_series(LineSeries::new(seg, GUIDE.stroke_width(1)))
+                .map_err(e)?;
+        }
+        for sp in Species::ALL {
+            let mut pts: Vec<(f64, Option<f64>)> = data
+                .results
+                .iter()
+                .filter(|r| r.species == sp)
+                .map(|r| {
+                    (
+                        r.y0,
+                        match quantity {
+                            LoopQuantity::Period => r.period,
+                            LoopQuantity::Drift => r.drift,
+                        },
+                    )
+                })
+                .collect();
+            if pts.is_empty() {
+                continue;
+            }
+            pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+            let colour = species_colour(sp);
+            for (i, run) in clipped_runs(&pts, top).into_iter().enumerate() {
+                let series = chart
+                    .draw_series(LineSeries::new(run, colour.stroke_width(2)))
+                    .map_err(e)?;
+                if i == 0 {
+                    series.label(sp.name()).legend(move |(x, y)| {
+                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                    });
+                }
+            }
+        }
+        chart
+            .configure_series_labels()
+            .background_style(WHITE.mix(0.9))
+            .border_style(BLACK)
+            .label_font(("sans-serif", 15))
+            .position(SeriesLabelPosition::Coordinate(110, 30))
+            .draw()
+            .map_err(e)?;
+        Ok(())
+    })
+}

@@ -1,0 +1,94 @@
+//! SVG figures, drawn with plotters, one file per figure family with the shared palette.
+
+pub mod field;
+pub mod loops;
+pub mod paths;
+pub mod study;
+
+pub use field::field_svg;
+pub use loops::{LoopQuantity, loops_svg};
+pub use paths::{paths_3d_svg, paths_axis_svg};
+pub use study::{cost_along_y_svg, stability_svg, work_precision_svg};
+
+use plotters::coord::Shift;
+use plotters::prelude::*;
+
+/// A drawing failed inside plotters.
+#[derive(Debug, thiserror::Error)]
+#[error("drawing {figure}: {message}")]
+pub struct PlotError {
+    pub figure: String,
+    pub message: String,
+}
+
+/// Draws one figure of `size` pixels on a white page and hands back its SVG text.
+pub fn render(
+    figure: &str,
+    size: (u32, u32),
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
+) -> Result<String, PlotError> {
+    let mut svg = String::new();
+    (|| -> Result<(), String> {
+        let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
+        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        draw(&root)?;
+        root.present().map_err(|e| e.to_string())
+    })()
+    .map_err(|message| PlotError {
+        figure: figure.to_string(),
+        message,
+    })?;
+    Ok(svg)
+}
+
+use super::{Artefact, Block, Context, ExportError, Exported, Exporter};
+use crate::field::lambda_label;
+
+/// Every figure.
+pub struct Svg;
+
+impl Exporter for Svg {
+    fn export(&self, block: &Block, ctx: &Context) -> Result<Exported, ExportError> {
+        let mix = &ctx.scene.flow.mix;
+        let lambda = lambda_label(Some(ctx.flow.lambda));
+        let svg = |name: &str, text: String| Artefact::text(name, text);
+        let mut out = Vec::new();
+        match block {
+            Block::Field(d) => out.push(svg("field.svg", field_svg(d)?)),
+            Block::Loops(d) => {
+                let title = format!("Loop periods, {mix} mix, {lambda}, W̃ = {}", ctx.flow.width);
+                out.push(svg(
+                    "loops.svg",
+                    loops_svg(d, &title, LoopQuantity::Period)?,
+                ));
+                if ctx.scene.loops.as_ref().is_some_and(|l| l.drift) {
+                    let title = format!("Mean downslope speed per loop, {mix} mix, {lambda}");
+                    out.push(svg("drift.svg", loops_svg(d, &title, LoopQuantity::Drift)?));
+                }
+            }
+            Block::Study(d) => {
+                out.push(svg(
+                    "work-precision-evals.svg",
+                    work_precision_svg(d, false)?,
+                ));
+                out.push(svg("work-precision-time.svg", work_precision_svg(d, true)?));
+                out.push(svg("stability.svg", stability_svg(d)?));
+                out.push(svg("cost-along-y.svg", cost_along_y_svg(d, 1e-10)?));
+            }
+            Block::Paths(d) => {
+                if ctx.scene.paths.as_ref().is_some_and(|p| p.figures) {
+                    let what = format!("{mix} mix, {lambda}, t̃ = 0 to {}", d.t_end);
+                    out.push(svg(
+                        "paths-3d.svg",
+                        paths_3d_svg(d, &format!("Paths released along x̃ = 0, z̃ = 1/2 ({what})"))?,
+                    ));
+                    out.push(svg(
+                        "paths-axis.svg",
+                        paths_axis_svg(d, &format!("Paths viewed down the vortex axis ({what})"))?,
+                    ));
+                }
+            }
+        }
+        Ok(out.into())
+    }
+}

@@ -1,0 +1,192 @@
+//! Figures 13/16 (the swept surface in perspective) and 14/17 (the paths down the vortex axis).
+
+use super::render;
+use crate::export::palette::{END_LINE, HIGHLIGHT, RELEASE, phi_colour};
+use crate::export::svg::PlotError;
+use crate::paths::{PathsData, thinned};
+use plotters::prelude::*;
+
+/// Figures 14/17: the paths viewed down the vortex axis, closed loops in `(ỹ, z̃)` over the field
+/// (the release line orange, the positions at the end time red, five highlighted paths).
+pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError> {
+    let n = data.species.len().max(1);
+    render("paths-axis", (520 * n as u32, 360), |root| {
+        let (top, body) = root.split_vertically(30);
+        top.titled(title, ("sans-serif", 18))
+            .map_err(|e| e.to_string())?;
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{} paths", sp.species.name()), ("sans-serif", 16))
+                .margin(10)
+                .x_label_area_size(36)
+                .y_label_area_size(40)
+                .build_cartesian_2d(0.0..data.width, 0.0..1.0)
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .disable_mesh()
+                .x_desc("ỹ")
+                .y_desc("z̃")
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 15))
+                .draw()
+                .map_err(e)?;
+            match &data.wave {
+                Some(w) => {
+                    for (poly, phi) in w.region_polygons(32) {
+                        let colour = phi_colour(phi);
+                        chart
+                            .draw_series([
+                                Polygon::new(poly.clone(), colour.mix(0.55).filled()),
+                                Polygon::new(poly, colour.mix(0.55).stroke_width(1)),
+                            ])
+                            .map_err(e)?;
+                    }
+                }
+                None => {
+                    chart
+                        .draw_series([Rectangle::new(
+                            [(0.0, 0.0), (data.width, 1.0)],
+                            RGBColor(235, 235, 235).filled(),
+                        )])
+                        .map_err(e)?;
+                }
+            }
+            let release: Vec<(f64, f64)> = sp.starts.iter().map(|&y| (y, 0.5)).collect();
+            chart
+                .draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))
+                .map_err(e)?;
+            let end: Vec<(f64, f64)> = data.end_line(sp).iter().map(|p| (p[1], p[2])).collect();
+            chart
+                .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
+                .map_err(e)?;
+            for (h, &i) in data.highlighted(sp).iter().enumerate() {
+                let pts: Vec<(f64, f64)> = sp.samples[i].iter().map(|p| (p[1], p[2])).collect();
+                chart
+                    .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(3)))
+                    .map_err(e)?;
+                chart
+                    .draw_series(LineSeries::new(pts, HIGHLIGHT[h].stroke_width(2)))
+                    .map_err(e)?;
+            }
+        }
+        Ok(())
+    })
+}
+
+/// Figures 13/16: a perspective view per species of the surface swept out by the released line,
+/// shaded by depth `z̃`, with the release line (orange), the line at the end time (red) and five
+/// highlighted paths. Faces are drawn far to near.
+pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> {
+    let n = data.species.len().max(1);
+    let x_max = data
+        .species
+        .iter()
+        .flat_map(|s| s.samples.iter().flat_map(|p| p.iter().map(|q| q[0])))
+        .fold(1.0, f64::max);
+    render("paths-3d", (560 * n as u32, 500), |root| {
+        let (top, body) = root.split_vertically(30);
+        top.titled(title, ("sans-serif", 18))
+            .map_err(|e| e.to_string())?;
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
+            // Plotters' 3-D y axis is vertical: (x̃, z̃, ỹ).
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{}: x̃ downslope, ỹ across, z̃ up", sp.species.name()),
+                    ("sans-serif", 15),
+                )
+                .margin(12)
+                .build_cartesian_3d(0.0..x_max, 0.0..1.0, 0.0..data.width)
+                .map_err(e)?;
+            chart.with_projection(|mut pb| {
+                pb.yaw = 0.55;
+                pb.pitch = 0.35;
+                pb.scale = 0.85;
+                pb.into_matrix()
+            });
+            chart
+                .configure_axes()
+                .label_style(("sans-serif", 11))
+                .light_grid_style(RGBColor(230, 230, 230))
+                .max_light_lines(3)
+                .draw()
+                .map_err(e)?;
+            let full: Vec<&Vec<[f64; 3]>> = data.complete(sp).collect();
+            // Faces of the surface and segments of the lines, drawn together far to near so
+            // that the surface hides what lies behind it.
+            type P3 = (f64, f64, f64);
+            enum Item {
+                Face(Vec<P3>, RGBColor),
+                Segment(P3, P3, RGBColor, u32),
+            }
+            let mut items: Vec<(i32, Item)> = Vec::new();
+            let depth = |pts: &[P3]| {
+                let n = pts.len() as f64;
+                let (cx, cy, cz) = pts.iter().fold((0.0, 0.0, 0.0), |a, p| {
+                    (a.0 + p.0 / n, a.1 + p.1 / n, a.2 + p.2 / n)
+                });
+                chart.as_coord_spec().projected_depth(&cx, &cy, &cz)
+            };
+            let to3 = |p: &[f64; 3]| (p[0], p[2], p[1]);
+            if full.len() >= 2 {
+                let ti = full.len().div_ceil(60).max(1);
+                let tk = data.samples.div_ceil(120).max(1);
+                let rows: Vec<usize> = (0..full.len()).step_by(ti).collect();
+                let cols: Vec<usize> = (0..data.samples).step_by(tk).collect();
+                for r in rows.windows(2) {
+                    for c in cols.windows(2) {
+                        let pts = vec![
+                            to3(&full[r[0]][c[0]]),
+                            to3(&full[r[1]][c[0]]),
+                            to3(&full[r[1]][c[1]]),
+                            to3(&full[r[0]][c[1]]),
+                        ];
+                        let z = pts.iter().map(|p| p.1).sum::<f64>() / 4.0;
+                        items.push((depth(&pts), Item::Face(pts, phi_colour(z))));
+                    }
+                }
+            }
+            // Lines lie on the surface they sweep: pulled a little towards the viewer they win
+            // over the faces they lie on, and still hide behind faces well in front of them.
+            let bias = 25;
+            let mut line = |pts: Vec<P3>, colour: RGBColor, width: u32| {
+                for w in pts.windows(2) {
+                    items.push((depth(w) - bias, Item::Segment(w[0], w[1], colour, width)));
+                }
+            };
+            line(
+                sp.starts.iter().map(|&y| (0.0, 0.5, y)).collect(),
+                RELEASE,
+                3,
+            );
+            line(data.end_line(sp).iter().map(to3).collect(), END_LINE, 2);
+            let stride = data.samples.div_ceil(600).max(1);
+            for (h, &i) in data.highlighted(sp).iter().enumerate() {
+                let path = &sp.samples[i];
+                let pts = thinned(path.len(), stride)
+                    .into_iter()
+                    .map(|k| to3(&path[k]))
+                    .collect();
+                line(pts, HIGHLIGHT[h], 2);
+            }
+            items.sort_by_key(|it| std::cmp::Reverse(it.0));
+            for (_, item) in &items {
+                match item {
+                    Item::Face(pts, c) => chart
+                        .draw_series([
+                            Polygon::new(pts.clone(), c.filled()),
+                            Polygon::new(pts.clone(), c.stroke_width(1)),
+                        ])
+                        .map(|_| ()),
+                    Item::Segment(a, b, c, w) => chart
+                        .draw_series([PathElement::new(vec![*a, *b], c.stroke_width(*w))])
+                        .map(|_| ()),
+                }
+                .map_err(e)?;
+            }
+        }
+        Ok(())
+    })
+}

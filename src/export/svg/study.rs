@@ -1,0 +1,302 @@
+//! The accuracy-cost study: work against precision, where each method fails, and cost along the
+//! sweep.
+
+use super::render;
+use crate::export::palette::{GUIDE, method_style};
+use crate::export::svg::PlotError;
+use crate::integrate::{Method, Status};
+use crate::study::{Row, StudyData};
+use crate::tracer::Species;
+use plotters::prelude::*;
+
+/// Work-precision chart (as in DiffEqDevTools): median relative error against cost, log-log,
+/// one line per method, one panel per species. `by_time` puts µs per loop on the x axis instead
+/// of RHS evaluations.
+pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, PlotError> {
+    let species: Vec<Species> = Species::ALL
+        .into_iter()
+        .filter(|s| data.rows.iter().any(|r| r.species == *s))
+        .collect();
+    let cost = |r: &Row| {
+        if by_time {
+            r.mean_micros
+        } else {
+            r.mean_rhs_evals
+        }
+    };
+    let floor = 1e-16;
+    let xs: Vec<f64> = data.rows.iter().map(cost).filter(|c| *c > 0.0).collect();
+    let (xlo, xhi) = (
+        xs.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
+        xs.iter().cloned().fold(0.0, f64::max) * 1.5,
+    );
+    let n = species.len().max(1) as u32;
+    render("work-precision", (470 * n, 470), |root| {
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in root
+            .split_evenly((1, species.len().max(1)))
+            .iter()
+            .zip(&species)
+        {
+            let mut chart = ChartBuilder::on(area)
+                .caption(format!("{} tracers", sp.name()), ("sans-serif", 18))
+                .margin(12)
+                .x_label_area_size(42)
+                .y_label_area_size(62)
+                .build_cartesian_2d((xlo..xhi).log_scale(), (floor..1.0).log_scale())
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc(if by_time {
+                    "µs per loop"
+                } else {
+                    "RHS evaluations per loop"
+                })
+                .y_desc("median relative error of the period")
+                .x_label_formatter(&|v| format!("{v:.0e}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(e)?;
+            for m in Method::ALL {
+                let mut pts: Vec<(f64, f64)> = data
+                    .rows
+                    .iter()
+                    .filter(|r| r.species == *sp && r.method == m)
+                    .filter_map(|r| r.median_rel_error.map(|err| (cost(r), err.max(floor))))
+                    .filter(|p| p.0 > 0.0)
+                    .collect();
+                if pts.is_empty() {
+                    continue;
+                }
+                pts.sort_by(|a, b| a.0.total_cmp(&b.0));
+                let (colour, dashed) = method_style(m);
+                let style = colour.stroke_width(2);
+                let series = if dashed {
+                    chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 4, style))
+                } else {
+                    chart.draw_series(LineSeries::new(pts.clone(), style))
+                }
+                .map_err(e)?;
+                series.label(m.name()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+                chart
+                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
+                    .map_err(e)?;
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .position(SeriesLabelPosition::LowerLeft)
+                .draw()
+                .map_err(e)?;
+        }
+        Ok(())
+    })
+}
+
+/// Stability chart: for each method and tolerance (rows) and each start `ỹ` (columns), where the
+/// run fails: red where its status is not ok, orange where its error exceeds 100 times its
+/// tolerance (for rk4, 10 times its median error; see `study::failure_threshold`). Dashed lines
+/// mark the singular and zero points.
+pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
+    let species: Vec<Species> = Species::ALL
+        .into_iter()
+        .filter(|s| data.rows.iter().any(|r| r.species == *s))
+        .collect();
+    let configs: Vec<(Method, f64)> = {
+        let mut v: Vec<(Method, f64)> = Vec::new();
+        for r in &data.rows {
+            if !v.iter().any(|c| c.0 == r.method && c.1 == r.tolerance) {
+                v.push((r.method, r.tolerance));
+            }
+        }
+        v
+    };
+    let rows = configs.len().max(1) as f64;
+    let label_x = -0.95 * data.width * 0.5;
+    let ph = (rows as u32) * 9 + 90;
+    render(
+        "stability",
+        (900, ph * species.len().max(1) as u32),
+        |root| {
+            let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+            for (area, sp) in root
+                .split_evenly((species.len().max(1), 1))
+                .iter()
+                .zip(&species)
+            {
+                let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("where each method fails: {} tracers (red: no result; orange: error > 100 × rtol, rk4: > 10 × its median)", sp.name()),
+                    ("sans-serif", 15),
+                )
+                .margin(8)
+                .x_label_area_size(36)
+                .y_label_area_size(0)
+                .build_cartesian_2d(label_x..data.width, 0.0..rows)
+                .map_err(e)?;
+                chart
+                    .configure_mesh()
+                    .disable_mesh()
+                    .disable_y_axis()
+                    .x_desc("ỹ (start on z̃ = 1/2)")
+                    .x_label_formatter(&|v| {
+                        if *v < 0.0 {
+                            String::new()
+                        } else {
+                            format!("{v:.1}")
+                        }
+                    })
+                    .label_style(("sans-serif", 12))
+                    .draw()
+                    .map_err(e)?;
+                for (k, (m, tol)) in configs.iter().enumerate() {
+                    let y = rows - k as f64 - 0.5;
+                    let label = if m.is_fixed_step() {
+                        format!("{} h={tol}", m.name())
+                    } else {
+                        format!("{} {tol:.0e}", m.name())
+                    };
+                    chart
+                        .draw_series([Text::new(
+                            label,
+                            (label_x * 0.99, y + 0.35),
+                            ("sans-serif", 9).into_font(),
+                        )])
+                        .map_err(e)?;
+                    if k % 2 == 0 {
+                        chart
+                            .draw_series([Rectangle::new(
+                                [(0.0, y - 0.5), (data.width, y + 0.5)],
+                                RGBColor(245, 245, 245).filled(),
+                            )])
+                            .map_err(e)?;
+                    }
+                    let Some(row) = data
+                        .rows
+                        .iter()
+                        .find(|r| r.species == *sp && r.method == *m && r.tolerance == *tol)
+                    else {
+                        continue;
+                    };
+                    let dy = data.width / (2.0 * row.points.len().max(1) as f64);
+                    chart
+                        .draw_series(row.points.iter().filter(|p| p.failed).map(|p| {
+                            let colour = if p.status != Status::Ok {
+                                RGBColor(210, 20, 20)
+                            } else {
+                                RGBColor(245, 150, 0)
+                            };
+                            Rectangle::new(
+                                [(p.y0 - dy, y - 0.45), (p.y0 + dy, y + 0.45)],
+                                colour.filled(),
+                            )
+                        }))
+                        .map_err(e)?;
+                }
+                if let Some((_, pts)) = data.singular_points.iter().find(|(s, _)| s == sp) {
+                    for &x in pts {
+                        chart
+                            .draw_series(DashedLineSeries::new(
+                                [(x, 0.0), (x, rows)],
+                                4,
+                                4,
+                                GUIDE.stroke_width(1),
+                            ))
+                            .map_err(e)?;
+                    }
+                }
+                chart
+                    .draw_series(LineSeries::new(
+                        [(0.0, 0.0), (0.0, rows)],
+                        BLACK.stroke_width(1),
+                    ))
+                    .map_err(e)?;
+            }
+            Ok(())
+        },
+    )
+}
+
+/// Cost along the sweep: RHS evaluations per loop against the start `ỹ` for each adaptive method
+/// at one tolerance, one panel per species (log scale), showing where the methods slow down.
+pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError> {
+    let species: Vec<Species> = Species::ALL
+        .into_iter()
+        .filter(|s| data.rows.iter().any(|r| r.species == *s))
+        .collect();
+    let rows: Vec<&Row> = data
+        .rows
+        .iter()
+        .filter(|r| !r.method.is_fixed_step() && (r.tolerance / rtol - 1.0).abs() < 1e-9)
+        .collect();
+    let hi = rows
+        .iter()
+        .flat_map(|r| r.points.iter().map(|p| p.rhs_evals as f64))
+        .fold(10.0, f64::max)
+        * 1.5;
+    let n = species.len().max(1) as u32;
+    render("cost", (470 * n, 420), |root| {
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in root
+            .split_evenly((1, species.len().max(1)))
+            .iter()
+            .zip(&species)
+        {
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} tracers, rtol {rtol:.0e}", sp.name()),
+                    ("sans-serif", 17),
+                )
+                .margin(12)
+                .x_label_area_size(40)
+                .y_label_area_size(58)
+                .build_cartesian_2d(0.0..data.width, (50.0..hi).log_scale())
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc("ỹ (start on z̃ = 1/2)")
+                .y_desc("RHS evaluations per loop")
+                .y_label_formatter(&|v| format!("{v:.0}"))
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(e)?;
+            for r in rows.iter().filter(|r| r.species == *sp) {
+                let (colour, dashed) = method_style(r.method);
+                let pts: Vec<(f64, f64)> = r
+                    .points
+                    .iter()
+                    .filter(|p| p.rhs_evals > 0)
+                    .map(|p| (p.y0, p.rhs_evals as f64))
+                    .collect();
+                let style = colour.stroke_width(2);
+                let series = if dashed {
+                    chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))
+                } else {
+                    chart.draw_series(LineSeries::new(pts, style))
+                }
+                .map_err(e)?;
+                series.label(r.method.name()).legend(move |(x, y)| {
+                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+                });
+            }
+            chart
+                .configure_series_labels()
+                .background_style(WHITE.mix(0.9))
+                .border_style(BLACK)
+                .label_font(("sans-serif", 12))
+                .position(SeriesLabelPosition::UpperMiddle)
+                .draw()
+                .map_err(e)?;
+        }
+        Ok(())
+    })
+}

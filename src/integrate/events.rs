@@ -1,0 +1,224 @@
+//! Events: the boundaries a tracer crosses, their event functions, and locating a crossing
+//! exactly with the Hénon trick (Hénon 1982): from the last state before it (or back from the
+//! first after it), the event function becomes the independent variable and the same method at
+//! the same tolerance integrates to its zero.
+
+use super::outcome::{Stats, Status};
+use super::settings::Settings;
+use super::stepper::{Span, drive};
+use crate::flow::{Sheet, bagnold};
+use crate::tracer::{Place, Tracer};
+use crate::wave::{Boundary, Region};
+use ode_solvers::SVector;
+use ode_solvers::dop_shared::System;
+use serde::Serialize;
+
+/// A boundary a tracer crosses where its velocity changes formula (or the loop ends).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Crossing {
+    Midline,
+    Wave(Boundary),
+}
+
+/// Which event function locates a crossing; see [`event`].
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum EventForm {
+    Height,
+    Stream,
+}
+
+/// Which end of a step a crossing is located from.
+#[derive(Debug, Clone, Copy, PartialEq, Eq)]
+pub enum End {
+    Before,
+    After,
+}
+
+/// The boundary between two places, when they are neighbours across exactly one curve.
+pub fn crossing(from: Place, to: Place) -> Option<Crossing> {
+    use Region::*;
+    if from.sheet != to.sheet {
+        return from.same_formula(to).then_some(Crossing::Midline);
+    }
+    let pair = |a: Region, b: Region| {
+        (from.region == a && to.region == b) || (from.region == b && to.region == a)
+    };
+    let b = match from.sheet {
+        Sheet::Upper if pair(PureSmall, UpperFan) => Boundary::LeadAb,
+        Sheet::Upper if pair(UpperFan, PureLarge) => Boundary::ShockBc,
+        Sheet::Upper if pair(UpperFan, UpperEye) => Boundary::EyeUpper,
+        Sheet::Lower if pair(LowerFan, PureLarge) => Boundary::LeadCd,
+        Sheet::Lower if pair(LowerFan, PureSmall) => Boundary::ShockDa,
+        Sheet::Lower if pair(LowerFan, LowerEye) => Boundary::EyeLower,
+        _ => return None,
+    };
+    Some(Crossing::Wave(b))
+}
+
+/// The event function of a crossing at `(y, z)` and its gradient. The midline is `z - 1/2`. A
+/// wave boundary `b` has two forms, both zero exactly on it:
+/// - [`EventForm::Height`], `z - z_b(y)` with the height from §6.4 through (6.6): a good
+///   independent variable, since paths cross the curves at a finite angle, but real only where
+///   the curve's formula stays on its sheet;
+/// - [`EventForm::Stream`], `ψ - ψ_b(y)`: defined everywhere, but its rate along a path is
+///   proportional to `v`, which vanishes at the midline.
+#[inline]
+pub fn event(tracer: &Tracer, c: Crossing, form: EventForm, y: f64, z: f64) -> (f64, (f64, f64)) {
+    match c {
+        Crossing::Midline => (z - 0.5, (0.0, 1.0)),
+        Crossing::Wave(b) => {
+            let wave = tracer.wave().expect("wave boundaries need a wave");
+            match form {
+                EventForm::Height => {
+                    let (zb, dzb) = wave.boundary_height(b, y);
+                    (z - zb, (-dzb, 1.0))
+                }
+                EventForm::Stream => {
+                    let cell = tracer.cell();
+                    let (py, pz) = cell.grad_psi(y, z);
+                    (
+                        cell.psi(y, z) - wave.boundary_psi(b, y),
+                        (py - wave.boundary_slope(b, y), pz),
+                    )
+                }
+            }
+        }
+    }
+}
+
+/// [`event`] at a centred point; the midline is exactly `ζ`.
+#[inline]
+fn event_centred(
+    tracer: &Tracer,
+    c: Crossing,
+    form: EventForm,
+    eta: f64,
+    zeta: f64,
+) -> (f64, (f64, f64)) {
+    match c {
+        Crossing::Midline => (zeta, (0.0, 1.0)),
+        _ => event(tracer, c, form, 0.5 * tracer.cell().width + eta, 0.5 + zeta),
+    }
+}
+
+/// How to locate crossing `c` on a step from `y_before` to `y_after`: from which end, and with
+/// which form of the event function. The height form is preferred wherever the curve's formula
+/// is real (`1 + 4ψ_b/S > 0`) at the starting end; it always is at the crossing itself. Starting
+/// before the crossing is preferred to starting after it. Only when neither end will do is the
+/// streamfunction form used. (A path that starts on the midline left of A has `v = 0` and AB's
+/// continued formula below the midline there: it is located backwards from the state after the
+/// crossing.)
+pub fn locate_plan(tracer: &Tracer, c: Crossing, y_before: f64, y_after: f64) -> (End, EventForm) {
+    match (c, tracer.wave()) {
+        (Crossing::Wave(b), Some(wave)) => {
+            let real = |y: f64| {
+                let s = tracer.cell().s(y);
+                s > 0.0 && s + 4.0 * wave.boundary_psi(b, y) > 0.0
+            };
+            if real(y_before) {
+                (End::Before, EventForm::Height)
+            } else if real(y_after) {
+                (End::After, EventForm::Height)
+            } else {
+                (End::Before, EventForm::Stream)
+            }
+        }
+        _ => (End::Before, EventForm::Height),
+    }
+}
+
+/// The Hénon system: `d(t, η, ζ[, x])/dg = (1, η̇, ζ̇[, ẋ]) / ġ` for an event function `g`.
+pub(super) struct Henon<'a, const M: usize> {
+    pub tracer: &'a Tracer,
+    pub frozen: Option<Region>,
+    pub crossing: Crossing,
+    pub form: EventForm,
+}
+
+impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
+    fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
+        let (eta, zeta) = (s[1], s[2]);
+        let (vy, vz) = self.tracer.velocity_centred(self.frozen, eta, zeta);
+        let (_, (gy, gz)) = event_centred(self.tracer, self.crossing, self.form, eta, zeta);
+        let gdot = gy * vy + gz * vz;
+        d[0] = 1.0 / gdot;
+        d[1] = vy / gdot;
+        d[2] = vz / gdot;
+        if M == 4 {
+            // (7.4)
+            d[3] = bagnold(0.5 + zeta) / gdot;
+        }
+    }
+}
+
+/// A located crossing: the time and the centred state there.
+pub(super) struct Located<const N: usize> {
+    pub t: f64,
+    pub state: SVector<f64, N>,
+}
+
+/// Integrates from the last state before the crossing, or back from the first after it (see
+/// [`locate_plan`]), to the zero of the crossing's event function, with `g` as the independent
+/// variable, by the same method at the same tolerance: one step of the remaining distance at
+/// most (a fixed-step method takes exactly that one step).
+#[allow(clippy::too_many_arguments)]
+pub(super) fn locate<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    frozen: Option<Region>,
+    crossing: Crossing,
+    before: (f64, &SVector<f64, N>),
+    after: (f64, &SVector<f64, N>),
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Result<Located<N>, Status> {
+    debug_assert_eq!(M, N + 1);
+    let half = 0.5 * tracer.cell().width;
+    let (end, form) = locate_plan(tracer, crossing, half + before.1[0], half + after.1[0]);
+    let (t0, s0) = match end {
+        End::Before => before,
+        End::After => after,
+    };
+    let (g0, _) = event_centred(tracer, crossing, form, s0[0], s0[1]);
+    let mut ext = SVector::<f64, M>::zeros();
+    ext[0] = t0;
+    for i in 0..N {
+        ext[i + 1] = s0[i];
+    }
+    let sys = Henon::<M> {
+        tracer,
+        frozen,
+        crossing,
+        form,
+    };
+    let end = if g0 == 0.0 {
+        Some((0.0, ext))
+    } else {
+        let span = Span {
+            from: g0,
+            to: 0.0,
+            first: -g0,
+            max: g0.abs(),
+        };
+        let d = drive(
+            settings.method.info().scheme,
+            sys,
+            span,
+            ext,
+            settings,
+            10_000,
+            false,
+        );
+        *stats += d.result?;
+        d.last
+    };
+    let (_, e) = end.ok_or(Status::EventFailed)?;
+    if !e.iter().all(|v| v.is_finite()) {
+        return Err(Status::EventFailed);
+    }
+    let mut state = SVector::<f64, N>::zeros();
+    for i in 0..N {
+        state[i] = e[i + 1];
+    }
+    Ok(Located { t: e[0], state })
+}

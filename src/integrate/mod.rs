@@ -1,0 +1,409 @@
+//! Integration of tracer paths through `ode_solvers`, with what the crate lacks built on top of
+//! it: event location (the Hénon trick, [`events`]) and region-aware restarts.
+//!
+//! *Plain* methods step blindly across the jumps and kinks of the field. *Region* methods freeze
+//! the concentration formula of the region a tracer is in (continued smoothly past its edges),
+//! detect after each accepted step that the true region has changed, locate the boundary exactly
+//! and restart there with the next region's formula, so that no step ever straddles a jump or a
+//! kink.
+//!
+//! The pieces: [`method`] (the method table), [`settings`], [`outcome`] (status and work),
+//! [`stepper`] (one driver for fixed and adaptive schemes), [`events`], [`sampler`], and here the
+//! run itself.
+
+pub mod events;
+pub mod method;
+pub mod outcome;
+mod rhs;
+mod sampler;
+pub mod settings;
+pub mod stepper;
+
+pub use events::Crossing;
+pub use method::{Info, Method, Scheme};
+pub use outcome::{Stats, Status};
+pub use settings::{Settings, SettingsError};
+
+use crate::tracer::{Place, Tracer};
+use events::locate;
+use ode_solvers::SVector;
+use ode_solvers::dop_shared::System;
+use rhs::Rhs;
+use sampler::Sampler;
+use stepper::{Span, drive};
+
+/// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
+/// centre at the origin (`η = y - W/2`, `ζ = z - 1/2`), so that tolerances act relative to a
+/// loop's own size and the midline is exactly `ζ = 0`. Results are handed back in cell
+/// coordinates.
+pub type State<const N: usize> = SVector<f64, N>;
+
+/// Where a run stops.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub enum Goal {
+    /// At the next crossing of the midline in the start's own direction: one projected loop.
+    Loop,
+    /// At this time.
+    Until(f64),
+}
+
+/// A finished run.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Run<const N: usize> {
+    pub status: Status,
+    /// Time at the end (the period of a loop when `status` is ok, else where the run gave up).
+    pub t: f64,
+    /// State at the end, in cell coordinates `(y, z[, x])`.
+    pub state: State<N>,
+    pub stats: Stats,
+    /// States at `t = 0, dt, 2dt, ...` when sampling was asked for, in cell coordinates.
+    pub samples: Vec<State<N>>,
+}
+
+/// What stopped an integration segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    /// The midline crossed in the loop's own direction.
+    LoopEnd,
+    /// Into a region with another formula, across one known boundary.
+    Boundary(Place, Crossing),
+    /// Across more than one boundary in one step: retry with shorter steps.
+    Ambiguous,
+}
+
+/// What a segment's observer keeps between accepted steps.
+struct Watch<const N: usize> {
+    place: Place,
+    /// Sign of `z - 1/2` at the last state off the midline.
+    side: f64,
+    /// Sign of `dz/dt` at the start: the loop ends crossing the midline this way.
+    direction: f64,
+    prev_t: f64,
+    prev: State<N>,
+    last_t: f64,
+    last: State<N>,
+    stop: Option<Stop>,
+}
+
+/// One stretch of a run with one frozen formula, watched after every accepted step.
+struct Segment<'a, const N: usize> {
+    rhs: Rhs<'a>,
+    regions: bool,
+    watch: &'a mut Watch<N>,
+}
+
+impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
+    fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
+        self.rhs.eval(s, d);
+    }
+
+    fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
+        let w = &mut *self.watch;
+        w.prev_t = w.last_t;
+        w.prev = w.last;
+        w.last_t = t;
+        w.last = *s;
+        let off = s[1];
+        let side = if off > 0.0 {
+            1.0
+        } else if off < 0.0 {
+            -1.0
+        } else {
+            w.side
+        };
+        let ends = w.side == -w.direction && side == w.direction;
+        if self.regions {
+            let place = self.rhs.tracer.place_centred(s[0], s[1]);
+            if !w.place.same_formula(place) {
+                w.stop = Some(if ends {
+                    Stop::Ambiguous
+                } else {
+                    match events::crossing(w.place, place) {
+                        Some(c) => Stop::Boundary(place, c),
+                        None => Stop::Ambiguous,
+                    }
+                });
+                return true;
+            }
+            w.place = place;
+        }
+        if ends {
+            w.stop = Some(Stop::LoopEnd);
+            return true;
+        }
+        w.side = side;
+        false
+    }
+}
+
+/// Runs one loop of `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`). `M` must be `N + 1`.
+pub fn run_loop<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+) -> Run<N> {
+    run::<N, M>(tracer, y0, settings, Goal::Loop, None)
+}
+
+/// Runs `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`) to `goal`, sampling every `dt` when
+/// asked. `M` must be `N + 1`.
+pub fn run<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    dt: Option<f64>,
+) -> Run<N> {
+    assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
+    assert_eq!(M, N + 1, "the Hénon state adds time");
+    let mut stats = Stats::default();
+    let half = 0.5 * tracer.cell().width;
+    let mut state = State::<N>::zeros();
+    state[0] = y0 - half;
+    let mut t = 0.0;
+    let mut sampler = dt.map(Sampler::<N>::new);
+    let to_cell = |s: State<N>| {
+        let mut c = s;
+        c[0] += half;
+        c[1] += 0.5;
+        c
+    };
+    let finish = |status, t, state: State<N>, stats, sampler: Option<Sampler<N>>| Run {
+        status,
+        t,
+        state: to_cell(state),
+        stats,
+        samples: sampler
+            .map(|s| s.out.into_iter().map(to_cell).collect())
+            .unwrap_or_default(),
+    };
+    let (t_end, loops) = match goal {
+        Goal::Loop => (settings.t_max, true),
+        Goal::Until(te) => (te, false),
+    };
+    let (_, vz) = tracer.velocity_centred(None, state[0], 0.0);
+    // A start at a stagnation point (the vortex centre for bulk and core tracers) never moves.
+    if loops && (vz.abs() <= 1e-12 || !vz.is_finite()) {
+        return finish(Status::NoReturn, t, state, stats, sampler);
+    }
+    let regions = settings.method.uses_regions() && tracer.wave().is_some();
+    let scheme = settings.method.info().scheme;
+    let mut watch = Watch {
+        place: tracer.place_centred(state[0], 0.0),
+        side: 0.0,
+        // A run to a fixed time never ends on the midline.
+        direction: if loops { vz.signum() } else { f64::NAN },
+        prev_t: t,
+        prev: state,
+        last_t: t,
+        last: state,
+        stop: None,
+    };
+    let mut h = 0.0;
+    // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
+    // midline crossings: cap steps at a fifth of the shortest bulk loop, 2√2 W at the centre
+    // (half-loops of species tracers that meet the wave are cut shorter by their events).
+    let h_limit = 0.2 * 2.0 * std::f64::consts::SQRT_2 * tracer.cell().width;
+    let mut h_cap = h_limit;
+    let mut retries = 0;
+    loop {
+        if t >= t_end {
+            let status = if loops { Status::NoReturn } else { Status::Ok };
+            return finish(status, t, state, stats, sampler);
+        }
+        if stats.steps >= settings.max_steps {
+            return finish(Status::MaxSteps, t, state, stats, sampler);
+        }
+        let frozen = regions.then_some(watch.place.region);
+        watch.prev_t = t;
+        watch.prev = state;
+        watch.last_t = t;
+        watch.last = state;
+        watch.stop = None;
+        let budget = (settings.max_steps - stats.steps).min(u32::MAX as u64) as u32;
+        let seg = Segment {
+            rhs: Rhs { tracer, frozen },
+            regions,
+            watch: &mut watch,
+        };
+        let span = Span {
+            from: t,
+            to: t_end,
+            first: h,
+            max: settings.max_step(h_cap.min(t_end - t)),
+        };
+        let d = drive(
+            scheme,
+            seg,
+            span,
+            state,
+            settings,
+            budget.max(1),
+            sampler.is_some(),
+        );
+        let points = d.points;
+        match d.result {
+            Ok(s) => stats += s,
+            Err(status) => return finish(status, watch.last_t, watch.last, stats, sampler),
+        }
+        let last_step = watch.last_t - watch.prev_t;
+        // Accepted states that are valid: all of them, or up to the last before a crossing.
+        let valid = |upto_prev: bool| {
+            if upto_prev {
+                &points[..points.len().saturating_sub(1)]
+            } else {
+                &points[..]
+            }
+        };
+        match watch.stop {
+            None => {
+                let (tt, ss) = (watch.last_t, watch.last);
+                if !ss.iter().all(|v| v.is_finite()) {
+                    return finish(Status::StepUnderflow, t, state, stats, sampler);
+                }
+                if let Some(sm) = sampler.as_mut()
+                    && let Err(s) = sm.fill(tracer, frozen, settings, valid(false), tt, &mut stats)
+                {
+                    return finish(s, t, state, stats, sampler);
+                }
+                t = tt;
+                state = ss;
+            }
+            Some(Stop::LoopEnd) | Some(Stop::Boundary(..)) => {
+                let (crossing, to) = match watch.stop {
+                    Some(Stop::Boundary(to, c)) => (c, Some(to)),
+                    _ => (Crossing::Midline, None),
+                };
+                stats.events += 1;
+                let at = match locate::<N, M>(
+                    tracer,
+                    frozen,
+                    crossing,
+                    (watch.prev_t, &watch.prev),
+                    (watch.last_t, &watch.last),
+                    settings,
+                    &mut stats,
+                ) {
+                    Ok(at) => at,
+                    Err(s) => return finish(s, watch.prev_t, watch.prev, stats, sampler),
+                };
+                if let Some(sm) = sampler.as_mut()
+                    && let Err(s) = sm.fill(tracer, frozen, settings, valid(true), at.t, &mut stats)
+                {
+                    return finish(s, t, state, stats, sampler);
+                }
+                match to {
+                    None => return finish(Status::Ok, at.t, at.state, stats, sampler),
+                    Some(to) => {
+                        t = at.t;
+                        state = at.state;
+                        watch.place = to;
+                        h = last_step;
+                        h_cap = h_limit;
+                        retries = 0;
+                    }
+                }
+            }
+            Some(Stop::Ambiguous) => {
+                // Two boundaries in one step (near a fan centre): go back and take shorter steps.
+                retries += 1;
+                if retries > 40 || last_step <= 1e-14 {
+                    return finish(
+                        Status::StepUnderflow,
+                        watch.prev_t,
+                        watch.prev,
+                        stats,
+                        sampler,
+                    );
+                }
+                if let Some(sm) = sampler.as_mut()
+                    && let Err(s) = sm.fill(
+                        tracer,
+                        frozen,
+                        settings,
+                        valid(true),
+                        watch.prev_t,
+                        &mut stats,
+                    )
+                {
+                    return finish(s, t, state, stats, sampler);
+                }
+                t = watch.prev_t;
+                state = watch.prev;
+                h_cap = (0.25 * last_step).min(h_limit);
+                h = h_cap;
+            }
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracer::Species;
+    use crate::wave::{Boundary, Region, Wave};
+    use events::{EventForm, Henon};
+
+    /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`
+    /// are 0 instead of 1), which is harmless only while no right-hand side reads its independent
+    /// variable. This fails if one starts to: the segment, the Hénon system and the plain
+    /// right-hand side of the sampler's partial steps.
+    #[test]
+    fn every_system_handed_to_the_crate_is_autonomous() {
+        let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+        for sp in Species::ALL {
+            let tracer = Tracer::new(sp, Some(w), w.cell);
+            let s = State::<3>::new(0.2, 0.13, 0.4);
+            let mut watch = Watch {
+                place: tracer.place_centred(s[0], s[1]),
+                side: 1.0,
+                direction: 1.0,
+                prev_t: 0.0,
+                prev: s,
+                last_t: 0.0,
+                last: s,
+                stop: None,
+            };
+            for frozen in [None, Some(Region::UpperFan)] {
+                let rhs = Rhs {
+                    tracer: &tracer,
+                    frozen,
+                };
+                let mut d0 = State::<3>::zeros();
+                rhs.system(0.0, &s, &mut d0);
+                let seg = Segment {
+                    rhs,
+                    regions: true,
+                    watch: &mut watch,
+                };
+                for t in [1.0, -7.5, 1e6] {
+                    let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());
+                    seg.system(t, &s, &mut d);
+                    rhs.system(t, &s, &mut e);
+                    assert_eq!(d, d0, "{sp:?} segment depends on t");
+                    assert_eq!(e, d0, "{sp:?} sampler's right-hand side depends on t");
+                }
+            }
+            for form in [EventForm::Height, EventForm::Stream] {
+                let h = Henon::<4> {
+                    tracer: &tracer,
+                    frozen: Some(Region::UpperFan),
+                    crossing: match sp {
+                        Species::Bulk => Crossing::Midline,
+                        _ => Crossing::Wave(Boundary::ShockBc),
+                    },
+                    form,
+                };
+                let e = SVector::<f64, 4>::new(3.0, 0.2, 0.13, 0.4);
+                let mut d0 = SVector::<f64, 4>::zeros();
+                h.system(0.0, &e, &mut d0);
+                assert!(d0.iter().all(|v| v.is_finite() && *v != 0.0), "{d0:?}");
+                for g in [0.3, -0.2] {
+                    let mut d = SVector::<f64, 4>::zeros();
+                    h.system(g, &e, &mut d);
+                    assert_eq!(d, d0, "{sp:?} Hénon system depends on g");
+                }
+            }
+        }
+    }
+}

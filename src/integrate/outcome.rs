@@ -1,0 +1,79 @@
+//! How a run ended and what it cost.
+
+use serde::{Deserialize, Serialize};
+
+/// How a run ended.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
+#[serde(rename_all = "kebab-case")]
+pub enum Status {
+    Ok,
+    /// The loop did not close by `t_max`, or the start is a stagnation point.
+    NoReturn,
+    StepUnderflow,
+    MaxSteps,
+    Stiffness,
+    /// Locating a crossing gave no finite state (the event function's rate vanished on the way).
+    EventFailed,
+}
+
+impl Status {
+    pub fn name(self) -> &'static str {
+        match self {
+            Status::Ok => "ok",
+            Status::NoReturn => "no-return",
+            Status::StepUnderflow => "step-underflow",
+            Status::MaxSteps => "max-steps",
+            Status::Stiffness => "stiffness",
+            Status::EventFailed => "event-failed",
+        }
+    }
+
+    pub(crate) fn of(e: &ode_solvers::dop_shared::IntegrationError) -> Status {
+        use ode_solvers::dop_shared::IntegrationError as E;
+        match e {
+            E::MaxNumStepReached { .. } => Status::MaxSteps,
+            E::StepSizeUnderflow { .. } => Status::StepUnderflow,
+            E::StiffnessDetected { .. } => Status::Stiffness,
+        }
+    }
+}
+
+/// Work done.
+#[derive(Debug, Clone, Copy, Default, PartialEq, Eq, Serialize, Deserialize)]
+pub struct Stats {
+    pub rhs_evals: u64,
+    /// Accepted steps, including those of the event-location integrations.
+    pub steps: u64,
+    pub rejected: u64,
+    /// Boundaries located and restarted at (region methods), plus the loop end.
+    pub events: u64,
+}
+
+impl std::ops::AddAssign for Stats {
+    fn add_assign(&mut self, o: Stats) {
+        self.rhs_evals += o.rhs_evals;
+        self.steps += o.steps;
+        self.rejected += o.rejected;
+        self.events += o.events;
+    }
+}
+
+impl std::iter::Sum for Stats {
+    fn sum<I: Iterator<Item = Stats>>(iter: I) -> Stats {
+        iter.fold(Stats::default(), |mut a, s| {
+            a += s;
+            a
+        })
+    }
+}
+
+impl From<ode_solvers::dop_shared::Stats> for Stats {
+    fn from(s: ode_solvers::dop_shared::Stats) -> Stats {
+        Stats {
+            rhs_evals: s.num_eval as u64,
+            steps: s.accepted_steps as u64,
+            rejected: s.rejected_steps as u64,
+            events: 0,
+        }
+    }
+}

@@ -1,0 +1,121 @@
+//! One driver over the `ode_solvers` schemes: fixed-step and adaptive methods are run through the
+//! same call, from one point to another with a first and a largest step.
+//!
+//! Every system handed to the crate must be autonomous (the right-hand side never reads the
+//! independent variable): `Dop853` in ode_solvers 0.6.2 has wrong nodes `c12`, `c13` (upstream
+//! PR #42) that only show on non-autonomous systems.
+
+use super::method::Scheme;
+use super::outcome::{Stats, Status};
+use super::settings::Settings;
+use ode_solvers::dop_shared::{OutputType, System};
+use ode_solvers::{Dop853, Dopri5, Rk4, SVector};
+
+/// Where a drive runs and how large its steps may be.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Span {
+    pub from: f64,
+    pub to: f64,
+    /// The first step of an adaptive scheme (0 lets the crate choose).
+    pub first: f64,
+    /// The largest step; a fixed-step scheme takes whole steps of this size and one shorter last
+    /// one, never passing `to`.
+    pub max: f64,
+}
+
+/// What one drive gives back: its statistics, its accepted outputs (when asked for) and its
+/// last output.
+pub struct Driven<const D: usize> {
+    pub result: Result<Stats, Status>,
+    pub points: Vec<(f64, SVector<f64, D>)>,
+    pub last: Option<(f64, SVector<f64, D>)>,
+}
+
+/// Fixed-step runs are cut into chunks of at most this many steps: the crate preallocates its
+/// output for the whole run.
+const RK4_CHUNK: f64 = 4096.0;
+
+/// Runs `f` over `span` from `y0`. An adaptive scheme uses the crate's own default step
+/// controller; `solout` may stop either early. `keep` keeps every accepted output.
+pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
+    scheme: Scheme,
+    f: F,
+    span: Span,
+    y0: SVector<f64, D>,
+    settings: &Settings,
+    n_max: u32,
+    keep: bool,
+) -> Driven<D> {
+    let (rtol, atol) = (settings.rtol, settings.atol);
+    let Span {
+        from: x0,
+        to: x1,
+        first: h,
+        max: h_max,
+    } = span;
+    macro_rules! finish {
+        ($s:expr, $result:expr) => {{
+            let result = $result.map(Stats::from).map_err(|e| Status::of(&e));
+            let points = if keep {
+                $s.x_out()
+                    .iter()
+                    .copied()
+                    .zip($s.y_out().iter().copied())
+                    .collect()
+            } else {
+                Vec::new()
+            };
+            Driven {
+                result,
+                points,
+                last: $s.x_out().last().copied().zip($s.y_out().last().copied()),
+            }
+        }};
+    }
+    macro_rules! adaptive {
+        ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
+            let mut s = $solver::from_param(
+                f,
+                x0,
+                x1,
+                0.0,
+                y0,
+                rtol,
+                atol,
+                0.9,
+                $beta,
+                $fmin,
+                $fmax,
+                h_max,
+                h,
+                n_max,
+                1000,
+                OutputType::Sparse,
+            );
+            let r = s.integrate();
+            finish!(s, r)
+        }};
+    }
+    match scheme {
+        Scheme::Dopri5 => adaptive!(Dopri5, 0.04, 0.2, 10.0),
+        Scheme::Dop853 => adaptive!(Dop853, 0.0, 0.333, 6.0),
+        Scheme::Rk4 => {
+            // Whole steps of `h_max` up to the chunk size, ending at `to` when they reach it
+            // (the crate rounds its step count up, so it is never handed an end a rounding
+            // past a whole number of steps); what is left at the end is one shorter step.
+            let dist = x1 - x0;
+            let h = h_max.abs().copysign(dist);
+            let whole = (dist / h * (1.0 + 1e-12)).floor().min(RK4_CHUNK);
+            let (end, h) = if whole < 1.0 {
+                (x1, dist)
+            } else if whole * h.abs() >= dist.abs() {
+                (x1, h)
+            } else {
+                (x0 + whole * h, h)
+            };
+            let mut s = Rk4::new(f, x0, y0, end, h);
+            let r = s.integrate();
+            finish!(s, r)
+        }
+    }
+}

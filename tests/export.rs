@@ -1,0 +1,269 @@
+//! Outputs checked by format: the CSV and JSON files against hand-written expected text for
+//! small hand-made data, and every SVG figure parsed by a real XML parser and searched for the
+//! series it must draw.
+
+use stripes::export::csv;
+use stripes::integrate::{Method, Settings, Status};
+use stripes::loops::{LoopResult, LoopsData, Solver};
+use stripes::observe::Silent;
+use stripes::scenario::Scene;
+use stripes::study::{Point, Row, StudyData};
+use stripes::tracer::Species;
+use stripes::wave::Wave;
+
+fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> LoopResult {
+    LoopResult {
+        species,
+        y0,
+        period,
+        closure_error: period.map(|_| 2.5e-11),
+        drift: None,
+        rhs_evals: 496,
+        steps: 40,
+        rejected: 1,
+        events: 3,
+        status,
+    }
+}
+
+#[test]
+fn loops_csv_and_json_have_their_columns_and_values() {
+    let rs = [
+        result(Species::Bulk, 0.25, Some(5.5), Status::Ok),
+        result(Species::Small, 1.0, None, Status::NoReturn),
+    ];
+    assert_eq!(
+        csv::loops(&rs),
+        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status\n\
+         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok\n\
+         small,1e0,,,,496,40,1,3,no-return\n"
+    );
+    let data = LoopsData {
+        lambda: 1.5,
+        width: 1.85,
+        small_fraction: 0.7,
+        wave: None,
+        solver: Solver::Exact,
+        period_axis_max: 16.0,
+        results: rs[..1].to_vec(),
+    };
+    assert_eq!(
+        serde_json::to_string(&data).unwrap(),
+        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok"}]}"#
+    );
+    let s = serde_json::to_value(Solver::Integrate(Settings::default())).unwrap();
+    assert_eq!(s["method"], "dop853-regions");
+    assert_eq!(s["rtol"], 1e-10);
+}
+
+#[test]
+fn study_csvs_have_one_row_per_configuration_and_per_start() {
+    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let point = |y0: f64, rel: Option<f64>, status| Point {
+        y0,
+        reference: 5.0,
+        period: rel.map(|r| 5.0 * (1.0 + r)),
+        rel_error: rel,
+        status,
+        rhs_evals: 600,
+        micros: 12.5,
+        failed: status != Status::Ok,
+        near_singular: false,
+    };
+    let data = StudyData {
+        lambda: 1.5,
+        width: 1.85,
+        small_fraction: 0.7,
+        wave,
+        singular_points: vec![],
+        rows: vec![Row {
+            species: Species::Small,
+            method: Method::Dop853Regions,
+            tolerance: 1e-8,
+            failure_threshold: 1e-6,
+            starts: 2,
+            ok: 1,
+            failures: 1,
+            median_rel_error: Some(0.5),
+            max_rel_error: Some(0.5),
+            max_rel_error_regular: Some(0.5),
+            mean_rhs_evals: 600.0,
+            mean_micros: 12.5,
+            points: vec![
+                point(0.5, Some(0.5), Status::Ok),
+                point(1.0, None, Status::MaxSteps),
+            ],
+        }],
+        bars: None,
+    };
+    assert_eq!(
+        csv::study_summary(&data),
+        "species,method,tolerance,starts,ok,failures,median_rel_error,max_rel_error,max_rel_error_regular,mean_rhs_evals,mean_micros\n\
+         small,dop853-regions,1e-8,2,1,1,5e-1,5e-1,5e-1,600.0,12.500\n"
+    );
+    assert_eq!(
+        csv::study_points(&data),
+        "species,method,tolerance,y0,reference,period,rel_error,status,rhs_evals,micros,failed,near_singular\n\
+         small,dop853-regions,1e-8,5e-1,5e0,7.5e0,5e-1,ok,600,12.500,false,false\n\
+         small,dop853-regions,1e-8,1e0,5e0,,,max-steps,600,12.500,true,false\n"
+    );
+}
+
+/// The scene's files, made by every exporter from blocks computed by the library.
+fn files(scene: &str) -> Vec<(String, Vec<u8>)> {
+    let scene = Scene::from_json(scene).unwrap();
+    let out = stripes::run::run_scene(&scene, 1 << 34, &Silent).unwrap();
+    out.artefacts
+        .into_iter()
+        .map(|a| (a.name, a.bytes))
+        .collect()
+}
+
+/// The SVG parsed by a real XML parser; its elements' `stroke` and `fill` colours, and texts.
+struct Svg {
+    strokes: Vec<String>,
+    fills: Vec<String>,
+    texts: Vec<String>,
+    polylines: usize,
+    polygons: usize,
+}
+
+fn parse(name: &str, bytes: &[u8]) -> Svg {
+    let text = std::str::from_utf8(bytes).unwrap();
+    let doc = roxmltree::Document::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
+    let root = doc.root_element();
+    assert_eq!(root.tag_name().name(), "svg", "{name}");
+    for a in ["width", "height"] {
+        let v: f64 = root.attribute(a).unwrap().parse().unwrap();
+        assert!(v > 100.0, "{name}: {a} = {v}");
+    }
+    let all: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
+    let attr = |k: &str| -> Vec<String> {
+        all.iter()
+            .filter_map(|n| n.attribute(k))
+            .map(|s| s.to_ascii_uppercase())
+            .collect()
+    };
+    Svg {
+        strokes: attr("stroke"),
+        fills: attr("fill"),
+        texts: all
+            .iter()
+            .filter(|n| n.tag_name().name() == "text")
+            .filter_map(|n| n.text())
+            .map(|t| t.trim().to_string())
+            .collect(),
+        polylines: all
+            .iter()
+            .filter(|n| n.tag_name().name() == "polyline")
+            .count(),
+        polygons: all
+            .iter()
+            .filter(|n| n.tag_name().name() == "polygon")
+            .count(),
+    }
+}
+
+fn has(colours: &[String], hex: &str) -> bool {
+    colours.iter().any(|c| c == hex)
+}
+
+#[test]
+fn field_and_loop_figures_parse_and_draw_their_series() {
+    let out = files(
+        r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "field":{"lambdas":["inf",1.5],"grid":[8,6]},
+            "loops":{"starts":12,"drift":true}}"#,
+    );
+    let names: Vec<&str> = out.iter().map(|f| f.0.as_str()).collect();
+    for n in [
+        "scene.json",
+        "field.svg",
+        "field.json",
+        "loops.svg",
+        "drift.svg",
+        "loops.csv",
+        "loops.json",
+    ] {
+        assert!(names.contains(&n), "{n} missing from {names:?}");
+    }
+    for (name, bytes) in &out {
+        match name.as_str() {
+            "field.svg" => {
+                let s = parse(name, bytes);
+                // The wave panel: 3 regions and 2 × 48 fan bands; shocks red, leads turquoise.
+                assert!(s.polygons >= 3 + 2 * 48, "{}", s.polygons);
+                assert!(has(&s.strokes, "#DC1E28") && has(&s.strokes, "#00D7E6"));
+                for p in ["A", "B", "C", "D", "Λ = ∞", "Λ = 3/2"] {
+                    assert!(s.texts.iter().any(|t| t == p), "{p} in {:?}", s.texts);
+                }
+            }
+            "loops.svg" | "drift.svg" => {
+                let s = parse(name, bytes);
+                // One curve per species: bulk blue, small black, large green.
+                for c in ["#1F5ADC", "#000000", "#149628"] {
+                    assert!(has(&s.strokes, c), "{name}: no {c}");
+                }
+                assert!(s.polylines >= 3);
+                for p in ["ỹ_A", "ỹ_C", "bulk", "small", "large"] {
+                    assert!(s.texts.iter().any(|t| t == p), "{name}: {p}");
+                }
+            }
+            "loops.csv" => {
+                let text = std::str::from_utf8(bytes).unwrap();
+                assert_eq!(text.lines().count(), 1 + 3 * 12);
+                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 10));
+            }
+            _ => {}
+        }
+    }
+}
+
+#[test]
+fn study_and_path_figures_parse_and_draw_their_series() {
+    let out = files(
+        r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "study":{"starts":10,"rk4_steps":[0.05],"rtols":[1e-4,1e-10]},
+            "paths":{"tracers":8,"t_end":2,"dt":0.1}}"#,
+    );
+    let svg = |n: &str| {
+        let (_, b) = out
+            .iter()
+            .find(|f| f.0 == n)
+            .unwrap_or_else(|| panic!("{n}"));
+        parse(n, b)
+    };
+    // Every method in its colour: rk4, dopri5, dop853, dopri5-regions, dop853-regions.
+    let methods = ["#E68200", "#64A0E6", "#D22828", "#1446BE", "#14823C"];
+    for n in ["work-precision-evals.svg", "work-precision-time.svg"] {
+        let s = svg(n);
+        for c in methods {
+            assert!(has(&s.strokes, c) || has(&s.fills, c), "{n}: no {c}");
+        }
+        for sp in ["bulk tracers", "small tracers", "large tracers"] {
+            assert!(s.texts.iter().any(|t| t == sp), "{n}: {sp}");
+        }
+    }
+    let s = svg("cost-along-y.svg");
+    for c in &methods[1..] {
+        assert!(has(&s.strokes, c), "cost: no {c}");
+    }
+    let s = svg("stability.svg");
+    for label in ["rk4 h=0.05", "dop853-regions 1e-10"] {
+        assert!(s.texts.iter().any(|t| t == label), "stability: {label}");
+    }
+    for n in ["paths-3d.svg", "paths-axis.svg"] {
+        let s = svg(n);
+        // Release line orange, end line red, the five highlighted paths.
+        for c in [
+            "#FF8C00", "#E60F0F", "#FF00FF", "#FFEB00", "#00E6FF", "#FFFFFF", "#00C81E",
+        ] {
+            assert!(has(&s.strokes, c), "{n}: no {c}");
+        }
+    }
+    // The swept surface is drawn as faces.
+    assert!(svg("paths-3d.svg").polygons > 3 * 7 * 10);
+    let summary = &out.iter().find(|f| f.0 == "paths-summary.json").unwrap().1;
+    let v: serde_json::Value = serde_json::from_slice(summary).unwrap();
+    assert_eq!(v["samples_per_tracer"], 21);
+}
