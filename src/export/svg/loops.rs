@@ -1,6 +1,6 @@
 //! Figure 15 and the drift beside it: a loop quantity against the start `ỹ`.
 
-use super::render;
+use super::{draw_legend, legend_mark, render};
 use crate::export::palette::{GUIDE, species_colour};
 use crate::export::svg::PlotError;
 use crate::loops::LoopsData;
@@ -152,20 +152,11 @@ pub fn loops_svg(
                     .draw_series(LineSeries::new(run, colour.stroke_width(2)))
                     .map_err(e)?;
                 if i == 0 {
-                    series.label(sp.name()).legend(move |(x, y)| {
-                        PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                    });
+                    series.label(sp.name()).legend(legend_mark(colour));
                 }
             }
         }
-        chart
-            .configure_series_labels()
-            .background_style(WHITE.mix(0.9))
-            .border_style(BLACK)
-            .label_font(("sans-serif", 15))
-            .position(SeriesLabelPosition::Coordinate(110, 30))
-            .draw()
-            .map_err(e)?;
+        draw_legend(&mut chart, 15, SeriesLabelPosition::Coordinate(110, 30))?;
         Ok(())
     })
 }

@@ -21,6 +21,27 @@ pub struct PlotError {
     pub message: String,
 }
 
+/// A legend entry's mark: a short line in the series' colour.
+pub fn legend_mark(colour: RGBColor) -> impl Fn((i32, i32)) -> PathElement<(i32, i32)> {
+    move |(x, y)| PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
+}
+
+/// Draws the legend of a chart's labelled series, on a light box, at `position`.
+pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTranslate>(
+    chart: &mut ChartContext<'a, DB, CT>,
+    font_size: u32,
+    position: SeriesLabelPosition,
+) -> Result<(), String> {
+    chart
+        .configure_series_labels()
+        .background_style(WHITE.mix(0.9))
+        .border_style(BLACK)
+        .label_font(("sans-serif", font_size))
+        .position(position)
+        .draw()
+        .map_err(|e| e.to_string())
+}
+
 /// Draws one figure of `size` pixels on a white page and hands back its SVG text.
 pub fn render(
     figure: &str,

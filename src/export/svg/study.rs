@@ -1,7 +1,7 @@
 //! The accuracy-cost study: work against precision, where each method fails, and cost along the
 //! sweep.
 
-use super::render;
+use super::{draw_legend, legend_mark, render};
 use crate::export::palette::{GUIDE, method_style};
 use crate::export::svg::PlotError;
 use crate::integrate::{Method, Status};
@@ -80,21 +80,12 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                     chart.draw_series(LineSeries::new(pts.clone(), style))
                 }
                 .map_err(e)?;
-                series.label(m.name()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                series.label(m.name()).legend(legend_mark(colour));
                 chart
                     .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
                     .map_err(e)?;
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .position(SeriesLabelPosition::LowerLeft)
-                .draw()
-                .map_err(e)?;
+            draw_legend(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     })
@@ -284,18 +275,9 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                     chart.draw_series(LineSeries::new(pts, style))
                 }
                 .map_err(e)?;
-                series.label(r.method.name()).legend(move |(x, y)| {
-                    PathElement::new(vec![(x, y), (x + 20, y)], colour.stroke_width(2))
-                });
+                series.label(r.method.name()).legend(legend_mark(colour));
             }
-            chart
-                .configure_series_labels()
-                .background_style(WHITE.mix(0.9))
-                .border_style(BLACK)
-                .label_font(("sans-serif", 12))
-                .position(SeriesLabelPosition::UpperMiddle)
-                .draw()
-                .map_err(e)?;
+            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperMiddle)?;
         }
         Ok(())
     })
