@@ -143,17 +143,33 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         Solver::Exact => return exact(tracer, y0, what),
         Solver::Integrate(s) => s,
     };
-    // (status, end time, y at the end, statistics, Δx)
-    let (status, t, y_end, stats, dx) = match what {
+    // (status, end time, y at the end, statistics, Δx, seen in the wave, extent)
+    let (status, t, y_end, stats, dx, seen) = match what {
         Measure::PeriodAndDrift => {
             let r = run_loop::<3, 4>(tracer, y0, settings);
-            (r.status, r.t, r.state[0], r.stats, Some(r.state[2]))
+            let dx = Some(r.state[2]);
+            (
+                r.status,
+                r.t,
+                r.state[0],
+                r.stats,
+                dx,
+                (r.met_wave, r.extent),
+            )
         }
         Measure::Period => {
             let r = run_loop::<2, 3>(tracer, y0, settings);
-            (r.status, r.t, r.state[0], r.stats, None)
+            (
+                r.status,
+                r.t,
+                r.state[0],
+                r.stats,
+                None,
+                (r.met_wave, r.extent),
+            )
         }
     };
+    let status = earned(tracer, y0, settings, status, t, y_end, seen);
     let mut r = LoopResult::new(tracer, y0, status, stats);
     if status == Status::Ok {
         r.period = Some(t);
@@ -161,6 +177,87 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         r.closure_error = Some((y_end - y0).abs());
     }
     r
+}
+
+/// How far a loop may come back from its start and still be `ok`: for an adaptive method, a
+/// thousand times its tolerance on the loop's own size (the distance of the start from the
+/// centre), which the sweeps of figure 15 stay a hundred times below; for rk4, which promises no
+/// tolerance, the loop's size itself.
+pub fn closure_bound(tracer: &Tracer, y0: f64, settings: &Settings) -> f64 {
+    let size = (y0 - 0.5 * tracer.cell().width).abs();
+    if settings.method.info().adaptive() {
+        1e3 * (settings.rtol * size + settings.atol)
+    } else {
+        size
+    }
+}
+
+/// The status a finished loop has earned: `ok` only for a positive finite period, a closure
+/// within [`closure_bound`], and a path seen in the wave exactly when the closed form of its
+/// start says it passes through it.
+fn earned(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    status: Status,
+    period: f64,
+    y_end: f64,
+    (met_wave, extent): (bool, f64),
+) -> Status {
+    if status != Status::Ok {
+        return status;
+    }
+    if !(period.is_finite() && period > 0.0) {
+        return Status::BadPeriod;
+    }
+    let closure = (y_end - y0).abs();
+    if closure.is_nan() || closure > closure_bound(tracer, y0, settings) {
+        return Status::OpenLoop;
+    }
+    if met_wave != tracer.loop_meets_wave(y0) {
+        return Status::MissedWave;
+    }
+    if settings.method.info().adaptive() {
+        let width = tracer.cell().width;
+        let wall = y0.min(width - y0);
+        // What the start's own rounding already allows next to a wall (its `ulp/d`).
+        let input = 100.0 * y0.abs() * f64::EPSILON / wall;
+        if conditioning(tracer, y0, extent) > (CONDITIONING_SHARE * settings.rtol).max(input) {
+            return Status::IllConditioned;
+        }
+        // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
+        // centre passes where the fan formula (6.21) or (6.27), continued across a step, is
+        // singular: there the embedded error estimate of dop853 was seen to pass steps that
+        // left the period 10⁴ times its tolerance off (50:50, small grains 1e-7 right of A;
+        // dopri5 and the exact reference agree there).
+        if let Some(w) = tracer.wave() {
+            let to_centre = (y0 - w.xi_a).abs().min((y0 - w.xi_c).abs());
+            if to_centre < 1e-2 * extent && extent < 1e-3 * w.width {
+                return Status::IllConditioned;
+            }
+        }
+    }
+    Status::Ok
+}
+
+/// How far past its tolerance a loop's relative error may be put by rounding before it is
+/// flagged: the allowance is `10⁴ rtol`.
+const CONDITIONING_SHARE: f64 = 1e4;
+
+/// The relative error that rounding alone may put on the period of a loop from `y0` reaching
+/// `extent` across the cell, the larger of two estimates, each measured against the exact
+/// reference (errors came out below both at every tolerance of every method):
+/// - a loop that shrinks onto a fan centre (figure 15) is computed from differences of positions
+///   and of `ψ` that lose digits in proportion (the fan formulas (6.21), (6.27) divide by the
+///   distance to A or C): about `1000 ulp(y)/extent`;
+/// - next to a wall, `sin(πy/W)` of (4.16)-(4.17) is evaluated at a point known only to
+///   `ulp(W)`: about `ε W/d` at a distance `d` from the wall.
+pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
+    let width = tracer.cell().width;
+    let ulp = y0.abs().max(width) * f64::EPSILON;
+    let tiny_loop = 1e3 * ulp / extent.max(f64::MIN_POSITIVE);
+    let wall = f64::EPSILON * width / y0.min(width - y0).max(f64::MIN_POSITIVE);
+    tiny_loop.max(wall)
 }
 
 /// Measures every start in parallel; the results come back in the order of `starts`, and each

@@ -10,7 +10,6 @@
 
 use crate::flow::{Cell, Sheet, bagnold};
 use crate::integrate::Status;
-use crate::roots::bisect;
 use crate::tracer::{Species, StartError, Tracer};
 use crate::wave::Wave;
 use serde::Serialize;
@@ -26,6 +25,8 @@ pub struct Piece {
     pub psi_start: f64,
     pub psi_end: f64,
     pub time: f64,
+    /// The quadrature's estimate of the error in `time`.
+    pub time_error: f64,
     /// Downslope advance `∫ u dt` along the piece (7.4).
     pub x: f64,
 }
@@ -76,6 +77,7 @@ fn piece(
         psi_start,
         psi_end,
         time: span.time,
+        time_error: span.time_error,
         x: span.x,
     }
 }
@@ -86,6 +88,14 @@ struct Span {
     time: f64,
     /// `∫ u dt` with the Bagnold profile (7.4), in the units of `x` of the README.
     x: f64,
+    /// The quadrature's own estimate of the error in `time`.
+    time_error: f64,
+}
+
+/// `∫ f` over `[a, b]` by tanh-sinh quadrature, with its error estimate.
+fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
+    let o = quadrature::double_exponential::integrate(f, a, b, 1e-15);
+    (o.integral, o.error_estimate)
 }
 
 fn sheet_sign(sheet: Sheet) -> f64 {
@@ -136,9 +146,33 @@ fn turning_span(
         let z = 0.5 + pm * 0.5 * u * (d_total * sigma * q / s).sqrt();
         (dt, dt * frame.u(z))
     };
-    let time = quadrature::double_exponential::integrate(|u| parts(u).0, 0.0, 1.0, 1e-15).integral;
-    let x = quadrature::double_exponential::integrate(|u| parts(u).1, 0.0, 1.0, 1e-15).integral;
-    Span { time, x }
+    let (time, time_error) = quad(|u| parts(u).0, 0.0, 1.0);
+    let (x, _) = quad(|u| parts(u).1, 0.0, 1.0);
+    Span {
+        time,
+        x,
+        time_error,
+    }
+}
+
+/// Along the streamline through the midline point `left <= W/2` on `sheet`, from `left` to
+/// `end`. Past the streamline's middle the time is taken from its right turning point
+/// `W - left` instead, less the stretch beyond `end`, so that an end next to that turning point
+/// (a loop that only grazes the wave) is integrated with its square-root end taken away.
+fn pure_span(cell: &Cell, frame: Frame, sheet: Sheet, left: f64, end: f64) -> Span {
+    let right = cell.width - left;
+    let mid = 0.5 * (left + right);
+    if end <= mid {
+        return turning_span(cell, frame, sheet, left, 0.0, 1.0, end - left);
+    }
+    let a = turning_span(cell, frame, sheet, left, 0.0, 1.0, mid - left);
+    let b = turning_span(cell, frame, sheet, right, 0.0, -1.0, right - mid);
+    let c = turning_span(cell, frame, sheet, right, 0.0, -1.0, right - end);
+    Span {
+        time: a.time + b.time - c.time,
+        x: a.x + b.x - c.x,
+        time_error: a.time_error + b.time_error + c.time_error,
+    }
 }
 
 /// Along `ψ = psi(ξ)` between `a` and `b` on `sheet`, a piece that stays clear of the midline.
@@ -159,9 +193,13 @@ fn regular_span(
         let z = 0.5 + pm * 0.5 * ((s + 4.0 * p) / s).max(0.0).sqrt();
         (dt, dt * frame.u(z))
     };
-    let time = quadrature::double_exponential::integrate(|x| parts(x).0, lo, hi, 1e-15).integral;
-    let x = quadrature::double_exponential::integrate(|x| parts(x).1, lo, hi, 1e-15).integral;
-    Span { time, x }
+    let (time, time_error) = quad(|x| parts(x).0, lo, hi);
+    let (x, _) = quad(|x| parts(x).1, lo, hi);
+    Span {
+        time,
+        x,
+        time_error,
+    }
 }
 
 /// Why no exact loop could be given.
@@ -172,11 +210,21 @@ pub enum ReferenceError {
     /// A stagnation point, or a degenerate start on a point of the wave.
     #[error("y0 = {0}: no loop starts here")]
     NoLoop(f64),
+    /// A start on a fan centre, A or C, where the loop degenerates (its period goes to zero or
+    /// jumps there).
+    #[error("y0 = {0}: a fan centre ({1}), where no loop has a period")]
+    Singular(f64, &'static str),
+    /// A start the closed-form paths of appendices A and B do not cover.
+    #[error("y0 = {0}: outside the reach of the closed-form paths: {1}")]
+    OutOfReach(f64, &'static str),
 }
 
 impl ReferenceError {
     pub fn status(&self) -> Status {
-        Status::NoReturn
+        match self {
+            ReferenceError::OutOfReach(..) => Status::OutOfReach,
+            _ => Status::NoReturn,
+        }
     }
 }
 
@@ -199,6 +247,7 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
         Span {
             time: a.time + b.time,
             x: a.x + b.x,
+            time_error: a.time_error + b.time_error,
         }
     };
     let pieces = vec![
@@ -233,28 +282,90 @@ pub fn exact_loop(tracer: &Tracer, y0: f64) -> Result<ExactLoop, ReferenceError>
     tracer.check_start(y0)?;
     let cell = tracer.cell();
     let species = tracer.species();
-    if (y0 - 0.5 * cell.width).abs() <= 1e-12 * cell.width {
-        return Err(ReferenceError::NoLoop(y0));
-    }
+    let centre = (y0 - 0.5 * cell.width).abs() <= 1e-12 * cell.width;
     let Some(wave) = tracer.wave() else {
+        if centre {
+            return Err(ReferenceError::NoLoop(y0));
+        }
         return Ok(bulk_loop(&cell, species, y0));
     };
-    match species {
+    if y0 == wave.xi_a {
+        return Err(ReferenceError::Singular(y0, "A"));
+    }
+    if y0 == wave.xi_c {
+        return Err(ReferenceError::Singular(y0, "C"));
+    }
+    // The centre is a stagnation point where the tracer moves with the bulk there: everywhere
+    // for bulk tracers, in a pure region for the others (in the eye it sinks or rises).
+    if centre && tracer.place(y0, 0.5).region.is_pure() {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let e = match species {
         Species::Bulk => Ok(bulk_loop(&cell, species, y0)),
         Species::Small => small_loop(wave, y0, Frame::Cell),
         Species::Large => large_loop(wave, y0),
+    }?;
+    // The quadrature of each piece's time must have converged to the last digits it can.
+    let error: f64 = e.pieces.iter().map(|p| p.time_error).sum();
+    if error.is_nan() || error > QUADRATURE_SHARE * e.period {
+        return Err(ReferenceError::OutOfReach(
+            y0,
+            "the quadrature of the time along the path did not converge",
+        ));
     }
+    Ok(e)
 }
+
+/// The largest quadrature error estimate accepted, relative to the period.
+const QUADRATURE_SHARE: f64 = 1e-12;
 
 /// The small-grain loop of appendix A through `(y0, 1/2)` of wave `w`, traced in `frame`.
 fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceError> {
     let cell = w.cell;
     let (l, e) = (w.lambda, w.phi_eye);
-    // An eye start is the second midline crossing of a loop from a pure start: follow the eye
-    // path (A9) back to the upper eye boundary (6.33) and read ψ_0 off (A8a).
+    let eye_slope = -l * (1.0 - e);
+    // An eye start is a midline turning point of the eye path (A9)/(A12). Traced back on the
+    // upper sheet (to smaller ξ), that straight line in (ξ, ψ) meets either the upper eye
+    // boundary (6.33), at the ξ_2 of (A8), and the start is the second midline crossing of a loop
+    // from a pure start whose ψ_0 (A8a) follows; or, first, the midline again, and the loop
+    // never leaves the eye (in narrow cells).
     let pure = if y0 > w.xi_a {
         let xi2 = (cell.psi_mid(y0) - w.psi_a + (2.0 * e - 1.0) * l * w.xi_a + l * (1.0 - e) * y0)
             / (l * e);
+        let lo = xi2.max(w.xi_a);
+        let span = y0 - lo;
+        if span.is_nan() || span <= 0.0 {
+            return Err(ReferenceError::OutOfReach(
+                y0,
+                "the eye path (A9) through this start does not reach back into the eye",
+            ));
+        }
+        // Above the midline to the left of the start, `line - ψ_m > 0`, until its next root.
+        // Divided by the distance u from the start, with the sine difference quotient,
+        // `(line - ψ_m)(y0 - u)/u = -(s(y0) - s(y0 - u))/(4u) - m` has no cancellation.
+        let gap = |u: f64| -0.25 * cell.s_quotient(y0 - u, u) - eye_slope;
+        if gap(0.0).is_nan() || gap(0.0) <= 0.0 {
+            // The line leaves the start to the right: the start is the left turning point of
+            // an eye path, which closes within the eye if the line meets the midline again
+            // before it meets the eye boundary, `(line - ψ_m)(y0 + u)/u = m + q/4`.
+            let right = |u: f64| eye_slope + 0.25 * cell.s_quotient(y0, u);
+            let limit = if xi2 > y0 { xi2.min(w.xi_c) } else { w.xi_c } - y0;
+            if right(0.0) > 0.0
+                && let Some(u) = crate::roots::first_root(right, 0.0, limit, limit * 1e-12, 400)
+                && u < limit
+            {
+                return Ok(eye_only_loop(w, y0, y0, y0 + u, eye_slope, frame));
+            }
+            return Err(ReferenceError::OutOfReach(
+                y0,
+                "the eye path (A9) through this start leaves the eye on the wrong side",
+            ));
+        }
+        if let Some(u) = crate::roots::first_root(gap, 0.0, span, span * 1e-12, 400)
+            && u < span
+        {
+            return Ok(eye_only_loop(w, y0, y0 - u, y0, eye_slope, frame));
+        }
         let psi0 = w.psi_a + e * e * l * (xi2 - w.xi_a);
         cell.xi_mid_left(psi0)
     } else {
@@ -262,6 +373,12 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
     };
     let psi0 = cell.psi_mid(pure);
     if psi0 <= w.psi_a {
+        if y0 > w.xi_a {
+            return Err(ReferenceError::OutOfReach(
+                y0,
+                "(A8) maps this eye start to a streamline inside the core",
+            ));
+        }
         // The core: the loop never meets the wave.
         let mut b = bulk_loop(&cell, Species::Small, pure);
         b.y0 = y0;
@@ -276,13 +393,37 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
     let xi2 = w.xi_a + (psi0 - w.psi_a) / (e * e * l);
     let psi2 = w.psi_a + (2.0 * e - 1.0) * (psi0 - w.psi_a) / (e * e);
     // (A9)/(A12)
-    let eye_slope = -l * (1.0 - e);
     let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
-    // (A10)
-    let xi3 =
-        bisect(|x| cell.psi_mid(x) - eye(x), xi2, w.xi_c).ok_or(ReferenceError::NoLoop(y0))?;
+    // (A10): the first midline crossing of the eye path past ξ_2.
+    let xi3 = crate::roots::first_root(
+        |x| cell.psi_mid(x) - eye(x),
+        xi2,
+        w.xi_c,
+        (w.xi_c - xi2) * 1e-12,
+        400,
+    )
+    .ok_or(ReferenceError::OutOfReach(
+        y0,
+        "the eye path (A9) does not meet the midline before C",
+    ))?;
     // (A20)
     let xi5 = w.xi_c - ((-psi0).sqrt() + (-w.psi_c).sqrt()).powi(2) / l;
+    // The pieces hold only in this order along the wave's boundaries (figure 12b).
+    let ordered = pure < w.xi_a
+        && w.xi_a <= xi1
+        && xi1 <= w.xi_b
+        && xi1 <= xi2
+        && xi2 <= xi3
+        && xi3 <= w.xi_c
+        && w.xi_a <= xi5
+        && xi5 <= w.xi_d
+        && xi5 <= xi2;
+    if !ordered {
+        return Err(ReferenceError::OutOfReach(
+            y0,
+            "the crossings (A5), (A8), (A10), (A20) do not follow one another along the wave",
+        ));
+    }
     // (A7), (A19)
     let upper_fan = move |x: f64| {
         w.psi_a - l * (x - w.xi_a) + 2.0 * (psi0 - w.psi_a).sqrt() * (l * (x - w.xi_a)).sqrt()
@@ -296,7 +437,7 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
             Sheet::Upper,
             (pure, xi1),
             (psi0, psi0),
-            turning_span(&cell, frame, Sheet::Upper, pure, 0.0, 1.0, xi1 - pure),
+            pure_span(&cell, frame, Sheet::Upper, pure, xi1),
         ),
         piece(
             "upper-fan",
@@ -331,7 +472,7 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
             Sheet::Lower,
             (xi5, pure),
             (psi0, psi0),
-            turning_span(&cell, frame, Sheet::Lower, pure, 0.0, 1.0, xi5 - pure),
+            pure_span(&cell, frame, Sheet::Lower, pure, xi5),
         ),
     ];
     finish(
@@ -350,6 +491,51 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
     )
 }
 
+/// A loop that never leaves the eye: the straight eye path (A9)/(A12) between its two midline
+/// turning points `xi_l < xi_r` (one of them the start), the same line on both sheets.
+fn eye_only_loop(w: &Wave, y0: f64, xi_l: f64, xi_r: f64, slope: f64, frame: Frame) -> ExactLoop {
+    let cell = w.cell;
+    let half = 0.5 * (xi_r - xi_l);
+    let half_span = |sheet| {
+        let (a, b) = (
+            turning_span(&cell, frame, sheet, xi_l, slope, 1.0, half),
+            turning_span(&cell, frame, sheet, xi_r, slope, -1.0, half),
+        );
+        Span {
+            time: a.time + b.time,
+            x: a.x + b.x,
+            time_error: a.time_error + b.time_error,
+        }
+    };
+    let line = |x: f64| cell.psi_mid(y0) + slope * (x - y0);
+    let pieces = vec![
+        piece(
+            "upper-eye",
+            Sheet::Upper,
+            (xi_l, xi_r),
+            (line(xi_l), line(xi_r)),
+            half_span(Sheet::Upper),
+        ),
+        piece(
+            "lower-eye",
+            Sheet::Lower,
+            (xi_r, xi_l),
+            (line(xi_r), line(xi_l)),
+            half_span(Sheet::Lower),
+        ),
+    ];
+    let period: f64 = pieces.iter().map(|p| p.time).sum();
+    ExactLoop {
+        species: Species::Small,
+        y0,
+        pure_start: y0,
+        period,
+        drift: pieces.iter().map(|p| p.x).sum::<f64>() / period,
+        crossings: None,
+        pieces,
+    }
+}
+
 /// The large-grain loop of appendix B. Turning the cell half round its axis,
 /// `(y, z) ↦ (W - y, 1 - z)`, keeps the vortex and `ψ` and maps the wave of small fraction `f`
 /// onto the wave of fraction `1 - f` with `φ ↦ 1 - φ` (the mapping (6.37), shifted by `W`), and the
@@ -357,8 +543,18 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
 /// loop of the turned wave, traced back; only the downslope speed sees the turn, as `u(1 - z)`.
 fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     let width = w.width;
-    let turned = Wave::from_xi_a(w.cell, w.lambda, width - w.xi_c, 1.0 - w.small_fraction)
-        .map_err(|_| ReferenceError::NoLoop(y0))?;
+    // The half turn maps A, B, C, D of `w` onto C', D', A', B' of the turned wave and keeps ψ.
+    let turned = Wave {
+        small_fraction: 1.0 - w.small_fraction,
+        xi_a: width - w.xi_c,
+        psi_a: w.psi_c,
+        xi_b: width - w.xi_d,
+        xi_c: width - w.xi_a,
+        psi_c: w.psi_a,
+        xi_d: width - w.xi_b,
+        phi_eye: 1.0 - w.phi_eye,
+        ..*w
+    };
     let t = small_loop(&turned, width - y0, Frame::Turned)?;
     let back = |xi: f64| width - xi;
     let swap = |sheet: Sheet| match sheet {

@@ -21,6 +21,9 @@ pub struct Plan {
     pub configs: Vec<Settings>,
     /// Starts closer than this to a singular or zero point are left out of the bars.
     pub singular_margin: f64,
+    /// Also run every configuration on starts approaching the singular and grazing points
+    /// ([`approach_starts`]).
+    pub approach: bool,
 }
 
 /// The error above which a start counts as a failure: 100 times `rtol` for the adaptive methods.
@@ -105,6 +108,102 @@ pub struct StudyData {
     pub singular_points: Vec<(Species, Vec<f64>)>,
     pub rows: Vec<Row>,
     pub bars: Option<Targets>,
+    /// Every configuration at every approach start with a reference, when asked for.
+    pub approach: Vec<ApproachPoint>,
+}
+
+/// Distances from a singular or grazing point at which the approach study starts loops.
+pub const APPROACH_DISTANCES: [f64; 12] = [
+    1e-1, 1e-2, 1e-3, 1e-4, 1e-5, 1e-6, 1e-7, 1e-8, 1e-9, 1e-10, 1e-11, 1e-12,
+];
+
+/// A start of the approach study: `y0 = at + side·distance`.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct ApproachStart {
+    /// Which point: `wall-0`, `wall-W`, `A`, `C`, `W-A`, `W-C`, `centre`.
+    pub point: &'static str,
+    pub at: f64,
+    pub side: f64,
+    pub distance: f64,
+    pub y0: f64,
+}
+
+/// The points of a tracer's domain where periods are singular or loops graze the wave (README,
+/// "Where methods fail"): the walls, the fan centres A and C, and their mirrors `W - ξ_A`,
+/// `W - ξ_C`, one of which is the core's edge whenever the core exists. Bulk loops have the
+/// walls and the centre.
+pub fn approach_points(tracer: &Tracer) -> Vec<(&'static str, f64)> {
+    let width = tracer.cell().width;
+    let (lo, hi) = tracer.domain();
+    let all: Vec<(&'static str, f64)> = match tracer.wave() {
+        None => vec![("wall-0", 0.0), ("centre", 0.5 * width), ("wall-W", width)],
+        Some(w) => vec![
+            ("wall-0", 0.0),
+            ("A", w.xi_a),
+            ("C", w.xi_c),
+            ("W-A", width - w.xi_a),
+            ("W-C", width - w.xi_c),
+            ("wall-W", width),
+        ],
+    };
+    all.into_iter()
+        .filter(|(_, x)| *x >= lo && *x <= hi)
+        .collect()
+}
+
+/// Starts at every [`APPROACH_DISTANCES`] on each side of each approach point that lies inside
+/// the domain (and rounds to a start other than the point itself).
+pub fn approach_starts(tracer: &Tracer) -> Vec<ApproachStart> {
+    let (lo, hi) = tracer.domain();
+    let mut out = Vec::new();
+    for (point, at) in approach_points(tracer) {
+        for distance in APPROACH_DISTANCES {
+            for side in [-1.0, 1.0] {
+                let y0 = at + side * distance;
+                if y0 > lo && y0 < hi && y0 != at {
+                    out.push(ApproachStart {
+                        point,
+                        at,
+                        side,
+                        distance,
+                        y0,
+                    });
+                }
+            }
+        }
+    }
+    out
+}
+
+/// One configuration at one approach start.
+#[derive(Debug, Clone, Copy, Serialize)]
+pub struct ApproachPoint {
+    pub species: Species,
+    pub method: Method,
+    /// `rtol`, or the step for rk4.
+    pub tolerance: f64,
+    pub start: ApproachStart,
+    pub reference: f64,
+    pub period: Option<f64>,
+    pub rel_error: Option<f64>,
+    pub status: Status,
+    /// The relative error an `ok` result may have: `10⁴ rtol` (rk4: its row's failure
+    /// threshold), and never less than `100 ulp(y0)/distance`, the conditioning of the
+    /// period in its start.
+    pub allowed: f64,
+    /// `ok`, but off by more than allowed.
+    pub silently_wrong: bool,
+}
+
+/// The allowance of [`ApproachPoint::allowed`].
+pub fn approach_allowance(settings: &Settings, row_threshold: f64, start: &ApproachStart) -> f64 {
+    let ulp = start.y0.abs().max(f64::MIN_POSITIVE) * f64::EPSILON;
+    let by_tolerance = if settings.method.is_fixed_step() {
+        row_threshold
+    } else {
+        1e4 * settings.rtol
+    };
+    by_tolerance.max(100.0 * ulp / start.distance)
 }
 
 /// Points where periods blow up or vanish (figure 15; see the README, "Tracers and loop periods").
@@ -148,6 +247,7 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
     observer.begin("study", total);
     let mut rows = Vec::new();
     let mut singular = Vec::new();
+    let mut approach = Vec::new();
     for &sp in &spec.species {
         let tracer = Tracer::new(sp, Some(wave), wave.cell);
         let starts = tracer.even_starts(spec.starts);
@@ -214,6 +314,9 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
                 points,
             });
         }
+        if plan.approach {
+            approach.extend(run_approach(&tracer, configs, &rows));
+        }
         singular.push((sp, sing));
     }
     observer.end();
@@ -227,7 +330,65 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
         singular_points: singular,
         rows,
         bars,
+        approach,
     })
+}
+
+/// Every configuration at every approach start of `tracer` that the exact reference answers.
+fn run_approach(tracer: &Tracer, configs: &[Settings], rows: &[Row]) -> Vec<ApproachPoint> {
+    let sp = tracer.species();
+    let starts: Vec<(ApproachStart, f64)> = approach_starts(tracer)
+        .into_par_iter()
+        .filter_map(|a| exact_loop(tracer, a.y0).ok().map(|e| (a, e.period)))
+        .collect();
+    let mut out = Vec::new();
+    for settings in configs {
+        let tolerance = if settings.method.is_fixed_step() {
+            settings.step
+        } else {
+            settings.rtol
+        };
+        let threshold = rows
+            .iter()
+            .find(|r| r.species == sp && r.method == settings.method && r.tolerance == tolerance)
+            .map_or(f64::INFINITY, |r| r.failure_threshold);
+        out.par_extend(starts.par_iter().map(|(a, reference)| {
+            let r = measure(tracer, a.y0, settings);
+            let rel_error = r.period.map(|p| (p - reference).abs() / reference);
+            let allowed = approach_allowance(settings, threshold, a);
+            ApproachPoint {
+                species: sp,
+                method: settings.method,
+                tolerance,
+                start: *a,
+                reference: *reference,
+                period: r.period,
+                rel_error,
+                status: r.status,
+                allowed,
+                silently_wrong: rel_error.is_some_and(|e| e.is_nan() || e > allowed),
+            }
+        }));
+    }
+    out
+}
+
+/// Per method, the share of its approach results that are `ok` but off by more than allowed,
+/// and the share flagged (not `ok`).
+pub fn approach_shares(points: &[ApproachPoint]) -> Vec<(Method, f64, f64, usize)> {
+    Method::ALL
+        .into_iter()
+        .filter_map(|m| {
+            let ps: Vec<_> = points.iter().filter(|p| p.method == m).collect();
+            if ps.is_empty() {
+                return None;
+            }
+            let n = ps.len() as f64;
+            let silent = ps.iter().filter(|p| p.silently_wrong).count() as f64 / n;
+            let flagged = ps.iter().filter(|p| p.status != Status::Ok).count() as f64 / n;
+            Some((m, silent, flagged, ps.len()))
+        })
+        .collect()
 }
 
 fn targets(rows: &[Row], wall_seconds: f64) -> Option<Targets> {

@@ -167,6 +167,18 @@ impl Tracer {
         }
     }
 
+    /// Whether the loop from `(y0, 1/2)` passes through the wave (§7, appendices A and B): a
+    /// start in the eye always does; a small-grain start left of A does when its streamline
+    /// (6.5) lies outside A's, `ψ_m(y0) > ψ_A`, and a large-grain start right of C when
+    /// `ψ_m(y0) > ψ_C`. Bulk loops never do.
+    pub fn loop_meets_wave(&self, y0: f64) -> bool {
+        match self {
+            Tracer::Bulk(_) => false,
+            Tracer::Species(Species::Small, w) => y0 > w.xi_a || w.cell.psi_mid(y0) > w.psi_a,
+            Tracer::Species(_, w) => y0 < w.xi_c || w.cell.psi_mid(y0) > w.psi_c,
+        }
+    }
+
     /// The open interval of starts `y0` on the midline (figure 15): bulk anywhere in the cell,
     /// small where `φ^s(y0, 1/2) > 0` (`0 < y0 < ξ_C`), large where `φ^s(y0, 1/2) < 1`
     /// (`ξ_A < y0 < W`).

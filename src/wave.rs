@@ -29,6 +29,13 @@ pub enum Region {
     LowerEye,
 }
 
+impl Region {
+    /// The pure phases, where `φ` is 0 or 1.
+    pub fn is_pure(self) -> bool {
+        matches!(self, Region::PureSmall | Region::PureLarge)
+    }
+}
+
 /// The curves that bound the regions, each a function `ψ(ξ)` on one sheet over `[xi_start, xi_end]`.
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize)]
 #[serde(rename_all = "kebab-case")]

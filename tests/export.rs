@@ -95,6 +95,7 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
             ],
         }],
         bars: None,
+        approach: vec![],
     };
     assert_eq!(
         csv::study_summary(&data),
@@ -223,7 +224,7 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
 fn study_and_path_figures_parse_and_draw_their_series() {
     let out = files(
         r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
-            "study":{"starts":10,"rk4_steps":[0.05],"rtols":[1e-4,1e-10]},
+            "study":{"starts":10,"rk4_steps":[0.05],"rtols":[1e-4,1e-10],"approach":true},
             "paths":{"tracers":8,"t_end":2,"dt":0.1}}"#,
     );
     let svg = |n: &str| {
@@ -248,6 +249,20 @@ fn study_and_path_figures_parse_and_draw_their_series() {
     for c in &methods[1..] {
         assert!(has(&s.strokes, c), "cost: no {c}");
     }
+    let s = svg("approach.svg");
+    for sp in [
+        "bulk tracers: approach",
+        "small tracers: approach",
+        "large tracers: approach",
+    ] {
+        assert!(s.texts.iter().any(|t| t == sp), "approach: {sp}");
+    }
+    for label in ["rk4 h=0.05", "dop853-regions 1e-10"] {
+        assert!(s.texts.iter().any(|t| t == label), "approach: {label}");
+    }
+    let text = std::str::from_utf8(&out.iter().find(|f| f.0 == "approach.csv").unwrap().1).unwrap();
+    assert!(text.starts_with("species,method,tolerance,point,side,distance,"));
+    assert!(text.lines().count() > 100, "{}", text.lines().count());
     let s = svg("stability.svg");
     for label in ["rk4 h=0.05", "dop853-regions 1e-10"] {
         assert!(s.texts.iter().any(|t| t == label), "stability: {label}");

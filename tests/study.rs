@@ -25,6 +25,7 @@ fn spec(methods: Vec<Method>, rtols: Vec<f64>, starts: usize) -> StudySpec {
         rtols,
         methods,
         singular_margin: 1e-3,
+        approach: false,
     }
 }
 

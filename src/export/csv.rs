@@ -128,17 +128,61 @@ pub fn study_points(data: &StudyData) -> String {
     )
 }
 
-/// `loops.csv`, `study.csv` and `study-points.csv`.
+/// Every configuration at every approach start.
+pub fn approach(data: &StudyData) -> String {
+    table(
+        &[
+            "species",
+            "method",
+            "tolerance",
+            "point",
+            "side",
+            "distance",
+            "y0",
+            "reference",
+            "period",
+            "rel_error",
+            "status",
+            "allowed",
+            "silently_wrong",
+        ],
+        data.approach.iter().map(|p| {
+            vec![
+                p.species.name().into(),
+                p.method.name().into(),
+                e(p.tolerance),
+                p.start.point.into(),
+                e(p.start.side),
+                e(p.start.distance),
+                e(p.start.y0),
+                e(p.reference),
+                opt(p.period),
+                opt(p.rel_error),
+                p.status.name().into(),
+                e(p.allowed),
+                p.silently_wrong.to_string(),
+            ]
+        }),
+    )
+}
+
+/// `loops.csv`, `study.csv`, `study-points.csv` and `approach.csv`.
 pub struct Csv;
 
 impl Exporter for Csv {
     fn export(&self, block: &Block, _: &Context) -> Result<Exported, ExportError> {
         Ok(match block {
             Block::Loops(d) => vec![Artefact::text("loops.csv", loops(&d.results))],
-            Block::Study(d) => vec![
-                Artefact::text("study.csv", study_summary(d)),
-                Artefact::text("study-points.csv", study_points(d)),
-            ],
+            Block::Study(d) => {
+                let mut v = vec![
+                    Artefact::text("study.csv", study_summary(d)),
+                    Artefact::text("study-points.csv", study_points(d)),
+                ];
+                if !d.approach.is_empty() {
+                    v.push(Artefact::text("approach.csv", approach(d)));
+                }
+                v
+            }
             Block::Field(_) | Block::Paths(_) => vec![],
         }
         .into())

@@ -89,6 +89,42 @@ impl Exporter for Notes {
                 if let Some(t) = &data.bars {
                     notes.extend(study_summary(t));
                 }
+                let all: Vec<String> = data
+                    .rows
+                    .iter()
+                    .filter(|r| {
+                        r.method == crate::integrate::Method::Dop853Regions
+                            && (r.tolerance - 1e-12).abs() < 1e-20
+                    })
+                    .map(|r| {
+                        format!(
+                            "{} {}",
+                            r.species.name(),
+                            r.max_rel_error
+                                .map_or("none".into(), |e| format!("{e:.2e}"))
+                        )
+                    })
+                    .collect();
+                if !all.is_empty() {
+                    notes.push(format!(
+                        "dop853-regions at rtol 1e-12, max relative error over all starts: {}",
+                        all.join(", ")
+                    ));
+                }
+                if !data.approach.is_empty() {
+                    let shares: Vec<String> = crate::study::approach_shares(&data.approach)
+                        .iter()
+                        .map(|(m, silent, flagged, n)| {
+                            format!(
+                                "{} {:.1} % silently wrong, {:.1} % flagged (of {n})",
+                                m.name(),
+                                100.0 * silent,
+                                100.0 * flagged
+                            )
+                        })
+                        .collect();
+                    notes.push(format!("approach study: {}", shares.join("; ")));
+                }
             }
             Block::Field(_) | Block::Paths(_) => {}
         }

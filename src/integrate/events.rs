@@ -132,13 +132,15 @@ pub fn locate_plan(tracer: &Tracer, c: Crossing, y_before: f64, y_after: f64) ->
 pub(super) struct Henon<'a, const M: usize> {
     pub tracer: &'a Tracer,
     pub frozen: Option<Region>,
+    /// `η` of the state's origin: the state holds `η - origin`.
+    pub origin: f64,
     pub crossing: Crossing,
     pub form: EventForm,
 }
 
 impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
     fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
-        let (eta, zeta) = (s[1], s[2]);
+        let (eta, zeta) = (self.origin + s[1], s[2]);
         let (vy, vz) = self.tracer.velocity_centred(self.frozen, eta, zeta);
         let (_, (gy, gz)) = event_centred(self.tracer, self.crossing, self.form, eta, zeta);
         let gdot = gy * vy + gz * vz;
@@ -166,6 +168,7 @@ pub(super) struct Located<const N: usize> {
 pub(super) fn locate<const N: usize, const M: usize>(
     tracer: &Tracer,
     frozen: Option<Region>,
+    origin: f64,
     crossing: Crossing,
     before: (f64, &SVector<f64, N>),
     after: (f64, &SVector<f64, N>),
@@ -173,13 +176,13 @@ pub(super) fn locate<const N: usize, const M: usize>(
     stats: &mut Stats,
 ) -> Result<Located<N>, Status> {
     debug_assert_eq!(M, N + 1);
-    let half = 0.5 * tracer.cell().width;
-    let (end, form) = locate_plan(tracer, crossing, half + before.1[0], half + after.1[0]);
+    let at = 0.5 * tracer.cell().width + origin;
+    let (end, form) = locate_plan(tracer, crossing, at + before.1[0], at + after.1[0]);
     let (t0, s0) = match end {
         End::Before => before,
         End::After => after,
     };
-    let (g0, _) = event_centred(tracer, crossing, form, s0[0], s0[1]);
+    let (g0, _) = event_centred(tracer, crossing, form, origin + s0[0], s0[1]);
     let mut ext = SVector::<f64, M>::zeros();
     ext[0] = t0;
     for i in 0..N {
@@ -188,6 +191,7 @@ pub(super) fn locate<const N: usize, const M: usize>(
     let sys = Henon::<M> {
         tracer,
         frozen,
+        origin,
         crossing,
         form,
     };
@@ -221,4 +225,75 @@ pub(super) fn locate<const N: usize, const M: usize>(
         state[i] = e[i + 1];
     }
     Ok(Located { t: e[0], state })
+}
+
+/// The angle of a centred point round the vortex centre, with `η` scaled by the axis ratio of
+/// the small loops round the centre (`2√2 W/π`, from (4.16)-(4.17) linearised), so that a tracer
+/// turns at nearly even speed. Every bulk streamline is star-shaped about the centre (along a
+/// ray from it, (6.5) rises monotonically to 0), so the angle falls monotonically along a
+/// clockwise path and locates a point on it.
+#[inline]
+pub(super) fn turn_angle(width: f64, eta: f64, zeta: f64) -> f64 {
+    zeta.atan2(eta * std::f64::consts::PI / (2.0 * std::f64::consts::SQRT_2 * width))
+}
+
+/// Where a tracer in its own pure region (small grains in pure small, large in pure large)
+/// leaves it. There it moves with the bulk (7.2) with `φ = 1` or `0`, so its path is the
+/// streamline `ψ = ψ0`, and it leaves across the lead characteristic of its fan: AB (6.22) at
+/// `ξ_1 = ξ_A + (ψ0 - ψ_A)/Λ` (A5) for small grains, CD (6.28) at `ξ_C - (ψ0 - ψ_C)/Λ` (B1)
+/// for large ones, whenever `ψ0` lies above the fan centre's value. The point is known in
+/// closed form, so a step that carries the tracer past it is caught even when both its ends
+/// lie in the pure region (a loop that only grazes the wave).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) struct Exit {
+    /// [`turn_angle`] of the exit point.
+    pub angle: f64,
+    pub crossing: Crossing,
+    /// The place just past it.
+    pub to: Place,
+}
+
+pub(super) fn pure_exit(tracer: &Tracer, region: Region, eta: f64, zeta: f64) -> Option<Exit> {
+    let Tracer::Species(sp, w) = tracer else {
+        return None;
+    };
+    let psi0 = w.cell.centred(eta, zeta).psi;
+    if psi0 >= 0.0 {
+        return None;
+    }
+    let (b, xi, into) = match (sp, region) {
+        (crate::tracer::Species::Small, Region::PureSmall) if psi0 > w.psi_a => (
+            Boundary::LeadAb,
+            w.xi_a + (psi0 - w.psi_a) / w.lambda,
+            Region::UpperFan,
+        ),
+        (crate::tracer::Species::Large, Region::PureLarge) if psi0 > w.psi_c => (
+            Boundary::LeadCd,
+            w.xi_c - (psi0 - w.psi_c) / w.lambda,
+            Region::LowerFan,
+        ),
+        _ => return None,
+    };
+    let sheet = b.sheet();
+    let z = w.cell.z_of(xi, psi0, sheet);
+    Some(Exit {
+        angle: turn_angle(w.width, xi - 0.5 * w.width, z - 0.5),
+        crossing: Crossing::Wave(b),
+        to: Place {
+            region: into,
+            sheet,
+        },
+    })
+}
+
+impl Exit {
+    /// Did a clockwise step from angle `from` to angle `to` pass this exit?
+    pub fn passed(&self, from: f64, to: f64) -> bool {
+        use std::f64::consts::{PI, TAU};
+        let wrap = |a: f64| a.rem_euclid(TAU);
+        // Clockwise turning is a falling angle; a step turns well under half a turn.
+        let moved = wrap(from - to + PI) - PI;
+        let ahead = wrap(from - self.angle);
+        moved > 0.0 && ahead > 0.0 && ahead <= moved
+    }
 }

@@ -58,6 +58,10 @@ pub struct Run<const N: usize> {
     pub stats: Stats,
     /// States at `t = 0, dt, 2dt, ...` when sampling was asked for, in cell coordinates.
     pub samples: Vec<State<N>>,
+    /// Whether the run was seen outside the pure regions (at a step end or a located crossing).
+    pub met_wave: bool,
+    /// How far across the cell the run reached, `max y - min y` over its step ends.
+    pub extent: f64,
 }
 
 /// What stopped an integration segment.
@@ -83,6 +87,12 @@ struct Watch<const N: usize> {
     last_t: f64,
     last: State<N>,
     stop: Option<Stop>,
+    /// Where the tracer leaves its own pure region, when it is in one ([`events::pure_exit`]).
+    exit: Option<events::Exit>,
+    /// Whether any step end or event so far lay outside the pure regions.
+    met_wave: bool,
+    /// The least and greatest `η - origin` at the step ends so far.
+    span: (f64, f64),
 }
 
 /// One stretch of a run with one frozen formula, watched after every accepted step.
@@ -112,8 +122,11 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
             w.side
         };
         let ends = w.side == -w.direction && side == w.direction;
+        let origin = self.rhs.origin;
+        let place = self.rhs.tracer.place_centred(origin + s[0], s[1]);
+        w.met_wave |= !place.region.is_pure();
+        w.span = (w.span.0.min(s[0]), w.span.1.max(s[0]));
         if self.regions {
-            let place = self.rhs.tracer.place_centred(s[0], s[1]);
             if !w.place.same_formula(place) {
                 w.stop = Some(if ends {
                     Stop::Ambiguous
@@ -125,6 +138,20 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
                 });
                 return true;
             }
+            if let Some(exit) = w.exit {
+                let width = self.rhs.tracer.cell().width;
+                let from = events::turn_angle(width, origin + w.prev[0], w.prev[1]);
+                let to = events::turn_angle(width, origin + s[0], s[1]);
+                if exit.passed(from, to) {
+                    // Through a sliver of the wave and out again within one step.
+                    w.stop = Some(if ends {
+                        Stop::Ambiguous
+                    } else {
+                        Stop::Boundary(exit.to, exit.crossing)
+                    });
+                    return true;
+                }
+            }
             w.place = place;
         }
         if ends {
@@ -133,6 +160,20 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         }
         w.side = side;
         false
+    }
+}
+
+/// Where a run's state is measured from: the cell `y` of the origin and its `η`. The vortex
+/// centre, unless the start lies within a tenth of its distance from the centre of a fan (A or
+/// C), where loops shrink to nothing (figure 15): then that fan centre, so that the tolerances,
+/// which act relative to the state, act relative to the loop's own size there too.
+fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
+    let half = 0.5 * tracer.cell().width;
+    let near = |c: f64| (y0 - c).abs() < 0.1 * (y0 - half).abs();
+    match tracer.wave() {
+        Some(w) if near(w.xi_a) => (w.xi_a, w.xi_a - half),
+        Some(w) if near(w.xi_c) => (w.xi_c, w.xi_c - half),
+        _ => (half, 0.0),
     }
 }
 
@@ -157,18 +198,23 @@ pub fn run<const N: usize, const M: usize>(
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
     let mut stats = Stats::default();
-    let half = 0.5 * tracer.cell().width;
+    let (at, origin) = self::origin(tracer, y0);
     let mut state = State::<N>::zeros();
-    state[0] = y0 - half;
+    state[0] = y0 - at;
     let mut t = 0.0;
     let mut sampler = dt.map(Sampler::<N>::new);
     let to_cell = |s: State<N>| {
         let mut c = s;
-        c[0] += half;
+        c[0] += at;
         c[1] += 0.5;
         c
     };
-    let finish = |status, t, state: State<N>, stats, sampler: Option<Sampler<N>>| Run {
+    let finish = |status,
+                  t,
+                  state: State<N>,
+                  stats,
+                  sampler: Option<Sampler<N>>,
+                  (met_wave, span): (bool, (f64, f64))| Run {
         status,
         t,
         state: to_cell(state),
@@ -176,20 +222,29 @@ pub fn run<const N: usize, const M: usize>(
         samples: sampler
             .map(|s| s.out.into_iter().map(to_cell).collect())
             .unwrap_or_default(),
+        met_wave,
+        extent: span.1 - span.0,
     };
     let (t_end, loops) = match goal {
         Goal::Loop => (settings.t_max, true),
         Goal::Until(te) => (te, false),
     };
-    let (_, vz) = tracer.velocity_centred(None, state[0], 0.0);
+    let (_, vz) = tracer.velocity_centred(None, origin + state[0], 0.0);
     // A start at a stagnation point (the vortex centre for bulk and core tracers) never moves.
     if loops && (vz.abs() <= 1e-12 || !vz.is_finite()) {
-        return finish(Status::NoReturn, t, state, stats, sampler);
+        return finish(
+            Status::NoReturn,
+            t,
+            state,
+            stats,
+            sampler,
+            (false, (0.0, 0.0)),
+        );
     }
     let regions = settings.method.uses_regions() && tracer.wave().is_some();
     let scheme = settings.method.info().scheme;
     let mut watch = Watch {
-        place: tracer.place_centred(state[0], 0.0),
+        place: tracer.place_centred(origin + state[0], 0.0),
         side: 0.0,
         // A run to a fixed time never ends on the midline.
         direction: if loops { vz.signum() } else { f64::NAN },
@@ -198,6 +253,9 @@ pub fn run<const N: usize, const M: usize>(
         last_t: t,
         last: state,
         stop: None,
+        exit: None,
+        met_wave: false,
+        span: (state[0], state[0]),
     };
     let mut h = 0.0;
     // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
@@ -209,10 +267,24 @@ pub fn run<const N: usize, const M: usize>(
     loop {
         if t >= t_end {
             let status = if loops { Status::NoReturn } else { Status::Ok };
-            return finish(status, t, state, stats, sampler);
+            return finish(
+                status,
+                t,
+                state,
+                stats,
+                sampler,
+                (watch.met_wave, watch.span),
+            );
         }
         if stats.steps >= settings.max_steps {
-            return finish(Status::MaxSteps, t, state, stats, sampler);
+            return finish(
+                Status::MaxSteps,
+                t,
+                state,
+                stats,
+                sampler,
+                (watch.met_wave, watch.span),
+            );
         }
         let frozen = regions.then_some(watch.place.region);
         watch.prev_t = t;
@@ -220,9 +292,19 @@ pub fn run<const N: usize, const M: usize>(
         watch.last_t = t;
         watch.last = state;
         watch.stop = None;
+        watch.exit = if regions {
+            events::pure_exit(tracer, watch.place.region, origin + state[0], state[1])
+        } else {
+            None
+        };
         let budget = (settings.max_steps - stats.steps).min(u32::MAX as u64) as u32;
+        let rhs = Rhs {
+            tracer,
+            frozen,
+            origin,
+        };
         let seg = Segment {
-            rhs: Rhs { tracer, frozen },
+            rhs,
             regions,
             watch: &mut watch,
         };
@@ -244,7 +326,16 @@ pub fn run<const N: usize, const M: usize>(
         let points = d.points;
         match d.result {
             Ok(s) => stats += s,
-            Err(status) => return finish(status, watch.last_t, watch.last, stats, sampler),
+            Err(status) => {
+                return finish(
+                    status,
+                    watch.last_t,
+                    watch.last,
+                    stats,
+                    sampler,
+                    (watch.met_wave, watch.span),
+                );
+            }
         }
         let last_step = watch.last_t - watch.prev_t;
         // Accepted states that are valid: all of them, or up to the last before a crossing.
@@ -259,12 +350,19 @@ pub fn run<const N: usize, const M: usize>(
             None => {
                 let (tt, ss) = (watch.last_t, watch.last);
                 if !ss.iter().all(|v| v.is_finite()) {
-                    return finish(Status::StepUnderflow, t, state, stats, sampler);
+                    return finish(
+                        Status::StepUnderflow,
+                        t,
+                        state,
+                        stats,
+                        sampler,
+                        (watch.met_wave, watch.span),
+                    );
                 }
                 if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(tracer, frozen, settings, valid(false), tt, &mut stats)
+                    && let Err(s) = sm.fill(rhs, settings, valid(false), tt, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler);
+                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
                 }
                 t = tt;
                 state = ss;
@@ -275,28 +373,48 @@ pub fn run<const N: usize, const M: usize>(
                     _ => (Crossing::Midline, None),
                 };
                 stats.events += 1;
-                let at = match locate::<N, M>(
+                let located = match locate::<N, M>(
                     tracer,
                     frozen,
+                    origin,
                     crossing,
                     (watch.prev_t, &watch.prev),
                     (watch.last_t, &watch.last),
                     settings,
                     &mut stats,
                 ) {
-                    Ok(at) => at,
-                    Err(s) => return finish(s, watch.prev_t, watch.prev, stats, sampler),
+                    Ok(l) => l,
+                    Err(s) => {
+                        return finish(
+                            s,
+                            watch.prev_t,
+                            watch.prev,
+                            stats,
+                            sampler,
+                            (watch.met_wave, watch.span),
+                        );
+                    }
                 };
                 if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(tracer, frozen, settings, valid(true), at.t, &mut stats)
+                    && let Err(s) = sm.fill(rhs, settings, valid(true), located.t, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler);
+                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
                 }
                 match to {
-                    None => return finish(Status::Ok, at.t, at.state, stats, sampler),
+                    None => {
+                        return finish(
+                            Status::Ok,
+                            located.t,
+                            located.state,
+                            stats,
+                            sampler,
+                            (watch.met_wave, watch.span),
+                        );
+                    }
                     Some(to) => {
-                        t = at.t;
-                        state = at.state;
+                        watch.met_wave |= !to.region.is_pure();
+                        t = located.t;
+                        state = located.state;
                         watch.place = to;
                         h = last_step;
                         h_cap = h_limit;
@@ -314,19 +432,13 @@ pub fn run<const N: usize, const M: usize>(
                         watch.prev,
                         stats,
                         sampler,
+                        (watch.met_wave, watch.span),
                     );
                 }
                 if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(
-                        tracer,
-                        frozen,
-                        settings,
-                        valid(true),
-                        watch.prev_t,
-                        &mut stats,
-                    )
+                    && let Err(s) = sm.fill(rhs, settings, valid(true), watch.prev_t, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler);
+                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
                 }
                 t = watch.prev_t;
                 state = watch.prev;
@@ -363,11 +475,15 @@ mod tests {
                 last_t: 0.0,
                 last: s,
                 stop: None,
+                exit: None,
+                met_wave: false,
+                span: (0.0, 0.0),
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {
                     tracer: &tracer,
                     frozen,
+                    origin: 0.1,
                 };
                 let mut d0 = State::<3>::zeros();
                 rhs.system(0.0, &s, &mut d0);
@@ -388,6 +504,7 @@ mod tests {
                 let h = Henon::<4> {
                     tracer: &tracer,
                     frozen: Some(Region::UpperFan),
+                    origin: 0.1,
                     crossing: match sp {
                         Species::Bulk => Crossing::Midline,
                         _ => Crossing::Wave(Boundary::ShockBc),

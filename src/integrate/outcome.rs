@@ -14,6 +14,18 @@ pub enum Status {
     Stiffness,
     /// Locating a crossing gave no finite state (the event function's rate vanished on the way).
     EventFailed,
+    /// A loop that, by the closed form of its start, must pass through the wave came back
+    /// without being seen in it (or one that must not, was): a grazing excursion stepped over.
+    MissedWave,
+    /// The loop came back further from its start than its tolerance allows.
+    OpenLoop,
+    /// A period that is not a positive finite number.
+    BadPeriod,
+    /// The exact reference does not cover this start (see `reference`).
+    OutOfReach,
+    /// A loop so small that rounding alone (of its start and of the field next to a fan centre)
+    /// may put its period beyond the tolerance asked for (see `loops::conditioning`).
+    IllConditioned,
 }
 
 impl Status {
@@ -25,6 +37,11 @@ impl Status {
             Status::MaxSteps => "max-steps",
             Status::Stiffness => "stiffness",
             Status::EventFailed => "event-failed",
+            Status::MissedWave => "missed-wave",
+            Status::OpenLoop => "open-loop",
+            Status::BadPeriod => "bad-period",
+            Status::OutOfReach => "out-of-reach",
+            Status::IllConditioned => "ill-conditioned",
         }
     }
 

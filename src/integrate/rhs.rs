@@ -11,12 +11,16 @@ use ode_solvers::dop_shared::System;
 pub(super) struct Rhs<'a> {
     pub tracer: &'a Tracer,
     pub frozen: Option<Region>,
+    /// `η` of the state's origin (see [`super::origin`]): the state holds `η - origin`.
+    pub origin: f64,
 }
 
 impl Rhs<'_> {
     #[inline]
     pub fn eval<const N: usize>(&self, s: &SVector<f64, N>, d: &mut SVector<f64, N>) {
-        let (vy, vz) = self.tracer.velocity_centred(self.frozen, s[0], s[1]);
+        let (vy, vz) = self
+            .tracer
+            .velocity_centred(self.frozen, self.origin + s[0], s[1]);
         d[0] = vy;
         d[1] = vz;
         if N == 3 {

@@ -9,8 +9,6 @@ use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
 use super::settings::Settings;
 use super::stepper::{Span, drive};
-use crate::tracer::Tracer;
-use crate::wave::Region;
 use ode_solvers::SVector;
 
 /// The state at `t_k` from `(t_i, s_i)`, `t_i <= t_k`.
@@ -68,14 +66,12 @@ impl<const N: usize> Sampler<N> {
     /// starting at `t_from`, all valid up to `t_to`).
     pub fn fill(
         &mut self,
-        tracer: &Tracer,
-        frozen: Option<Region>,
+        rhs: Rhs<'_>,
         settings: &Settings,
         points: &[(f64, SVector<f64, N>)],
         t_to: f64,
         stats: &mut Stats,
     ) -> Result<(), Status> {
-        let rhs = Rhs { tracer, frozen };
         let mut i = 0;
         loop {
             let t_k = self.next as f64 * self.dt;

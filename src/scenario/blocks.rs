@@ -250,6 +250,10 @@ pub struct StudySpec {
     /// Starts closer than this to a singular or zero point are left out of the bars. Default 1e-3.
     #[serde(default = "default_margin")]
     pub singular_margin: f64,
+    /// Also run every configuration on starts 1e-1 ... 1e-12 from each singular and grazing
+    /// point (`approach.csv`, `approach.svg`). Default true.
+    #[serde(default = "yes")]
+    pub approach: bool,
 }
 
 fn default_starts() -> usize {
@@ -357,6 +361,7 @@ impl StudySpec {
             starts: self.starts,
             configs: self.configs(),
             singular_margin: self.singular_margin,
+            approach: self.approach,
         }
     }
 }

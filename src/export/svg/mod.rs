@@ -8,7 +8,7 @@ pub mod study;
 pub use field::field_svg;
 pub use loops::{LoopQuantity, loops_svg};
 pub use paths::{paths_3d_svg, paths_axis_svg};
-pub use study::{cost_along_y_svg, stability_svg, work_precision_svg};
+pub use study::{approach_svg, cost_along_y_svg, stability_svg, work_precision_svg};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -95,6 +95,9 @@ impl Exporter for Svg {
                 out.push(svg("work-precision-time.svg", work_precision_svg(d, true)?));
                 out.push(svg("stability.svg", stability_svg(d)?));
                 out.push(svg("cost-along-y.svg", cost_along_y_svg(d, 1e-10)?));
+                if !d.approach.is_empty() {
+                    out.push(svg("approach.svg", approach_svg(d)?));
+                }
             }
             Block::Paths(d) => {
                 if ctx.scene.paths.as_ref().is_some_and(|p| p.figures) {

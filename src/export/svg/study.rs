@@ -282,3 +282,94 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
         Ok(())
     })
 }
+
+/// The approach study (where methods fail): relative error of the period against the distance
+/// of the start from its singular or grazing point, log-log, one panel per species, for each
+/// method at the tolerance nearest 1e-10 (rk4 at the step nearest 0.01). Dots are `ok` results
+/// within their allowance, crosses `ok` results beyond it (silently wrong); flagged results
+/// are not drawn.
+pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
+    let species: Vec<Species> = Species::ALL
+        .into_iter()
+        .filter(|s| data.approach.iter().any(|p| p.species == *s))
+        .collect();
+    // The tolerance drawn for each method.
+    let chosen: Vec<(Method, f64)> = Method::ALL
+        .into_iter()
+        .filter_map(|m| {
+            let target: f64 = if m.is_fixed_step() { 1e-2 } else { 1e-10 };
+            data.approach
+                .iter()
+                .filter(|p| p.method == m)
+                .map(|p| p.tolerance)
+                .min_by(|a, b| {
+                    (a.ln() - target.ln())
+                        .abs()
+                        .total_cmp(&(b.ln() - target.ln()).abs())
+                })
+                .map(|t| (m, t))
+        })
+        .collect();
+    let floor = 1e-17;
+    let n = species.len().max(1) as u32;
+    render("approach", (470 * n, 470), |root| {
+        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        for (area, sp) in root
+            .split_evenly((1, species.len().max(1)))
+            .iter()
+            .zip(&species)
+        {
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} tracers: approach", sp.name()),
+                    ("sans-serif", 18),
+                )
+                .margin(12)
+                .x_label_area_size(42)
+                .y_label_area_size(62)
+                .build_cartesian_2d((1e-12..0.2).log_scale(), (floor..10.0).log_scale())
+                .map_err(e)?;
+            chart
+                .configure_mesh()
+                .x_desc("distance of the start from its point")
+                .y_desc("relative error of the period")
+                .x_label_formatter(&|v| format!("{v:.0e}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()
+                .map_err(e)?;
+            for &(m, tol) in &chosen {
+                let (colour, _) = method_style(m);
+                let pts: Vec<_> = data
+                    .approach
+                    .iter()
+                    .filter(|p| p.species == *sp && p.method == m && p.tolerance == tol)
+                    .filter_map(|p| p.rel_error.map(|r| (p, r.max(floor))))
+                    .collect();
+                let label = if m.is_fixed_step() {
+                    format!("{} h={tol}", m.name())
+                } else {
+                    format!("{} {tol:.0e}", m.name())
+                };
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .filter(|(p, _)| !p.silently_wrong)
+                            .map(|(p, r)| Circle::new((p.start.distance, *r), 3, colour.filled())),
+                    )
+                    .map_err(e)?
+                    .label(label)
+                    .legend(legend_mark(colour));
+                chart
+                    .draw_series(pts.iter().filter(|(p, _)| p.silently_wrong).map(|(p, r)| {
+                        Cross::new((p.start.distance, *r), 5, colour.stroke_width(2))
+                    }))
+                    .map_err(e)?;
+            }
+            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperLeft)?;
+        }
+        Ok(())
+    })
+}
