@@ -5,11 +5,12 @@ use clap::{Parser, Subcommand};
 use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
+use stripes::export::folder::{OutputRoot, Synced};
 use stripes::flow::Cell;
 use stripes::integrate::Settings;
 use stripes::loops::{LoopMethod, Measure, Solver, sweep};
 use stripes::observe::Observer;
-use stripes::scenario::{Scene, parse_mix};
+use stripes::scenario::{LAMBDA_RANGE, Scene, WIDTH_RANGE, parse_mix, within};
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
@@ -40,17 +41,22 @@ enum Command {
         flow: FlowArgs,
     },
     /// Measure projected loop periods (figure 15) and print a JSON array, one object per start.
+    #[command(group(clap::ArgGroup::new("starts_from").required(true).args(["y0", "starts", "y0_file"])))]
     Period {
         #[arg(long)]
         species: Species,
         /// Starts on the midline z = 1/2, comma-separated.
-        #[arg(
-            long,
-            value_delimiter = ',',
-            required = true,
-            allow_hyphen_values = true
-        )]
+        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
         y0: Vec<f64>,
+        /// N evenly spaced, cell-centred starts across the species' domain, as scenes take.
+        #[arg(long)]
+        starts: Option<usize>,
+        /// Starts from a file (or `-` for standard input): one number a line, or a JSON array.
+        #[arg(long)]
+        y0_file: Option<PathBuf>,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "json")]
+        format: Format,
         #[command(flatten)]
         flow: FlowArgs,
         /// An integrator, or `exact` for the closed-form paths.
@@ -68,6 +74,46 @@ enum Command {
     },
 }
 
+#[derive(Clone, Copy, clap::ValueEnum)]
+enum Format {
+    Json,
+    Csv,
+}
+
+/// Starts read from a file or standard input: a JSON array, or one number a line (blank lines
+/// and `#` comments skipped). Errors name the source and the line.
+fn read_starts(path: &Path) -> Result<Vec<f64>> {
+    let (name, text) = if path == Path::new("-") {
+        let mut t = String::new();
+        std::io::Read::read_to_string(&mut std::io::stdin(), &mut t)
+            .context("reading starts from standard input")?;
+        ("standard input".to_string(), t)
+    } else {
+        let t = std::fs::read_to_string(path)
+            .with_context(|| format!("reading starts from {}", path.display()))?;
+        (path.display().to_string(), t)
+    };
+    if text.trim_start().starts_with('[') {
+        return serde_json::from_str(&text)
+            .with_context(|| format!("--y0-file {name}: not a JSON array of numbers"));
+    }
+    let mut out = Vec::new();
+    for (i, line) in text.lines().enumerate() {
+        let t = line.trim();
+        if t.is_empty() || t.starts_with('#') {
+            continue;
+        }
+        let v: f64 = t.parse().map_err(|_| {
+            anyhow::anyhow!("--y0-file {name}, line {}: {t:?} is not a number", i + 1)
+        })?;
+        out.push(v);
+    }
+    if out.is_empty() {
+        bail!("--y0-file {name}: no starts");
+    }
+    Ok(out)
+}
+
 /// The flow: `Λ`, the cell width and the mix.
 #[derive(clap::Args)]
 struct FlowArgs {
@@ -76,7 +122,7 @@ struct FlowArgs {
     #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
     width: f64,
     /// LARGE:SMALL, e.g. 30:70.
-    #[arg(long)]
+    #[arg(long, allow_hyphen_values = true)]
     mix: String,
 }
 
@@ -130,10 +176,17 @@ fn scene_files(scenes: Vec<PathBuf>) -> Result<Vec<PathBuf>> {
 }
 
 fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
-    // Every scene is read and checked before anything runs, so a bad file stops the run early.
+    // Every scene is read and checked in full (values, waves, start domains, memory) before
+    // anything runs, so a bad file stops the run before any output changes.
+    let memory = proc_bytes("/proc/meminfo", "MemTotal:").unwrap_or(24 << 30);
     let loaded = scene_files(scenes)?
         .iter()
-        .map(|p| Scene::load(p).map(|s| (p.clone(), s)))
+        .map(|p| {
+            let s = Scene::load(p)?;
+            stripes::run::preflight(&s, memory)
+                .with_context(|| format!("checking scene {}", p.display()))?;
+            Ok((p.clone(), s))
+        })
         .collect::<Result<Vec<_>>>()?;
     let mut names = std::collections::HashSet::new();
     for (p, s) in &loaded {
@@ -145,23 +198,34 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             );
         }
     }
+    let (root, cleared) = OutputRoot::open(out)?;
+    for line in cleared {
+        eprintln!("{line}");
+    }
+    // SIGINT or SIGTERM: nothing new is left behind, the old outputs stay as they were.
+    let dir = root.dir().to_path_buf();
+    ctrlc::set_handler(move || {
+        stripes::export::folder::remove_own_staging(&dir);
+        eprintln!("interrupted: outputs left as they were");
+        std::process::exit(130);
+    })
+    .context("installing the interrupt handler")?;
     let bars = ProgressBars {
         bar: std::sync::Mutex::new(None),
     };
-    let memory = proc_bytes("/proc/meminfo", "MemTotal:").unwrap_or(24 << 30);
     for (path, scene) in &loaded {
         let start = std::time::Instant::now();
         let output = stripes::run::run_scene(scene, memory, &bars)
             .with_context(|| format!("running scene {}", path.display()))?;
-        let dir = out.join(&scene.name);
-        let written = stripes::export::write_all(&dir, &output.artefacts)
-            .with_context(|| format!("writing into {}", dir.display()))?;
+        let written = root
+            .replace(&scene.name, &output.artefacts, &mut Synced)
+            .with_context(|| format!("writing scene {}", scene.name))?;
         eprintln!(
             "{:<28} {:>7.2} s  {} files in {}",
             scene.name,
             start.elapsed().as_secs_f64(),
             written.len(),
-            dir.display()
+            root.dir().join(&scene.name).display()
         );
         for line in &output.summary {
             eprintln!("    {line}");
@@ -199,6 +263,8 @@ fn real_main() -> Result<()> {
             flow: FlowArgs { lambda, width, mix },
         } => {
             let fraction = parse_mix("--mix", &mix)?;
+            within("--width", width, WIDTH_RANGE.0, WIDTH_RANGE.1)?;
+            within("--lambda", lambda, LAMBDA_RANGE.0, LAMBDA_RANGE.1)?;
             let wave = Wave::solve(lambda, width, fraction)?;
             println!("{}", serde_json::to_string_pretty(&wave_json(&wave)?)?);
             Ok(())
@@ -206,6 +272,9 @@ fn real_main() -> Result<()> {
         Command::Period {
             species,
             y0,
+            starts,
+            y0_file,
+            format,
             flow: FlowArgs { lambda, width, mix },
             method,
             rtol,
@@ -232,14 +301,24 @@ fn real_main() -> Result<()> {
                 LoopMethod::Exact => Solver::Exact,
             };
             let fraction = parse_mix("--mix", &mix)?;
-            stripes::scenario::positive("--width", width)?;
-            stripes::scenario::positive("--lambda", lambda)?;
+            within("--width", width, WIDTH_RANGE.0, WIDTH_RANGE.1)?;
+            within("--lambda", lambda, LAMBDA_RANGE.0, LAMBDA_RANGE.1)?;
             // Bulk tracers need no wave.
             let wave = match species {
                 Species::Bulk => None,
                 _ => Some(Wave::solve(lambda, width, fraction)?),
             };
             let tracer = Tracer::new(species, wave, Cell::new(width));
+            let y0 = match (starts, y0_file) {
+                (Some(n), _) => {
+                    if !(1..=10_000_000).contains(&n) {
+                        bail!("--starts = {n}: must be 1 to 10000000");
+                    }
+                    tracer.even_starts(n)
+                }
+                (None, Some(path)) => read_starts(&path)?,
+                (None, None) => y0,
+            };
             for &y in &y0 {
                 tracer
                     .check_start(y)
@@ -252,7 +331,12 @@ fn real_main() -> Result<()> {
                 Measure::Period,
                 &stripes::observe::Silent,
             );
-            println!("{}", serde_json::to_string_pretty(&results)?);
+            let text = match format {
+                Format::Json => serde_json::to_string_pretty(&results)?,
+                Format::Csv => stripes::export::csv::loops(&results),
+            };
+            print!("{}", text.trim_end());
+            println!();
             Ok(())
         }
     }

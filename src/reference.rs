@@ -543,18 +543,7 @@ fn eye_only_loop(w: &Wave, y0: f64, xi_l: f64, xi_r: f64, slope: f64, frame: Fra
 /// loop of the turned wave, traced back; only the downslope speed sees the turn, as `u(1 - z)`.
 fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError> {
     let width = w.width;
-    // The half turn maps A, B, C, D of `w` onto C', D', A', B' of the turned wave and keeps ψ.
-    let turned = Wave {
-        small_fraction: 1.0 - w.small_fraction,
-        xi_a: width - w.xi_c,
-        psi_a: w.psi_c,
-        xi_b: width - w.xi_d,
-        xi_c: width - w.xi_a,
-        psi_c: w.psi_a,
-        xi_d: width - w.xi_b,
-        phi_eye: 1.0 - w.phi_eye,
-        ..*w
-    };
+    let turned = w.half_turned();
     let t = small_loop(&turned, width - y0, Frame::Turned)?;
     let back = |xi: f64| width - xi;
     let swap = |sheet: Sheet| match sheet {

@@ -28,6 +28,38 @@ pub struct SceneOutput {
     pub summary: Vec<String>,
 }
 
+/// Checks everything about `scene` that can fail before any work: every value, the existence of
+/// each wave it asks for, every start against its domain, and the memory a `paths` block needs.
+pub fn preflight(scene: &Scene, memory_available: u64) -> Result<(), RunError> {
+    scene.validate()?;
+    let flow = scene.flow.resolve()?;
+    if let Some(spec) = &scene.field {
+        for l in spec.lambdas(flow.lambda).into_iter().flatten() {
+            crate::wave::Wave::solve(l, flow.width, flow.small_fraction)?;
+        }
+    }
+    if let Some(spec) = &scene.loops {
+        spec.sweep().prepare(&flow)?;
+    }
+    if scene.study.is_some() {
+        crate::wave::Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
+    }
+    if let Some(spec) = &scene.paths {
+        let release = spec.release();
+        release
+            .check_memory(memory_available)
+            .map_err(crate::paths::ReleaseError::from)?;
+        if release
+            .species
+            .iter()
+            .any(|s| *s != crate::tracer::Species::Bulk)
+        {
+            crate::wave::Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
+        }
+    }
+    Ok(())
+}
+
 /// Computes every block of `scene`; nothing is written here. `memory_available` bounds what a
 /// `paths` block may hold.
 pub fn run_scene(

@@ -136,8 +136,40 @@ fn check_input(lambda: f64, width: f64, fraction: f64) -> Result<(), WaveError> 
 
 impl Wave {
     /// Solves for the wave whose cell mean of `φ^s` equals `small_fraction`, to round-off.
+    /// Where the family started from A cannot reach the fraction (B of (6.23) leaves the cell
+    /// first), the wave is the half turn of the one for `1 - small_fraction` ((6.37) shifted by
+    /// `W`), which holds the same physics with the species exchanged.
     pub fn solve(lambda: f64, width: f64, small_fraction: f64) -> Result<Wave, WaveError> {
         check_input(lambda, width, small_fraction)?;
+        Wave::solve_from_a(lambda, width, small_fraction).or_else(|e| {
+            Wave::solve_from_a(lambda, width, 1.0 - small_fraction)
+                .map(|w| Wave {
+                    small_fraction,
+                    ..w.half_turned()
+                })
+                .map_err(|_| e)
+        })
+    }
+
+    /// The cell turned half round the vortex axis, `(y, z) ↦ (W - y, 1 - z)`: it keeps the
+    /// vortex and `ψ`, maps A, B, C, D onto C', D', A', B' and `φ` onto `1 - φ` (the mapping
+    /// (6.37) shifted by `W`).
+    pub fn half_turned(&self) -> Wave {
+        let width = self.width;
+        Wave {
+            small_fraction: 1.0 - self.small_fraction,
+            xi_a: width - self.xi_c,
+            psi_a: self.psi_c,
+            xi_b: width - self.xi_d,
+            xi_c: width - self.xi_a,
+            psi_c: self.psi_a,
+            xi_d: width - self.xi_b,
+            phi_eye: 1.0 - self.phi_eye,
+            ..*self
+        }
+    }
+
+    fn solve_from_a(lambda: f64, width: f64, small_fraction: f64) -> Result<Wave, WaveError> {
         let cell = Cell::new(width);
         let no_wave = |why: String| WaveError::NoWave {
             lambda,
@@ -161,7 +193,7 @@ impl Wave {
         }
         let Some(ok) = last_ok else {
             return Err(no_wave(
-                "point B of (6.23) leaves the cell for every start A (lambda too small for this width)"
+                "no start A gives a valid wave (point B of (6.23) leaves the cell, or a lead characteristic does not enter its sheet)"
                     .into(),
             ));
         };

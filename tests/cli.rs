@@ -54,7 +54,7 @@ fn bad_wave_inputs_name_the_field() {
         (vec!["--lambda", "1.5", "--mix", "100:0"], "--mix"),
         (vec!["--lambda", "1.5", "--mix", "30-70"], "--mix"),
         (
-            vec!["--lambda", "0.05", "--width", "0.1", "--mix", "10:90"],
+            vec!["--lambda", "0.01", "--width", "0.1", "--mix", "10:90"],
             "point B",
         ),
     ] {
@@ -92,7 +92,7 @@ fn a_bad_scene_is_refused_and_leaves_no_output() {
             "name",
         ),
         (
-            r#"{"name":"bad","flow":{"lambda":0.05,"width":0.1,"mix":"10:90"},"field":{}}"#,
+            r#"{"name":"bad","flow":{"lambda":0.01,"width":0.1,"mix":"10:90"},"field":{}}"#,
             "no steady wave",
         ),
     ];
@@ -204,4 +204,94 @@ fn period_prints_one_object_per_start_and_refuses_bad_input() {
         assert!(!o.status.success(), "{extra:?}");
         assert!(text(&o).contains(needle), "{extra:?}: {}", text(&o));
     }
+}
+
+#[test]
+fn period_takes_starts_by_count_from_a_file_and_from_stdin() {
+    let d = tempfile::tempdir().unwrap();
+    let base = [
+        "period",
+        "--species",
+        "small",
+        "--lambda",
+        "1.5",
+        "--mix",
+        "30:70",
+    ];
+    let count = |o: &Output| -> usize {
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.as_array().unwrap().len()
+    };
+    let mut a = base.to_vec();
+    a.extend(["--starts", "20000"]);
+    let o = stripes(&a, d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(count(&o), 20000);
+    let f = d.path().join("starts.txt");
+    std::fs::write(&f, "0.3\n# a comment\n\n0.5\n0.7\n").unwrap();
+    let mut a = base.to_vec();
+    a.extend(["--y0-file", f.to_str().unwrap()]);
+    let o = stripes(&a, d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert_eq!(count(&o), 3);
+    // Standard input, a JSON array, CSV out.
+    let mut a = base.to_vec();
+    a.extend(["--y0-file", "-", "--format", "csv"]);
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stripes"))
+        .args(&a)
+        .stdin(std::process::Stdio::piped())
+        .stdout(std::process::Stdio::piped())
+        .spawn()
+        .unwrap();
+    use std::io::Write;
+    child
+        .stdin
+        .take()
+        .unwrap()
+        .write_all(b"[0.3, 0.4, 0.5, 0.6]")
+        .unwrap();
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success());
+    let csv = String::from_utf8(o.stdout).unwrap();
+    assert_eq!(csv.lines().count(), 5);
+    assert!(csv.starts_with("species,y0,period,"));
+    // A bad line is named.
+    std::fs::write(&f, "0.3\nzero\n").unwrap();
+    let mut a = base.to_vec();
+    a.extend(["--y0-file", f.to_str().unwrap()]);
+    let o = stripes(&a, d.path());
+    assert!(
+        !o.status.success() && text(&o).contains("line 2"),
+        "{}",
+        text(&o)
+    );
+}
+
+#[test]
+fn the_whole_mix_range_works_and_flags_name_themselves() {
+    let d = tempfile::tempdir().unwrap();
+    for mix in ["1:999", "999:1"] {
+        let o = stripes(&["wave", "--lambda", "1.5", "--mix", mix], d.path());
+        assert!(o.status.success(), "{mix}: {}", text(&o));
+    }
+    for (args, needle) in [
+        (
+            vec!["wave", "--lambda", "1e16", "--mix", "30:70"],
+            "--lambda = 10000000000000000: is too large",
+        ),
+        (vec!["wave", "--lambda", "1.5", "--mix", "-1:2"], "--mix"),
+    ] {
+        let o = stripes(&args, d.path());
+        assert!(
+            !o.status.success() && text(&o).contains(needle),
+            "{args:?}: {}",
+            text(&o)
+        );
+    }
+    let o = stripes(
+        &["wave", "--lambda", "1.5", "--mix", "1e308:1e308"],
+        d.path(),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert_eq!(v["small_fraction"], 0.5);
 }

@@ -392,8 +392,37 @@ fn inputs_without_a_wave_are_refused_with_the_reason() {
         let e = Wave::solve(l, wd, f).unwrap_err().to_string();
         assert!(e.starts_with(field), "{e}");
     }
-    // In a narrow cell with weak segregation, B passes the side wall before the mix is reached.
-    let e = Wave::solve(0.05, 0.1, 0.9).unwrap_err().to_string();
+    // In a narrow cell with weak segregation, B passes the side wall for every start A.
+    let e = Wave::solve(0.01, 0.1, 0.9).unwrap_err().to_string();
     assert!(e.contains("no steady wave") && e.contains("point B"), "{e}");
-    assert!(Wave::solve(0.05, 0.1, 0.8).is_ok());
+    // Where the family from A stops short of a fraction (here 0.890), the half turn of the wave
+    // for 1 - f holds it: mass f, and the turn of the 1 - f wave.
+    let w = Wave::solve(0.05, 0.1, 0.9).unwrap();
+    assert!((w.mass() - 0.9).abs() < 1e-12, "{}", w.mass());
+    let t = Wave::solve(0.05, 0.1, 0.1).unwrap().half_turned();
+    assert!((w.xi_a - t.xi_a).abs() < 1e-14 && (w.xi_c - t.xi_c).abs() < 1e-14);
+}
+
+/// Every mix 1:999 ... 999:1 has a wave for several Λ and widths, and `f ↔ 1 - f` is the half
+/// turn: `ξ_A(f) = W - ξ_C(1 - f)`, `φ_eye(f) = 1 - φ_eye(1 - f)`.
+#[test]
+fn the_whole_mix_range_is_reached_by_symmetry() {
+    for (l, wd) in [(1.5, W), (0.05, 0.1), (10.0, 0.5), (0.5, 10.0)] {
+        for k in [1.0, 10.0, 100.0, 300.0, 500.0, 700.0, 900.0, 990.0, 999.0] {
+            let f = k / 1000.0;
+            let a = Wave::solve(l, wd, f).unwrap_or_else(|e| panic!("Λ={l} W={wd} f={f}: {e}"));
+            let b = Wave::solve(l, wd, 1.0 - f).unwrap();
+            assert!(
+                (a.mass() - f).abs() < 1e-11,
+                "Λ={l} W={wd} f={f}: mass {}",
+                a.mass()
+            );
+            let tol = 1e-10 * wd;
+            assert!((a.xi_a - (wd - b.xi_c)).abs() < tol, "Λ={l} W={wd} f={f}");
+            assert!(
+                (a.phi_eye - (1.0 - b.phi_eye)).abs() < 1e-10,
+                "Λ={l} W={wd} f={f}"
+            );
+        }
+    }
 }

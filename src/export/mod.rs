@@ -1,9 +1,9 @@
 //! Everything a run writes. Each output format is one exporter behind [`Exporter`], in its own
-//! file; [`EXPORTERS`] lists them, and each decides which files it writes for a block. Files
-//! are written under a temporary name in their final folder and renamed into place, so a failed
-//! run never leaves a half-written file.
+//! file; [`EXPORTERS`] lists them, and each decides which files it writes for a block.
+//! [`folder`] replaces a scene's folder with them whole, or not at all.
 
 pub mod csv;
+pub mod folder;
 pub mod json;
 pub mod mcap;
 pub mod notes;
@@ -17,8 +17,6 @@ use crate::paths::PathsData;
 use crate::scenario::Scene;
 use crate::study::StudyData;
 use serde::Serialize;
-use std::io::Write;
-use std::path::{Path, PathBuf};
 
 /// What one block of a scene produced.
 #[derive(Debug, Clone)]
@@ -118,36 +116,4 @@ impl Artefact {
             bytes: text.into_bytes(),
         }
     }
-}
-
-/// Writes `bytes` to `path` through a temporary sibling and a rename.
-pub fn write_atomic(path: &Path, bytes: &[u8]) -> std::io::Result<()> {
-    let dir = path.parent().unwrap_or(Path::new("."));
-    std::fs::create_dir_all(dir)?;
-    let file_name = path
-        .file_name()
-        .map(|n| n.to_string_lossy().into_owned())
-        .unwrap_or_default();
-    let tmp: PathBuf = dir.join(format!(".{file_name}.tmp-{}", std::process::id()));
-    let result = (|| {
-        let mut f = std::fs::File::create(&tmp)?;
-        f.write_all(bytes)?;
-        f.sync_all()?;
-        std::fs::rename(&tmp, path)
-    })();
-    if result.is_err() {
-        let _ = std::fs::remove_file(&tmp);
-    }
-    result
-}
-
-/// Writes every artefact into `dir`, returning the paths written.
-pub fn write_all(dir: &Path, artefacts: &[Artefact]) -> std::io::Result<Vec<PathBuf>> {
-    artefacts
-        .iter()
-        .map(|a| {
-            let p = dir.join(&a.name);
-            write_atomic(&p, &a.bytes).map(|_| p)
-        })
-        .collect()
 }

@@ -42,7 +42,7 @@ pub struct FlowSpec {
 
 /// A bad scene value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{path} = {value}: {allowed}")]
+#[error("{path}{}: {allowed}", if value.is_empty() { String::new() } else { format!(" = {value}") })]
 pub struct SceneError {
     /// Where in the scene, e.g. `loops.rtol` or `field.lambdas[2]`.
     pub path: String,
@@ -56,10 +56,15 @@ impl SceneError {
         SceneError::new(format!("{block}.{}", e.name), e.value, e.allowed)
     }
 
+    /// A refusal of `value` at `path`; a value longer than 80 characters is cut short.
     pub fn new(path: impl Into<String>, value: impl ToString, allowed: impl Into<String>) -> Self {
+        let mut value = value.to_string();
+        if value.chars().count() > 80 {
+            value = value.chars().take(77).collect::<String>() + "...";
+        }
         SceneError {
             path: path.into(),
-            value: value.to_string(),
+            value,
             allowed: allowed.into(),
         }
     }
@@ -75,8 +80,42 @@ pub fn parse_mix(field: &str, mix: &str) -> Result<f64, SceneError> {
     if !(l.is_finite() && s.is_finite() && l > 0.0 && s > 0.0) {
         return Err(bad());
     }
-    Ok(s / (l + s))
+    // s/(l + s) without overflow for parts near the largest doubles.
+    let f = 1.0 / (1.0 + l / s);
+    if !(f > 0.0 && f < 1.0) {
+        return Err(SceneError::new(
+            field,
+            format!("{mix:?}"),
+            "gives a small fraction that rounds to 0 or 1: the parts must be within 1e15 of each other",
+        ));
+    }
+    Ok(f)
 }
+
+/// Refuses a value outside `[lo, hi]`, saying which way it is out.
+pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64, SceneError> {
+    let v = positive(field, value)?;
+    if v < lo {
+        return Err(SceneError::new(
+            field,
+            v,
+            format!("is too small: must be at least {lo:e}"),
+        ));
+    }
+    if v > hi {
+        return Err(SceneError::new(
+            field,
+            v,
+            format!("is too large: must be at most {hi:e}"),
+        ));
+    }
+    Ok(v)
+}
+
+/// The range of `Λ` the wave construction is trusted in.
+pub const LAMBDA_RANGE: (f64, f64) = (1e-6, 1e9);
+/// The range of cell widths the wave construction is trusted in.
+pub const WIDTH_RANGE: (f64, f64) = (1e-6, 1e6);
 
 pub fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
     if value.is_finite() && value > 0.0 {
@@ -90,16 +129,73 @@ impl FlowSpec {
     /// `Λ`, `W` and the small fraction, checked.
     pub fn resolve(&self) -> Result<Flow, SceneError> {
         Ok(Flow {
-            lambda: positive("flow.lambda", self.lambda)?,
-            width: positive("flow.width", self.width)?,
+            lambda: within("flow.lambda", self.lambda, LAMBDA_RANGE.0, LAMBDA_RANGE.1)?,
+            width: within("flow.width", self.width, WIDTH_RANGE.0, WIDTH_RANGE.1)?,
             small_fraction: parse_mix("flow.mix", &self.mix)?,
         })
     }
 }
 
 impl Scene {
-    pub fn from_json(text: &str) -> Result<Scene, serde_json::Error> {
-        serde_json::from_str(text)
+    /// Reads a scene. Type errors name the field path (`loops.starts: invalid type ...`), and
+    /// the scene and its blocks must be JSON objects (serde would also take arrays).
+    pub fn from_json(text: &str) -> Result<Scene, SceneError> {
+        let value: serde_json::Value = serde_json::from_str(text)
+            .map_err(|e| SceneError::new("scene", "the file", format!("is not JSON: {e}")))?;
+        let object = |path: &str, v: &serde_json::Value| {
+            if v.is_object() {
+                Ok(())
+            } else {
+                Err(SceneError::new(
+                    path,
+                    v.to_string(),
+                    "must be a JSON object of named fields",
+                ))
+            }
+        };
+        object("scene", &value)?;
+        for block in ["flow", "field", "loops", "study", "paths"] {
+            if let Some(v) = value.get(block) {
+                object(block, v)?;
+            }
+        }
+        // serde reads flattened fields through a buffer that forgets their names: read the
+        // shared integration fields of `loops` and `paths` alone first, so their errors have
+        // a path too.
+        fn integration<M: serde::de::DeserializeOwned + Default>(
+            block: &str,
+            v: &serde_json::Value,
+        ) -> Result<(), SceneError> {
+            let Some(o) = v.get(block).and_then(|b| b.as_object()) else {
+                return Ok(());
+            };
+            let sub: serde_json::Map<String, serde_json::Value> = o
+                .iter()
+                .filter(|(k, _)| ["method", "rtol", "atol", "step"].contains(&k.as_str()))
+                .map(|(k, v)| (k.clone(), v.clone()))
+                .collect();
+            serde_path_to_error::deserialize::<_, IntegrationSpec<M>>(serde_json::Value::Object(
+                sub,
+            ))
+            .map(|_| ())
+            .map_err(|e| SceneError {
+                path: format!("{block}.{}", e.path()),
+                value: String::new(),
+                allowed: e.into_inner().to_string(),
+            })
+        }
+        integration::<crate::loops::LoopMethod>("loops", &value)?;
+        integration::<crate::integrate::Method>("paths", &value)?;
+        let mut de = serde_json::Deserializer::from_str(text);
+        serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            let path = if path == "." { "scene".into() } else { path };
+            SceneError {
+                path,
+                value: String::new(),
+                allowed: e.into_inner().to_string(),
+            }
+        })
     }
 
     pub fn load(path: &Path) -> anyhow::Result<Scene> {
@@ -107,7 +203,7 @@ impl Scene {
         let text = std::fs::read_to_string(path)
             .with_context(|| format!("reading scene {}", path.display()))?;
         let scene =
-            Scene::from_json(&text).with_context(|| format!("parsing scene {}", path.display()))?;
+            Scene::from_json(&text).with_context(|| format!("reading scene {}", path.display()))?;
         scene
             .validate()
             .with_context(|| format!("checking scene {}", path.display()))?;
@@ -117,6 +213,7 @@ impl Scene {
     /// Checks every value; the first bad one is reported.
     pub fn validate(&self) -> Result<(), SceneError> {
         let name_ok = !self.name.is_empty()
+            && self.name.len() <= 100
             && self
                 .name
                 .chars()
@@ -126,7 +223,7 @@ impl Scene {
             return Err(SceneError::new(
                 "name",
                 format!("{:?}", self.name),
-                "must be non-empty ASCII letters, digits, '-', '_' or '.', not starting with '.'",
+                "must be 1 to 100 ASCII letters, digits, '-', '_' or '.', not starting with '.'",
             ));
         }
         self.flow.resolve()?;
