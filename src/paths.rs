@@ -20,14 +20,19 @@ pub struct Release {
     pub settings: Settings,
 }
 
-/// Bytes each sample holds while a scene runs: the position (3 × f64) and, at most, its share of
-/// the JSON messages and compressed recording kept in memory until the file is written.
-const BYTES_PER_SAMPLE: u64 = 24 + 96;
+/// Bytes each sample holds while a scene runs, measured: the position (3 × f64) in its path, its
+/// JSON message text while a batch is encoded, and its share of the recording held until the
+/// file is written (632 MiB for 1,000 tracers × 2,001 samples, 330 bytes a sample).
+const BYTES_PER_SAMPLE: u64 = 330;
+
+/// The most samples a tracer may take.
+pub const MAX_SAMPLES: f64 = 1e8;
 
 impl Release {
-    /// Samples per tracer, `t = 0, dt, ..., t_end`.
+    /// Samples per tracer, `t = 0, dt, ..., t_end` (at most [`MAX_SAMPLES`] + 1; see
+    /// `PathsSpec::validate`).
     pub fn samples(&self) -> usize {
-        (self.t_end / self.dt + 1e-9).floor() as usize + 1
+        (self.t_end / self.dt + 1e-9).floor().min(MAX_SAMPLES) as usize + 1
     }
 
     /// Memory the release's samples would need while it runs.
@@ -36,6 +41,13 @@ impl Release {
             .saturating_mul(self.tracers as u64)
             .saturating_mul(self.samples() as u64)
             .saturating_mul(BYTES_PER_SAMPLE)
+    }
+
+    /// Samples of every tracer, or `None` when the count overflows.
+    pub fn total_samples(&self) -> Option<u64> {
+        (self.species.len() as u64)
+            .checked_mul(self.tracers as u64)?
+            .checked_mul(self.samples() as u64)
     }
 }
 

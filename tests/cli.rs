@@ -1,19 +1,9 @@
 //! The command line: JSON for scripts, clear refusals, and no half-written output.
 
-use std::path::Path;
+mod common;
 use std::process::{Command, Output};
 
-fn stripes(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stripes"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run stripes")
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{stripes, text};
 
 #[test]
 fn wave_prints_one_json_object_matching_the_library() {

@@ -1,30 +1,14 @@
 //! Sampled 3-D paths (7.1)-(7.4): samples against runs that end at the sample times, fixed-step
 //! runs that stop at the end time, and the memory guard of a release.
 
-use stripes::flow::Flow;
+mod common;
+use common::{FLOW_30_70, release};
 use stripes::integrate::{Goal, Settings, run};
 use stripes::observe::Silent;
-use stripes::paths::Release;
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
 const W: f64 = 1.85;
-
-const FLOW: Flow = Flow {
-    lambda: 1.5,
-    width: W,
-    small_fraction: 0.7,
-};
-
-fn release(tracers: usize, t_end: f64, dt: f64) -> Release {
-    Release {
-        species: Species::ALL.to_vec(),
-        tracers,
-        t_end,
-        dt,
-        settings: Settings::default(),
-    }
-}
 
 #[test]
 fn samples_are_the_integrated_states_at_the_sample_times() {
@@ -67,7 +51,10 @@ fn a_release_too_large_for_memory_is_refused_with_the_need() {
         "{e}"
     );
     assert!(release(200, 20.0, 0.01).check_memory(24 << 30).is_ok());
-    let e = s.run(&FLOW, 24 << 30, &Silent).unwrap_err().to_string();
+    let e = s
+        .run(&FLOW_30_70, 24 << 30, &Silent)
+        .unwrap_err()
+        .to_string();
     assert!(e.contains("would need"), "{e}");
 }
 

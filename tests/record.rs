@@ -1,33 +1,12 @@
 //! MCAP recordings read back with the `mcap` crate, and the sampled paths they hold.
 
+mod common;
+use common::{FLOW_30_70, release};
 use std::collections::HashMap;
 use stripes::export::mcap::write_mcap;
-use stripes::flow::Flow;
-use stripes::integrate::Settings;
 use stripes::observe::Silent;
-use stripes::paths::Release;
-use stripes::tracer::Species;
 
 const W: f64 = 1.85;
-
-fn release(tracers: usize, t_end: f64, dt: f64) -> Release {
-    Release {
-        species: Species::ALL.to_vec(),
-        tracers,
-        t_end,
-        dt,
-        settings: Settings {
-            t_max: t_end,
-            ..Settings::default()
-        },
-    }
-}
-
-const FLOW: Flow = Flow {
-    lambda: 1.5,
-    width: W,
-    small_fraction: 0.7,
-};
 
 /// Every key a schema object lists as required is present in the value, recursively through
 /// object properties and array items.
@@ -55,9 +34,45 @@ fn check_required(schema: &serde_json::Value, value: &serde_json::Value, at: &st
     }
 }
 
+/// Foxglove Studio's own JSON-Schema parser drops a channel whose schema has an object without
+/// `properties` (even an array's item object that stays empty) or a `type` that is not one
+/// string (`["number", "null"]`). Every message must also leave absent fields out, not `null`.
+fn check_foxglove_rules(schema: &serde_json::Value, at: &str) {
+    if let Some(t) = schema.get("type") {
+        assert!(t.is_string(), "{at}: type {t} is not one string");
+        if t == "object" {
+            assert!(
+                schema.get("properties").is_some_and(|p| p.is_object()),
+                "{at}: an object schema without properties"
+            );
+        }
+    }
+    if let Some(props) = schema.get("properties").and_then(|p| p.as_object()) {
+        for (k, sub) in props {
+            check_foxglove_rules(sub, &format!("{at}.{k}"));
+        }
+    }
+    if let Some(items) = schema.get("items") {
+        check_foxglove_rules(items, &format!("{at}[]"));
+    }
+}
+
+fn no_nulls(v: &serde_json::Value, at: &str) {
+    match v {
+        serde_json::Value::Null => panic!("{at}: null (leave the field out instead)"),
+        serde_json::Value::Array(a) => a.iter().for_each(|x| no_nulls(x, at)),
+        serde_json::Value::Object(o) => o
+            .iter()
+            .for_each(|(k, x)| no_nulls(x, &format!("{at}.{k}"))),
+        _ => {}
+    }
+}
+
 #[test]
 fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
-    let data = release(12, 3.0, 0.05).run(&FLOW, 1 << 34, &Silent).unwrap();
+    let data = release(12, 3.0, 0.05)
+        .run(&FLOW_30_70, 1 << 34, &Silent)
+        .unwrap();
     let (bytes, rec) = write_mcap(&data, "{\"name\":\"t\"}", "30:70").unwrap();
     assert_eq!(rec.bytes as usize, bytes.len());
     let summary = mcap::Summary::read(&bytes)
@@ -120,6 +135,8 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
             serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
         let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
         check_required(&schema, &v, &m.channel.topic);
+        check_foxglove_rules(&schema, &m.channel.topic);
+        no_nulls(&v, &m.channel.topic);
         seen += 1;
         if m.channel.topic == "/paths" {
             let entities = v["entities"].as_array().unwrap();

@@ -4,22 +4,12 @@
 
 mod common;
 use std::path::{Path, PathBuf};
-use std::process::{Command, Output};
+use std::process::Command;
 use stripes::export::Artefact;
 use stripes::export::folder::{FileWriter, OutputRoot, Synced};
 use stripes::scenario::Scene;
 
-fn stripes(args: &[&str], dir: &Path) -> Output {
-    Command::new(env!("CARGO_BIN_EXE_stripes"))
-        .args(args)
-        .current_dir(dir)
-        .output()
-        .expect("run stripes")
-}
-
-fn text(o: &Output) -> String {
-    String::from_utf8_lossy(&o.stderr).into_owned()
-}
+use common::{stripes, text};
 
 /// Every entry of a folder, recursively, with its bytes.
 fn snapshot(dir: &Path) -> Vec<(PathBuf, Vec<u8>)> {
@@ -234,6 +224,7 @@ fn bad_fields_are_refused_with_their_path() {
         (r#","field":{"lambdas":[1, "two"]}}"#, "field.lambdas[1]"),
         (r#","study":{"methods":["exact"]}}"#, "study.methods[0]"),
         (r#","loops":[1, 2]}"#, "loops"),
+        (r#","paths":{"dt":1e-300}}"#, "paths.dt"),
     ] {
         let e = Scene::from_json(&format!("{base}{extra}"))
             .and_then(|s| s.validate().map(|_| s))

@@ -45,9 +45,9 @@ pub fn tracer_schema() -> serde_json::Value {
                         "x": {"type": "number", "description": "downslope, in units u*/Ω"},
                         "y": {"type": "number", "description": "cross-slope, 0 <= y <= W"},
                         "z": {"type": "number", "description": "normal to the slope, 0 <= z <= 1"},
-                        "phi": {"type": ["number", "null"], "description": "φ^s at the tracer; null without a wave"}
+                        "phi": {"type": "number", "description": "φ^s at the tracer; absent without a wave"}
                     },
-                    "required": ["id", "x", "y", "z", "phi"]
+                    "required": ["id", "x", "y", "z"]
                 }
             }
         },
@@ -99,7 +99,9 @@ pub fn scene_update_schema() -> serde_json::Value {
         },
         "required": ["type", "pose", "thickness", "scale_invariant", "points", "color", "colors", "indices"]
     });
-    let list = json!({"type": "array", "items": {"type": "object"}});
+    // Foxglove's own schema parser needs `properties` on every object schema, also for the
+    // primitive lists that stay empty here.
+    let list = json!({"type": "array", "items": {"type": "object", "properties": {}}});
     json!({
         "title": SCENE_UPDATE,
         "description": "An update to the entities displayed in a 3D scene",
@@ -140,6 +142,7 @@ struct Tracer {
     x: f64,
     y: f64,
     z: f64,
+    #[serde(skip_serializing_if = "Option::is_none")]
     phi: Option<f64>,
 }
 

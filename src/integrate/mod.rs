@@ -95,6 +95,13 @@ struct Watch<const N: usize> {
     span: (f64, f64),
 }
 
+impl<const N: usize> Watch<N> {
+    /// What the run has seen of the field so far: whether it met the wave, and its span.
+    fn seen(&self) -> (bool, (f64, f64)) {
+        (self.met_wave, self.span)
+    }
+}
+
 /// One stretch of a run with one frozen formula, watched after every accepted step.
 struct Segment<'a, const N: usize> {
     rhs: Rhs<'a>,
@@ -267,24 +274,10 @@ pub fn run<const N: usize, const M: usize>(
     loop {
         if t >= t_end {
             let status = if loops { Status::NoReturn } else { Status::Ok };
-            return finish(
-                status,
-                t,
-                state,
-                stats,
-                sampler,
-                (watch.met_wave, watch.span),
-            );
+            return finish(status, t, state, stats, sampler, watch.seen());
         }
         if stats.steps >= settings.max_steps {
-            return finish(
-                Status::MaxSteps,
-                t,
-                state,
-                stats,
-                sampler,
-                (watch.met_wave, watch.span),
-            );
+            return finish(Status::MaxSteps, t, state, stats, sampler, watch.seen());
         }
         let frozen = regions.then_some(watch.place.region);
         watch.prev_t = t;
@@ -333,7 +326,7 @@ pub fn run<const N: usize, const M: usize>(
                     watch.last,
                     stats,
                     sampler,
-                    (watch.met_wave, watch.span),
+                    watch.seen(),
                 );
             }
         }
@@ -356,13 +349,13 @@ pub fn run<const N: usize, const M: usize>(
                         state,
                         stats,
                         sampler,
-                        (watch.met_wave, watch.span),
+                        watch.seen(),
                     );
                 }
                 if let Some(sm) = sampler.as_mut()
                     && let Err(s) = sm.fill(rhs, settings, valid(false), tt, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
+                    return finish(s, t, state, stats, sampler, watch.seen());
                 }
                 t = tt;
                 state = ss;
@@ -385,20 +378,13 @@ pub fn run<const N: usize, const M: usize>(
                 ) {
                     Ok(l) => l,
                     Err(s) => {
-                        return finish(
-                            s,
-                            watch.prev_t,
-                            watch.prev,
-                            stats,
-                            sampler,
-                            (watch.met_wave, watch.span),
-                        );
+                        return finish(s, watch.prev_t, watch.prev, stats, sampler, watch.seen());
                     }
                 };
                 if let Some(sm) = sampler.as_mut()
                     && let Err(s) = sm.fill(rhs, settings, valid(true), located.t, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
+                    return finish(s, t, state, stats, sampler, watch.seen());
                 }
                 match to {
                     None => {
@@ -408,7 +394,7 @@ pub fn run<const N: usize, const M: usize>(
                             located.state,
                             stats,
                             sampler,
-                            (watch.met_wave, watch.span),
+                            watch.seen(),
                         );
                     }
                     Some(to) => {
@@ -432,13 +418,13 @@ pub fn run<const N: usize, const M: usize>(
                         watch.prev,
                         stats,
                         sampler,
-                        (watch.met_wave, watch.span),
+                        watch.seen(),
                     );
                 }
                 if let Some(sm) = sampler.as_mut()
                     && let Err(s) = sm.fill(rhs, settings, valid(true), watch.prev_t, &mut stats)
                 {
-                    return finish(s, t, state, stats, sampler, (watch.met_wave, watch.span));
+                    return finish(s, t, state, stats, sampler, watch.seen());
                 }
                 t = watch.prev_t;
                 state = watch.prev;

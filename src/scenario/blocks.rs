@@ -421,6 +421,17 @@ impl PathsSpec {
                 "must lie in (0, t_end]",
             ));
         }
+        let per_tracer = self.t_end / self.dt;
+        if per_tracer > crate::paths::MAX_SAMPLES {
+            return Err(SceneError::new(
+                "paths.dt",
+                self.dt,
+                format!(
+                    "is too small: t_end/dt = {per_tracer:e} samples per tracer, at most {:e}",
+                    crate::paths::MAX_SAMPLES
+                ),
+            ));
+        }
         self.release()
             .settings
             .validate()

@@ -100,3 +100,38 @@ pub fn bulk_period(w: f64, y0: f64) -> f64 {
     };
     2.0 * adaptive(&f, -0.5 * PI, 0.5 * PI, 1e-14)
 }
+
+/// Runs the `stripes` binary in `dir`.
+pub fn stripes(args: &[&str], dir: &std::path::Path) -> std::process::Output {
+    std::process::Command::new(env!("CARGO_BIN_EXE_stripes"))
+        .args(args)
+        .current_dir(dir)
+        .output()
+        .expect("run stripes")
+}
+
+/// What a run printed on stderr.
+pub fn text(o: &std::process::Output) -> String {
+    String::from_utf8_lossy(&o.stderr).into_owned()
+}
+
+/// The paper's flow for 30:70: Λ = 3/2, W = 1.85.
+pub const FLOW_30_70: stripes::flow::Flow = stripes::flow::Flow {
+    lambda: 1.5,
+    width: 1.85,
+    small_fraction: 0.7,
+};
+
+/// A release of every species with the default settings, ending at `t_end`.
+pub fn release(tracers: usize, t_end: f64, dt: f64) -> stripes::paths::Release {
+    stripes::paths::Release {
+        species: stripes::tracer::Species::ALL.to_vec(),
+        tracers,
+        t_end,
+        dt,
+        settings: stripes::integrate::Settings {
+            t_max: t_end,
+            ..Default::default()
+        },
+    }
+}
