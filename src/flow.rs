@@ -151,6 +151,16 @@ impl Cell {
         self.width / PI * (-4.0 * psi).clamp(-1.0, 1.0).asin()
     }
 
+    /// The angle of a centred point round the vortex centre, with `η` scaled by the axis ratio
+    /// `2√2 W/π` of the small loops round the centre ((4.16)-(4.17) linearised), so that a
+    /// tracer turns at nearly even speed. Every streamline of (6.5) is star-shaped about the
+    /// centre (along a ray from it `ψ` rises monotonically to 0), so the angle falls
+    /// monotonically along a clockwise path and locates a point on it.
+    #[inline]
+    pub fn turn_angle(&self, eta: f64, zeta: f64) -> f64 {
+        zeta.atan2(eta * PI / (2.0 * std::f64::consts::SQRT_2 * self.width))
+    }
+
     /// `(s(a + h) - s(a))/h` for `s = sin(πξ/W)`, written as a product of sines so that nothing
     /// cancels for small `h` (the turning-point substitution of `reference`).
     #[inline]

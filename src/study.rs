@@ -93,7 +93,8 @@ pub struct Targets {
     /// points (must be <= 1e-10).
     pub dop853_regions_max_error_at_1e_12: Vec<(Species, Option<f64>)>,
     /// Per species: mean RHS evaluations of dop853-regions at rtol 1e-12 over bulk's (must be <= 1.5).
-    pub eval_ratio_to_bulk_at_1e_12: Vec<(Species, f64)>,
+    /// `None` where either sweep has no start with a reference: a bar met on no data is not met.
+    pub eval_ratio_to_bulk_at_1e_12: Vec<(Species, Option<f64>)>,
     /// Per species at rtol 1e-12: plain dop853 against dop853-regions.
     pub plain_vs_regions_at_1e_12: Vec<PlainVsRegions>,
     pub wall_seconds: f64,
@@ -405,7 +406,8 @@ fn targets(rows: &[Row], wall_seconds: f64) -> Option<Targets> {
             continue;
         };
         e.push((sp, r.max_rel_error_regular));
-        ratio.push((sp, r.mean_rhs_evals / bulk.mean_rhs_evals));
+        let measured = r.starts > 0 && bulk.starts > 0;
+        ratio.push((sp, measured.then(|| r.mean_rhs_evals / bulk.mean_rhs_evals)));
         if let Some(p) = at(sp, Method::Dop853) {
             plain.push(PlainVsRegions {
                 species: sp,

@@ -44,6 +44,7 @@ fn dop853_regions_clears_the_bars_on_both_mixes() {
             assert!(e <= 1e-10, "{frac} {sp:?}: max error {e:e}");
         }
         for (sp, r) in &bars.eval_ratio_to_bulk_at_1e_12 {
+            let r = &r.unwrap();
             assert!(*r <= 1.5, "{frac} {sp:?}: ratio {r}");
         }
         for p in &bars.plain_vs_regions_at_1e_12 {

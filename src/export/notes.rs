@@ -26,9 +26,18 @@ pub fn study_summary(b: &Targets) -> Vec<String> {
     let ratios: Vec<String> = b
         .eval_ratio_to_bulk_at_1e_12
         .iter()
-        .map(|(s, r)| format!("{} {r:.2}", s.name()))
+        .map(|(s, r)| {
+            format!(
+                "{} {}",
+                s.name(),
+                r.map_or("none".into(), |r| format!("{r:.2}"))
+            )
+        })
         .collect();
-    let rok = b.eval_ratio_to_bulk_at_1e_12.iter().all(|(_, r)| *r <= 1.5);
+    let rok = b
+        .eval_ratio_to_bulk_at_1e_12
+        .iter()
+        .all(|(_, r)| r.is_some_and(|r| r <= 1.5));
     let mut out = vec![
         format!(
             "dop853-regions at rtol 1e-12, max relative error away from singular points: {} (bar 1e-10: {})",

@@ -227,16 +227,6 @@ pub(super) fn locate<const N: usize, const M: usize>(
     Ok(Located { t: e[0], state })
 }
 
-/// The angle of a centred point round the vortex centre, with `η` scaled by the axis ratio of
-/// the small loops round the centre (`2√2 W/π`, from (4.16)-(4.17) linearised), so that a tracer
-/// turns at nearly even speed. Every bulk streamline is star-shaped about the centre (along a
-/// ray from it, (6.5) rises monotonically to 0), so the angle falls monotonically along a
-/// clockwise path and locates a point on it.
-#[inline]
-pub(super) fn turn_angle(width: f64, eta: f64, zeta: f64) -> f64 {
-    zeta.atan2(eta * std::f64::consts::PI / (2.0 * std::f64::consts::SQRT_2 * width))
-}
-
 /// Where a tracer in its own pure region (small grains in pure small, large in pure large)
 /// leaves it. There it moves with the bulk (7.2) with `φ = 1` or `0`, so its path is the
 /// streamline `ψ = ψ0`, and it leaves across the lead characteristic of its fan: AB (6.22) at
@@ -246,7 +236,7 @@ pub(super) fn turn_angle(width: f64, eta: f64, zeta: f64) -> f64 {
 /// lie in the pure region (a loop that only grazes the wave).
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(super) struct Exit {
-    /// [`turn_angle`] of the exit point.
+    /// [`crate::flow::Cell::turn_angle`] of the exit point.
     pub angle: f64,
     pub crossing: Crossing,
     /// The place just past it.
@@ -277,7 +267,7 @@ pub(super) fn pure_exit(tracer: &Tracer, region: Region, eta: f64, zeta: f64) ->
     let sheet = b.sheet();
     let z = w.cell.z_of(xi, psi0, sheet);
     Some(Exit {
-        angle: turn_angle(w.width, xi - 0.5 * w.width, z - 0.5),
+        angle: w.cell.turn_angle(xi - 0.5 * w.width, z - 0.5),
         crossing: Crossing::Wave(b),
         to: Place {
             region: into,

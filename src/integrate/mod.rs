@@ -146,9 +146,9 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
                 return true;
             }
             if let Some(exit) = w.exit {
-                let width = self.rhs.tracer.cell().width;
-                let from = events::turn_angle(width, origin + w.prev[0], w.prev[1]);
-                let to = events::turn_angle(width, origin + s[0], s[1]);
+                let cell = self.rhs.tracer.cell();
+                let from = cell.turn_angle(origin + w.prev[0], w.prev[1]);
+                let to = cell.turn_angle(origin + s[0], s[1]);
                 if exit.passed(from, to) {
                     // Through a sliver of the wave and out again within one step.
                     w.stop = Some(if ends {
