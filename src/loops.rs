@@ -222,7 +222,17 @@ fn earned(
         let wall = y0.min(width - y0);
         // What the start's own rounding already allows next to a wall (its `ulp/d`).
         let input = 100.0 * y0.abs() * f64::EPSILON / wall;
-        if conditioning(tracer, y0, extent) > (CONDITIONING_SHARE * settings.rtol).max(input) {
+        let allowed = (CONDITIONING_SHARE * settings.rtol).max(input);
+        if conditioning(tracer, y0, extent) > allowed {
+            return Status::IllConditioned;
+        }
+        // A loop through the wave that starts next to a wall: the tolerance acts on the
+        // distance from the vortex centre, `W/2`, while the period depends on the distance `d`
+        // from the wall, so a position error of `rtol W/2` is `rtol W/(2d)` relative; about a
+        // tenth of that was seen to reach the period (3e-3 to 3.5e-2 of it for dop853 and
+        // dopri5, against the exact reference, small grains 1e-6 and 1e-7 from the wall in
+        // 90:10 and 70:30 cells). Bulk loops there stayed within their tolerance.
+        if met_wave && 0.1 * settings.rtol * 0.5 * width / wall > allowed {
             return Status::IllConditioned;
         }
         // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
@@ -327,8 +337,15 @@ pub struct LoopsData {
 pub enum SweepError {
     #[error(transparent)]
     Wave(#[from] WaveError),
-    #[error("loops.y0: {0}")]
-    Start(#[from] StartError),
+    #[error("loops.y0[{index}] = {}: {}", .start.y0, start_rule(.start))]
+    Start { index: usize, start: StartError },
+}
+
+fn start_rule(e: &StartError) -> String {
+    format!(
+        "{} tracers start on the midline where {}, i.e. {} < y0 < {}",
+        e.species, e.rule, e.lo, e.hi
+    )
 }
 
 /// A sweep ready to run: the wave (when built) and each tracer with its checked starts.
@@ -348,8 +365,10 @@ impl Sweep {
         for &sp in &self.species {
             let tracer = Tracer::new(sp, wave, flow.cell());
             let starts = self.starts.for_tracer(&tracer);
-            for &y0 in &starts {
-                tracer.check_start(y0)?;
+            for (index, &y0) in starts.iter().enumerate() {
+                tracer
+                    .check_start(y0)
+                    .map_err(|start| SweepError::Start { index, start })?;
             }
             jobs.push((tracer, starts));
         }

@@ -184,11 +184,21 @@ fn period(field: &Tracer, y0: f64) -> f64 {
 }
 
 /// Periods along starts approaching a point: strictly growing without bound, or shrinking to 0.
+/// Next to a wall, a loop through the wave may be flagged `ill-conditioned` at the last
+/// distances (see `loops::earned`); the ones that are `ok` must grow, and at least four are.
 fn grows(field: &Tracer, at: impl Fn(f64) -> f64, what: &str) {
     let t: Vec<f64> = [1e-2, 1e-3, 1e-4, 1e-5, 1e-6]
         .iter()
-        .map(|&d| period(field, at(d)))
+        .filter_map(|&d| {
+            let r = measure(field, at(d), &Settings::default());
+            match r.status {
+                Status::Ok => r.period,
+                Status::IllConditioned if d < 1e-5 => None,
+                other => panic!("{what}: d={d:e}: {other:?}"),
+            }
+        })
         .collect();
+    assert!(t.len() >= 4, "{what}: {t:?}");
     for p in t.windows(2) {
         assert!(p[1] > p[0] + 0.5, "{what}: {t:?}");
     }

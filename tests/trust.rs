@@ -231,3 +231,38 @@ fn the_default_method_is_never_silently_wrong_on_the_approach() {
         );
     }
 }
+
+/// Starts an adversarial review found `ok` and off by 1e-6 to 2e-5: next to a wall where the
+/// small-rich strip is thin, and 1e-8 from C. Each must now be right to `10⁴ rtol` or flagged.
+#[test]
+fn starts_next_to_walls_and_fan_centres_are_right_or_flagged() {
+    let cases = [
+        (1e-7, 2.0, 1.85, 0.1),
+        (1e-6, 2.0, 1.85, 0.1),
+        (1e-7, 10.0, 0.5, 0.3),
+        (1e-6, 1.5, 1.85, 0.1),
+    ];
+    let mut starts: Vec<(f64, f64, f64, f64)> = cases.to_vec();
+    let w = Wave::solve(10.0, 0.5, 0.3).unwrap();
+    starts.push((w.xi_c - 1e-8, 10.0, 0.5, 0.3));
+    for (y0, l, width, f) in starts {
+        let t = tracer(Species::Small, l, width, f);
+        let e = exact(&t, y0, Measure::Period).period.unwrap();
+        for m in [Method::Dop853Regions, Method::Dopri5Regions] {
+            let s = Settings {
+                method: m,
+                ..Settings::default()
+            };
+            let r = measure(&t, y0, &s);
+            if let Some(p) = r.period {
+                assert!(
+                    rel(p, e) < 1e-6,
+                    "{m:?} y0={y0} Λ={l} W={width} f={f}: {:e}",
+                    rel(p, e)
+                );
+            } else {
+                assert_eq!(r.status, Status::IllConditioned, "{m:?} y0={y0}");
+            }
+        }
+    }
+}

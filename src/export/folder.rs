@@ -16,10 +16,10 @@ use std::path::{Path, PathBuf};
 /// Why outputs could not be written; every variant names the path.
 #[derive(Debug, thiserror::Error)]
 pub enum WriteError {
-    #[error("{}: {source}", path.display())]
+    #[error("{}: {error}", path.display())]
     Io {
         path: PathBuf,
-        source: std::io::Error,
+        error: std::io::Error,
     },
     #[error(
         "output folder {} is in use by another stripes run; wait for it to finish or choose another --out",
@@ -29,9 +29,9 @@ pub enum WriteError {
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
-    move |source| WriteError::Io {
+    move |error| WriteError::Io {
         path: path.to_path_buf(),
-        source,
+        error,
     }
 }
 

@@ -25,6 +25,7 @@ pub use outcome::{Stats, Status};
 pub use settings::{Settings, SettingsError};
 
 use crate::tracer::{Place, Tracer};
+use crate::wave::Region;
 use events::locate;
 use ode_solvers::SVector;
 use ode_solvers::dop_shared::System;
@@ -184,6 +185,36 @@ fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
     }
 }
 
+/// The longest step a segment frozen in a fan may take: half the time the tracer needs, at its
+/// present speed, to reach the fan's centre (A for (6.21), C for (6.27)). There the continued
+/// fan formula is singular; a step whose stages reach past it sees a formula that flips and is
+/// clamped, which the embedded error estimate of dop853 was seen to pass with errors 10⁴ times
+/// its tolerance (loops that start or pass within 1e-7 of A or C).
+fn fan_cap<const N: usize>(
+    tracer: &Tracer,
+    frozen: Option<Region>,
+    origin: f64,
+    state: &State<N>,
+) -> f64 {
+    let (Some(w), Some(region)) = (tracer.wave(), frozen) else {
+        return f64::INFINITY;
+    };
+    let centre = match region {
+        Region::UpperFan => w.xi_a,
+        Region::LowerFan => w.xi_c,
+        _ => return f64::INFINITY,
+    };
+    let eta = origin + state[0];
+    let (vy, vz) = tracer.velocity_centred(frozen, eta, state[1]);
+    let distance = (eta - (centre - 0.5 * w.width)).hypot(state[1]);
+    let speed = vy.hypot(vz);
+    if speed > 0.0 {
+        0.5 * distance / speed
+    } else {
+        f64::INFINITY
+    }
+}
+
 /// Runs one loop of `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`). `M` must be `N + 1`.
 pub fn run_loop<const N: usize, const M: usize>(
     tracer: &Tracer,
@@ -305,7 +336,11 @@ pub fn run<const N: usize, const M: usize>(
             from: t,
             to: t_end,
             first: h,
-            max: settings.max_step(h_cap.min(t_end - t)),
+            max: settings.max_step(
+                h_cap
+                    .min(t_end - t)
+                    .min(fan_cap(tracer, frozen, origin, &state)),
+            ),
         };
         let d = drive(
             scheme,

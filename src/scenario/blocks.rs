@@ -11,11 +11,33 @@ use serde::{Deserialize, Serialize};
 
 /// A `Λ` value in a figure: a positive number, or `"inf"` for the no-recirculation state of
 /// figure 11(a) (a flat interface, large above small).
-#[derive(Debug, Clone, Copy, PartialEq, Deserialize, Serialize)]
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
 #[serde(untagged)]
 pub enum LambdaSpec {
     Value(f64),
     Infinite(Infinity),
+}
+
+impl<'de> Deserialize<'de> for LambdaSpec {
+    fn deserialize<D: serde::Deserializer<'de>>(d: D) -> Result<Self, D::Error> {
+        let v = serde_json::Value::deserialize(d)?;
+        match &v {
+            serde_json::Value::Number(n) => n
+                .as_f64()
+                .map(LambdaSpec::Value)
+                .ok_or_else(|| serde::de::Error::custom(format!("{n} is not a number"))),
+            serde_json::Value::String(s) if s == "inf" => Ok(LambdaSpec::Infinite(Infinity::Inf)),
+            other => {
+                let mut shown = other.to_string();
+                if shown.chars().count() > 80 {
+                    shown = shown.chars().take(77).collect::<String>() + "...";
+                }
+                Err(serde::de::Error::custom(format!(
+                    "{shown}: must be a number > 0, or \"inf\" for figure 11(a)"
+                )))
+            }
+        }
+    }
 }
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Deserialize, Serialize)]

@@ -140,8 +140,18 @@ impl Scene {
     /// Reads a scene. Type errors name the field path (`loops.starts: invalid type ...`), and
     /// the scene and its blocks must be JSON objects (serde would also take arrays).
     pub fn from_json(text: &str) -> Result<Scene, SceneError> {
-        let value: serde_json::Value = serde_json::from_str(text)
-            .map_err(|e| SceneError::new("scene", "the file", format!("is not JSON: {e}")))?;
+        // Read once as plain JSON, with the path of whatever fails there (a number out of the
+        // range of doubles, say).
+        let mut de = serde_json::Deserializer::from_str(text);
+        let value: serde_json::Value = serde_path_to_error::deserialize(&mut de).map_err(|e| {
+            let path = e.path().to_string();
+            let path = if path == "." { "scene".into() } else { path };
+            SceneError {
+                path,
+                value: String::new(),
+                allowed: format!("not read as JSON: {}", e.into_inner()),
+            }
+        })?;
         let object = |path: &str, v: &serde_json::Value| {
             if v.is_object() {
                 Ok(())
