@@ -9,14 +9,16 @@ use crate::study::{Row, StudyData};
 use crate::tracer::Species;
 use plotters::prelude::*;
 
+/// The species, in order, that `has` says there is data for: one panel each.
+fn species_with(has: impl Fn(Species) -> bool) -> Vec<Species> {
+    Species::ALL.into_iter().filter(|s| has(*s)).collect()
+}
+
 /// Work-precision chart (as in DiffEqDevTools): median relative error against cost, log-log,
 /// one line per method, one panel per species. `by_time` puts µs per loop on the x axis instead
 /// of RHS evaluations.
 pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, PlotError> {
-    let species: Vec<Species> = Species::ALL
-        .into_iter()
-        .filter(|s| data.rows.iter().any(|r| r.species == *s))
-        .collect();
+    let species = species_with(|s| data.rows.iter().any(|r| r.species == s));
     let cost = |r: &Row| {
         if by_time {
             r.mean_micros
@@ -96,10 +98,7 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
 /// tolerance (for rk4, 10 times its median error; see `study::failure_threshold`). Dashed lines
 /// mark the singular and zero points.
 pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
-    let species: Vec<Species> = Species::ALL
-        .into_iter()
-        .filter(|s| data.rows.iter().any(|r| r.species == *s))
-        .collect();
+    let species = species_with(|s| data.rows.iter().any(|r| r.species == s));
     let configs: Vec<(Method, f64)> = {
         let mut v: Vec<(Method, f64)> = Vec::new();
         for r in &data.rows {
@@ -218,10 +217,7 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
 /// Cost along the sweep: RHS evaluations per loop against the start `ỹ` for each adaptive method
 /// at one tolerance, one panel per species (log scale), showing where the methods slow down.
 pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError> {
-    let species: Vec<Species> = Species::ALL
-        .into_iter()
-        .filter(|s| data.rows.iter().any(|r| r.species == *s))
-        .collect();
+    let species = species_with(|s| data.rows.iter().any(|r| r.species == s));
     let rows: Vec<&Row> = data
         .rows
         .iter()
@@ -289,10 +285,7 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
 /// within their allowance, crosses `ok` results beyond it (silently wrong); flagged results
 /// are not drawn.
 pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
-    let species: Vec<Species> = Species::ALL
-        .into_iter()
-        .filter(|s| data.approach.iter().any(|p| p.species == *s))
-        .collect();
+    let species = species_with(|s| data.approach.iter().any(|p| p.species == s));
     // The tolerance drawn for each method.
     let chosen: Vec<(Method, f64)> = Method::ALL
         .into_iter()
