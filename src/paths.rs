@@ -105,6 +105,72 @@ pub struct SpeciesPaths {
     pub samples: Vec<Vec<[f64; 3]>>,
     pub status: Vec<Status>,
     pub stats: Stats,
+    /// Where the release line is at the end time, refined until neighbours are at most
+    /// [`END_LINE_GAP`]`·W` apart in `(ỹ, z̃)`, as `(x, y, z)` in release order.
+    pub end_line: Vec<[f64; 3]>,
+    /// The refinement stopped at [`END_LINE_CAP`] added tracers before every gap closed.
+    pub end_line_capped: bool,
+}
+
+/// The largest gap allowed between neighbouring points of the end-time line, as a share of W.
+pub const END_LINE_GAP: f64 = 0.01;
+/// The most tracers added to refine one species' end-time line.
+pub const END_LINE_CAP: usize = 20_000;
+
+/// Refines the end-time line of `starts` (ends `None` where a run failed): adds a tracer midway
+/// between neighbours whose end points are more than `END_LINE_GAP·W` apart in `(y, z)`, until
+/// none are or [`END_LINE_CAP`] tracers were added. The added tracers are integrated to `t_end`
+/// alone, unsampled; the streamed tracers stay the ones asked for.
+fn refine_end_line(
+    tracer: &Tracer,
+    settings: &Settings,
+    t_end: f64,
+    line: Vec<(f64, Option<[f64; 3]>)>,
+) -> (Vec<[f64; 3]>, bool, Stats) {
+    let gap = END_LINE_GAP * tracer.cell().width;
+    let far = |a: &[f64; 3], b: &[f64; 3]| (a[1] - b[1]).hypot(a[2] - b[2]) > gap;
+    let mut line = line;
+    let mut added = 0;
+    let mut stats = Stats::default();
+    let mut capped = false;
+    loop {
+        let mids: Vec<f64> = line
+            .windows(2)
+            .filter_map(|w| match (w[0], w[1]) {
+                ((y0, Some(a)), (y1, Some(b))) if far(&a, &b) => {
+                    let m = 0.5 * (y0 + y1);
+                    (m > y0 && m < y1).then_some(m)
+                }
+                _ => None,
+            })
+            .collect();
+        if mids.is_empty() {
+            break;
+        }
+        if added + mids.len() > END_LINE_CAP {
+            capped = true;
+            break;
+        }
+        added += mids.len();
+        let ends: Vec<(f64, Option<[f64; 3]>, Stats)> = mids
+            .par_iter()
+            .map(|&y0| {
+                let r = run::<3, 4>(tracer, y0, settings, Goal::Until(t_end), None);
+                let end = (r.status == Status::Ok).then(|| [r.state[2], r.state[0], r.state[1]]);
+                (y0, end, r.stats)
+            })
+            .collect();
+        for e in &ends {
+            stats += e.2;
+        }
+        line.extend(ends.into_iter().map(|(y, e, _)| (y, e)));
+        line.sort_by(|a, b| a.0.total_cmp(&b.0));
+    }
+    (
+        line.into_iter().filter_map(|p| p.1).collect(),
+        capped,
+        stats,
+    )
 }
 
 /// Everything a `paths` block produces.
@@ -177,7 +243,19 @@ impl Release {
                         (path, r.status, r.stats)
                     })
                     .collect();
-                let stats = runs.iter().map(|r| r.2).sum();
+                let mut stats: Stats = runs.iter().map(|r| r.2).sum();
+                let samples_per_tracer = self.samples();
+                let line = starts
+                    .iter()
+                    .zip(&runs)
+                    .map(|(&y0, r)| {
+                        let end = (r.0.len() == samples_per_tracer).then(|| r.0[r.0.len() - 1]);
+                        (y0, end)
+                    })
+                    .collect();
+                let (end_line, end_line_capped, extra) =
+                    refine_end_line(&tracer, &self.settings, self.t_end, line);
+                stats += extra;
                 let (samples, status): (Vec<_>, Vec<_>) =
                     runs.into_iter().map(|(p, s, _)| (p, s)).unzip();
                 SpeciesPaths {
@@ -186,6 +264,8 @@ impl Release {
                     samples,
                     status,
                     stats,
+                    end_line,
+                    end_line_capped,
                 }
             })
             .collect();
@@ -212,9 +292,10 @@ impl PathsData {
         sp.samples.iter().filter(move |p| p.len() == n)
     }
 
-    /// Where the complete paths of `sp` are at the end time, in release order.
-    pub fn end_line(&self, sp: &SpeciesPaths) -> Vec<[f64; 3]> {
-        self.complete(sp).map(|p| p[p.len() - 1]).collect()
+    /// Where the release line of `sp` is at the end time, refined (see
+    /// [`SpeciesPaths::end_line`]), in release order.
+    pub fn end_line<'a>(&self, sp: &'a SpeciesPaths) -> &'a [[f64; 3]] {
+        &sp.end_line
     }
 
     /// The five highlighted tracers of figures 13/14 and 16/17, in the paper's colour order

@@ -26,7 +26,7 @@ def main(path, tracers, samples):
             body = json.loads(message.data)
             count += 1
             if schema.name == "foxglove.SceneUpdate":
-                assert len(body["entities"]) == 3
+                assert len(body["entities"]) == 6
                 for e in body["entities"]:
                     for line in e["lines"]:
                         assert line["type"] == 0 and line["points"]

@@ -140,16 +140,29 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         seen += 1;
         if m.channel.topic == "/paths" {
             let entities = v["entities"].as_array().unwrap();
-            assert_eq!(entities.len(), 3);
+            assert_eq!(entities.len(), 6);
             for e in entities {
                 let lines = e["lines"].as_array().unwrap();
-                // every tracer, five highlighted paths, the release line and the end line
-                assert_eq!(lines.len(), 12 + 5 + 2);
                 assert!(
                     lines
                         .iter()
                         .all(|l| l["type"] == 0 && !l["points"].as_array().unwrap().is_empty())
                 );
+                let id = e["id"].as_str().unwrap();
+                if id.ends_with("end-line") {
+                    // The end-time line, refined: neighbours at most 0.01 W apart in (ỹ, z̃).
+                    assert_eq!(lines.len(), 1);
+                    let pts = lines[0]["points"].as_array().unwrap();
+                    assert!(pts.len() >= 12, "{id}: {}", pts.len());
+                    for p in pts.windows(2) {
+                        let d = (p[0]["y"].as_f64().unwrap() - p[1]["y"].as_f64().unwrap())
+                            .hypot(p[0]["z"].as_f64().unwrap() - p[1]["z"].as_f64().unwrap());
+                        assert!(d <= 0.01 * W + 1e-12, "{id}: a gap of {d}");
+                    }
+                } else {
+                    // every tracer, five highlighted paths and the release line
+                    assert_eq!(lines.len(), 12 + 5 + 1, "{id}");
+                }
             }
             continue;
         }

@@ -193,7 +193,7 @@ pub fn scene_update(data: &PathsData, max_points: usize) -> serde_json::Value {
         .species
         .iter()
         .enumerate()
-        .map(|(si, sp)| {
+        .flat_map(|(si, sp)| {
             let off = y_offset(data, si);
             let stride = data.samples.div_ceil(max_points.max(2)).max(1);
             let mut lines = Vec::new();
@@ -217,21 +217,28 @@ pub fn scene_update(data: &PathsData, max_points: usize) -> serde_json::Value {
             let release = sp.starts.iter().map(|&y| point(&[0.0, y, 0.5])).collect();
             lines.push(line(release, vec![], unit_rgb(RELEASE), 0.02, off));
             let end = data.end_line(sp).iter().map(point).collect();
-            lines.push(line(end, vec![], unit_rgb(END_LINE), 0.02, off));
-            json!({
-                "timestamp": {"sec": 0, "nsec": 0},
-                "frame_id": "cell",
-                "id": format!("paths/{}", sp.species.name()),
-                "lifetime": {"sec": 0, "nsec": 0},
-                "frame_locked": false,
-                "metadata": [
-                    {"key": "species", "value": sp.species.name()},
-                    {"key": "y_offset", "value": off.to_string()}
-                ],
-                "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
-                "lines": lines,
-                "triangles": [], "texts": [], "models": []
-            })
+            let end_line = vec![line(end, vec![], unit_rgb(END_LINE), 0.02, off)];
+            let entity = |id: String, lines: Vec<serde_json::Value>| {
+                json!({
+                    "timestamp": {"sec": 0, "nsec": 0},
+                    "frame_id": "cell",
+                    "id": id,
+                    "lifetime": {"sec": 0, "nsec": 0},
+                    "frame_locked": false,
+                    "metadata": [
+                        {"key": "species", "value": sp.species.name()},
+                        {"key": "y_offset", "value": off.to_string()}
+                    ],
+                    "arrows": [], "cubes": [], "spheres": [], "cylinders": [],
+                    "lines": lines,
+                    "triangles": [], "texts": [], "models": []
+                })
+            };
+            let name = sp.species.name();
+            [
+                entity(format!("paths/{name}"), lines),
+                entity(format!("paths/{name}/end-line"), end_line),
+            ]
         })
         .collect();
     json!({"deletions": [], "entities": entities})
@@ -468,7 +475,16 @@ impl Exporter for Mcap {
                 },
                 summary,
             ],
-            notes: vec![note],
+            notes: std::iter::once(note)
+                .chain(data.species.iter().filter(|s| s.end_line_capped).map(|s| {
+                    format!(
+                        "{}: the end-time line kept gaps over {} W after {} added tracers (the cap)",
+                        s.species.name(),
+                        crate::paths::END_LINE_GAP,
+                        crate::paths::END_LINE_CAP
+                    )
+                }))
+                .collect(),
         })
     }
 }
