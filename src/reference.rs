@@ -92,6 +92,28 @@ struct Span {
     time_error: f64,
 }
 
+impl std::ops::Add for Span {
+    type Output = Span;
+    fn add(self, o: Span) -> Span {
+        Span {
+            time: self.time + o.time,
+            x: self.x + o.x,
+            time_error: self.time_error + o.time_error,
+        }
+    }
+}
+
+impl Span {
+    /// This span less the stretch `o` it contains (whose error still counts).
+    fn less(self, o: Span) -> Span {
+        Span {
+            time: self.time - o.time,
+            x: self.x - o.x,
+            time_error: self.time_error + o.time_error,
+        }
+    }
+}
+
 /// `∫ f` over `[a, b]` by tanh-sinh quadrature, with its error estimate.
 fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     let o = quadrature::double_exponential::integrate(f, a, b, 1e-15);
@@ -155,6 +177,21 @@ fn turning_span(
     }
 }
 
+/// Along the line of slope `m` on `sheet` between two midline turning points `left < right`:
+/// `d_left` onwards from `left` and `d_right` back from `right`, each with its square-root end
+/// taken away.
+fn turning_pair(
+    cell: &Cell,
+    frame: Frame,
+    sheet: Sheet,
+    m: f64,
+    (left, d_left): (f64, f64),
+    (right, d_right): (f64, f64),
+) -> Span {
+    turning_span(cell, frame, sheet, left, m, 1.0, d_left)
+        + turning_span(cell, frame, sheet, right, m, -1.0, d_right)
+}
+
 /// Along the streamline through the midline point `left <= W/2` on `sheet`, from `left` to
 /// `end`. Past the streamline's middle the time is taken from its right turning point
 /// `W - left` instead, less the stretch beyond `end`, so that an end next to that turning point
@@ -165,14 +202,23 @@ fn pure_span(cell: &Cell, frame: Frame, sheet: Sheet, left: f64, end: f64) -> Sp
     if end <= mid {
         return turning_span(cell, frame, sheet, left, 0.0, 1.0, end - left);
     }
-    let a = turning_span(cell, frame, sheet, left, 0.0, 1.0, mid - left);
-    let b = turning_span(cell, frame, sheet, right, 0.0, -1.0, right - mid);
-    let c = turning_span(cell, frame, sheet, right, 0.0, -1.0, right - end);
-    Span {
-        time: a.time + b.time - c.time,
-        x: a.x + b.x - c.x,
-        time_error: a.time_error + b.time_error + c.time_error,
-    }
+    turning_pair(
+        cell,
+        frame,
+        sheet,
+        0.0,
+        (left, mid - left),
+        (right, right - mid),
+    )
+    .less(turning_span(
+        cell,
+        frame,
+        sheet,
+        right,
+        0.0,
+        -1.0,
+        right - end,
+    ))
 }
 
 /// Along `ψ = psi(ξ)` between `a` and `b` on `sheet`, a piece that stays clear of the midline.
@@ -231,7 +277,6 @@ impl ReferenceError {
 fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     let w = cell.width;
     let half = (0.5 * w - y0).abs();
-    let sigma = if y0 < 0.5 * w { 1.0 } else { -1.0 };
     let (left, right) = if y0 < 0.5 * w {
         (y0, w - y0)
     } else {
@@ -239,17 +284,8 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     };
     let psi0 = cell.psi_mid(y0);
     // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
-    let half_span = |sheet| {
-        let (a, b) = (
-            turning_span(cell, Frame::Cell, sheet, y0, 0.0, sigma, half),
-            turning_span(cell, Frame::Cell, sheet, w - y0, 0.0, -sigma, half),
-        );
-        Span {
-            time: a.time + b.time,
-            x: a.x + b.x,
-            time_error: a.time_error + b.time_error,
-        }
-    };
+    let half_span =
+        |sheet| turning_pair(cell, Frame::Cell, sheet, 0.0, (left, half), (right, half));
     let pieces = vec![
         piece(
             "streamline-upper",
@@ -496,17 +532,7 @@ fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceErr
 fn eye_only_loop(w: &Wave, y0: f64, xi_l: f64, xi_r: f64, slope: f64, frame: Frame) -> ExactLoop {
     let cell = w.cell;
     let half = 0.5 * (xi_r - xi_l);
-    let half_span = |sheet| {
-        let (a, b) = (
-            turning_span(&cell, frame, sheet, xi_l, slope, 1.0, half),
-            turning_span(&cell, frame, sheet, xi_r, slope, -1.0, half),
-        );
-        Span {
-            time: a.time + b.time,
-            x: a.x + b.x,
-            time_error: a.time_error + b.time_error,
-        }
-    };
+    let half_span = |sheet| turning_pair(&cell, frame, sheet, slope, (xi_l, half), (xi_r, half));
     let line = |x: f64| cell.psi_mid(y0) + slope * (x - y0);
     let pieces = vec![
         piece(
