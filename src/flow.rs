@@ -176,7 +176,9 @@ impl Cell {
 /// Bagnold downslope velocity (7.4), `u = 1 - (1-z)^{3/2}`.
 #[inline]
 pub fn bagnold(z: f64) -> f64 {
-    1.0 - (1.0 - z).max(0.0).powf(1.5)
+    // d·√d rather than powf(1.5): the same to an ulp, and a quarter of the cost of a 3-D step.
+    let d = (1.0 - z).max(0.0);
+    1.0 - d * d.sqrt()
 }
 
 #[cfg(test)]

@@ -179,11 +179,12 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
     // Every scene is read and checked in full (values, waves, start domains, memory) before
     // anything runs, so a bad file stops the run before any output changes.
     let memory = proc_bytes("/proc/meminfo", "MemTotal:").unwrap_or(24 << 30);
+    let disk = disk_free(out);
     let loaded = scene_files(scenes)?
         .iter()
         .map(|p| {
             let s = Scene::load(p)?;
-            stripes::run::preflight(&s, memory)
+            stripes::run::preflight(&s, memory, disk)
                 .with_context(|| format!("checking scene {}", p.display()))?;
             Ok((p.clone(), s))
         })
@@ -215,10 +216,16 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
     };
     for (path, scene) in &loaded {
         let start = std::time::Instant::now();
-        let output = stripes::run::run_scene(scene, memory, &bars)
+        // The scene's files, the streamed recording too, go to a staging folder that replaces
+        // the old one whole once everything is written; on any error it is removed.
+        let staging = root
+            .stage(&scene.name)
+            .with_context(|| format!("writing scene {}", scene.name))?;
+        let output = stripes::run::run_scene(scene, memory, &bars, staging.dir())
             .with_context(|| format!("running scene {}", path.display()))?;
-        let written = root
-            .replace(&scene.name, &output.artefacts, &mut Synced)
+        let written = staging
+            .write(&output.artefacts, &mut Synced)
+            .and_then(|w| staging.commit().map(|()| w))
             .with_context(|| format!("writing scene {}", scene.name))?;
         eprintln!(
             "{:<28} {:>7.2} s  {} files in {}",
@@ -349,6 +356,20 @@ fn proc_bytes(file: &str, key: &str) -> Option<u64> {
     let line = text.lines().find(|l| l.starts_with(key))?;
     let kib: u64 = line.split_whitespace().nth(1)?.parse().ok()?;
     Some(kib * 1024)
+}
+
+/// Free bytes on the disk that holds `dir` (or its nearest existing parent), when known.
+fn disk_free(dir: &Path) -> Option<u64> {
+    use std::os::unix::ffi::OsStrExt;
+    let abs = std::path::absolute(dir).ok()?;
+    let existing = abs.ancestors().find(|p| p.exists())?;
+    let c = std::ffi::CString::new(existing.as_os_str().as_bytes()).ok()?;
+    let mut st: libc::statvfs = unsafe { std::mem::zeroed() };
+    // SAFETY: `c` is a valid NUL-terminated path and `st` a writable statvfs for the call.
+    if unsafe { libc::statvfs(c.as_ptr(), &mut st) } != 0 {
+        return None;
+    }
+    Some((st.f_bavail as u64).saturating_mul(st.f_frsize as u64))
 }
 
 /// The wave under the same names as in every JSON file (`xi_a` ...), with its mass recomputed.

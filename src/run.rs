@@ -1,7 +1,8 @@
 //! Runs one scene: each block present is computed into library data, and every exporter makes
 //! its files of it.
 
-use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError};
+use crate::export::mcap::Recorder;
+use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError, Exported};
 use crate::observe::Observer;
 use crate::scenario::{Scene, SceneError};
 
@@ -19,6 +20,11 @@ pub enum RunError {
     Export(#[from] ExportError),
     #[error("serialising: {0}")]
     Json(#[from] serde_json::Error),
+    #[error("{}: {error}", path.display())]
+    Io {
+        path: std::path::PathBuf,
+        error: std::io::Error,
+    },
 }
 
 /// What a scene produced: files to write and a few lines for a person to read.
@@ -29,8 +35,13 @@ pub struct SceneOutput {
 }
 
 /// Checks everything about `scene` that can fail before any work: every value, the existence of
-/// each wave it asks for, every start against its domain, and the memory a `paths` block needs.
-pub fn preflight(scene: &Scene, memory_available: u64) -> Result<(), RunError> {
+/// each wave it asks for, every start against its domain, and the memory and (when known) the
+/// disk a `paths` block needs.
+pub fn preflight(
+    scene: &Scene,
+    memory_available: u64,
+    disk_available: Option<u64>,
+) -> Result<(), RunError> {
     scene.validate()?;
     let flow = scene.flow.resolve()?;
     if let Some(spec) = &scene.field {
@@ -49,6 +60,11 @@ pub fn preflight(scene: &Scene, memory_available: u64) -> Result<(), RunError> {
         release
             .check_memory(memory_available)
             .map_err(crate::paths::ReleaseError::from)?;
+        if let Some(free) = disk_available
+            && let Err(e) = release.check_disk(free)
+        {
+            return Err(crate::paths::ReleaseError::from(e).into());
+        }
         if release
             .species
             .iter()
@@ -60,12 +76,14 @@ pub fn preflight(scene: &Scene, memory_available: u64) -> Result<(), RunError> {
     Ok(())
 }
 
-/// Computes every block of `scene`; nothing is written here. `memory_available` bounds what a
-/// `paths` block may hold.
+/// Computes every block of `scene`. A `paths` block's recording is written into `stream_dir`
+/// (the scene's staging folder) while it runs; every other file is returned, to be written
+/// after. `memory_available` bounds what a `paths` block may hold.
 pub fn run_scene(
     scene: &Scene,
     memory_available: u64,
     observer: &dyn Observer,
+    stream_dir: &std::path::Path,
 ) -> Result<SceneOutput, RunError> {
     scene.validate()?;
     let flow = scene.flow.resolve()?;
@@ -74,7 +92,10 @@ pub fn run_scene(
         artefacts: vec![Artefact::json_pretty("scene.json", scene)?],
         summary: Vec::new(),
     };
-    let mut emit = |block: Block| -> Result<(), ExportError> {
+    // Each block's files: what was made while it ran (`made`), then every exporter's.
+    let mut emit = |block: Block, made: Exported| -> Result<(), ExportError> {
+        out.artefacts.extend(made.artefacts);
+        out.summary.extend(made.notes);
         for exporter in EXPORTERS {
             let e = exporter.export(&block, &ctx)?;
             out.artefacts.extend(e.artefacts);
@@ -86,31 +107,63 @@ pub fn run_scene(
         observer.begin("field", 1);
         let lambdas = spec.lambdas(flow.lambda);
         let columns = spec.columns(lambdas.len());
-        emit(Block::Field(crate::field::compute(
-            &lambdas,
-            spec.grid(),
-            columns,
-            &flow,
-        )?))?;
+        emit(
+            Block::Field(crate::field::compute(
+                &lambdas,
+                spec.grid(),
+                columns,
+                &flow,
+            )?),
+            Exported::default(),
+        )?;
         observer.advance(1);
         observer.end();
     }
     if let Some(spec) = &scene.loops {
-        emit(Block::Loops(spec.sweep().run(&flow, observer)?))?;
+        emit(
+            Block::Loops(spec.sweep().run(&flow, observer)?),
+            Exported::default(),
+        )?;
     }
     if let Some(spec) = &scene.study {
-        emit(Block::Study(crate::study::run(
-            &spec.plan(),
-            &flow,
-            observer,
-        )?))?;
+        emit(
+            Block::Study(crate::study::run(&spec.plan(), &flow, observer)?),
+            Exported::default(),
+        )?;
     }
     if let Some(spec) = &scene.paths {
-        emit(Block::Paths(spec.release().run(
-            &flow,
-            memory_available,
-            observer,
-        )?))?;
+        let (data, rec) = record_paths(scene, &flow, spec, memory_available, observer, stream_dir)?;
+        let made = crate::export::mcap::summary(&data, &rec)?;
+        emit(Block::Paths(data), made)?;
     }
     Ok(out)
+}
+
+/// Runs a `paths` block and streams its recording to `DIR/paths.mcap`, synced to disk.
+fn record_paths(
+    scene: &Scene,
+    flow: &crate::flow::Flow,
+    spec: &crate::scenario::blocks::PathsSpec,
+    memory_available: u64,
+    observer: &dyn Observer,
+    dir: &std::path::Path,
+) -> Result<(crate::paths::PathsData, crate::export::mcap::Recording), RunError> {
+    let path = dir.join("paths.mcap");
+    let io = |error: std::io::Error| RunError::Io {
+        path: path.clone(),
+        error,
+    };
+    let file = std::fs::File::create(&path).map_err(io)?;
+    let out = std::io::BufWriter::with_capacity(1 << 20, file);
+    let mut recorder = Recorder::new(out, spec.compression).map_err(ExportError::from)?;
+    let data = spec
+        .release()
+        .run(flow, memory_available, observer, &mut recorder)?;
+    let scene_json = serde_json::to_string_pretty(scene)?;
+    let (out, rec) = recorder
+        .finish(&data, &scene_json, &scene.flow.mix)
+        .map_err(ExportError::from)?;
+    let file = out.into_inner().map_err(|e| io(e.into_error()))?;
+    file.sync_all().map_err(io)?;
+    Ok((data, rec))
 }

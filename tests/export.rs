@@ -113,11 +113,19 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
 /// The scene's files, made by every exporter from blocks computed by the library.
 fn files(scene: &str) -> Vec<(String, Vec<u8>)> {
     let scene = Scene::from_json(scene).unwrap();
-    let out = stripes::run::run_scene(&scene, 1 << 34, &Silent).unwrap();
-    out.artefacts
-        .into_iter()
-        .map(|a| (a.name, a.bytes))
-        .collect()
+    let dir = tempfile::tempdir().unwrap();
+    let out = stripes::run::run_scene(&scene, 1 << 34, &Silent, dir.path()).unwrap();
+    // What a run streams (the recording) is in the folder; the rest comes back to be written.
+    let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.path())
+        .unwrap()
+        .map(|e| {
+            let e = e.unwrap();
+            let name = e.file_name().to_string_lossy().into_owned();
+            (name, std::fs::read(e.path()).unwrap())
+        })
+        .collect();
+    files.extend(out.artefacts.into_iter().map(|a| (a.name, a.bytes)));
+    files
 }
 
 /// The SVG parsed by a real XML parser; its elements' `stroke` and `fill` colours, and texts.

@@ -10,49 +10,75 @@ use stripes::wave::Wave;
 
 const W: f64 = 1.85;
 
+/// Samples come from the method's continuous output; each must be as close to the true path as
+/// the run's own steps are: within 1e-8 of a run at rtol 1e-13 that ends at the sample time,
+/// across the wave and its fans, for every species.
 #[test]
-fn samples_are_the_integrated_states_at_the_sample_times() {
-    let w = Wave::solve(1.5, W, 0.7).unwrap();
+fn samples_are_within_1e_8_of_a_tight_run_that_ends_there() {
     let settings = Settings::default();
-    for sp in Species::ALL {
-        let field = Tracer::new(sp, Some(w), w.cell);
-        let y0 = match sp {
-            Species::Large => 1.6,
-            _ => 0.4,
-        };
-        let sampled = run::<3, 4>(&field, y0, &settings, Goal::Until(4.0), Some(0.1));
-        assert_eq!(sampled.samples.len(), 41);
-        // t = 0 is the release point.
-        assert_eq!(
-            (
-                sampled.samples[0][0],
-                sampled.samples[0][1],
-                sampled.samples[0][2]
-            ),
-            (y0, 0.5, 0.0)
-        );
-        for k in [3usize, 17, 29, 40] {
-            let direct = run::<3, 4>(&field, y0, &settings, Goal::Until(k as f64 * 0.1), None);
-            let d = (sampled.samples[k] - direct.state).norm();
-            assert!(
-                d < 1e-8,
-                "{sp:?} sample {k}: {d:e} from a run that ends there"
-            );
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    for small in [0.7, 0.5] {
+        let w = Wave::solve(1.5, W, small).unwrap();
+        for sp in Species::ALL {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            for y0 in field.even_starts(5) {
+                let sampled = run::<3, 4>(&field, y0, &settings, Goal::Until(6.0), Some(0.01));
+                assert_eq!(sampled.status, stripes::integrate::Status::Ok);
+                assert_eq!(sampled.samples.len(), 601);
+                // t = 0 is the release point.
+                let s0 = sampled.samples[0];
+                assert!((s0[0] - y0).abs() < 1e-15 && s0[1] == 0.5 && s0[2] == 0.0);
+                for k in (1..=600).step_by(37).chain([600]) {
+                    let direct =
+                        run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * 0.01), None);
+                    let d = (sampled.samples[k] - direct.state).norm();
+                    assert!(
+                        d < 1e-8,
+                        "{small} {sp:?} y0 = {y0}, sample {k}: {d:e} from the tight run"
+                    );
+                }
+            }
         }
     }
 }
 
+/// The guard counts what a streamed release really holds (its tracers, not its samples), with
+/// checked arithmetic, and refuses a recording the disk cannot take.
 #[test]
-fn a_release_too_large_for_memory_is_refused_with_the_need() {
-    let s = release(100_000, 20.0, 1e-4);
-    let e = s.check_memory(24 << 30).unwrap_err().to_string();
+fn a_release_too_large_for_memory_or_disk_is_refused_with_the_need() {
+    let big = release(100_000, 20.0, 0.01);
+    let e = big.check_memory(1 << 30).unwrap_err().to_string();
     assert!(
-        e.starts_with("paths.tracers = 100000") && e.contains("would need") && e.contains("TiB"),
+        e.starts_with("paths.tracers = 100000") && e.contains("would need") && e.contains("GiB"),
         "{e}"
     );
-    assert!(release(200, 20.0, 0.01).check_memory(24 << 30).is_ok());
-    let e = s
-        .run(&FLOW_30_70, 24 << 30, &Silent)
+    // 10,000 tracers × 2,001 samples fit in 1 GiB: memory does not grow with the samples.
+    let mut one = release(10_000, 20.0, 0.01);
+    one.species = vec![Species::Small];
+    assert!(one.check_memory(1 << 30).is_ok());
+    one.dt = 1e-6;
+    assert!(one.check_memory(1 << 30).is_ok());
+    // ... but the disk must hold them: 10,000 × 2e7 samples are about 20 TB.
+    let e = one.check_disk(1 << 40).unwrap_err().to_string();
+    assert!(
+        e.starts_with("paths.dt = 0.000001") && e.contains("recording of about"),
+        "{e}"
+    );
+    assert!(release(200, 20.0, 0.01).check_disk(1 << 30).is_ok());
+    // Counts that overflow are refused, not wrapped.
+    let mut huge = release(1, 20.0, 0.01);
+    huge.tracers = usize::MAX;
+    let e = huge.check_memory(u64::MAX).unwrap_err().to_string();
+    assert!(e.contains("more than 16 EiB"), "{e}");
+    let e = huge.check_disk(u64::MAX).unwrap_err().to_string();
+    assert!(e.contains("more than 16 EiB"), "{e}");
+    // A run is refused before any work.
+    let e = big
+        .run(&FLOW_30_70, 1 << 30, &Silent, &mut stripes::paths::Discard)
         .unwrap_err()
         .to_string();
     assert!(e.contains("would need"), "{e}");
@@ -72,5 +98,11 @@ fn fixed_step_paths_end_at_the_end_time_with_every_sample() {
     assert_eq!(r.status, stripes::integrate::Status::Ok);
     assert_eq!(r.t, 2.0);
     assert_eq!(r.samples.len(), 21);
-    assert_eq!(r.samples[20], r.state);
+    // The samples come from rk4's own steps of at most 0.03 from sample to sample, the run's
+    // end from steps from 0: both rk4, across the same shocks.
+    assert!(
+        (r.samples[20] - r.state).norm() < 1e-3,
+        "{:?}",
+        r.samples[20] - r.state
+    );
 }

@@ -1,80 +1,82 @@
-//! MCAP recordings read back with the `mcap` crate, and the sampled paths they hold.
+//! MCAP recordings read back with the `mcap` crate, every message decoded from the protobuf
+//! descriptor set embedded in the file (with `prost-reflect`, as Foxglove and the official
+//! `mcap-protobuf-support` decoder do), and the paths, playback frames, mesh and lines they hold.
 
 mod common;
 use common::{FLOW_30_70, release};
+use prost_reflect::{DescriptorPool, DynamicMessage, MessageDescriptor, Value};
 use std::collections::HashMap;
-use stripes::export::mcap::write_mcap;
+use std::io::Cursor;
+use stripes::export::mcap::{Compression, Recorder};
 use stripes::observe::Silent;
+use stripes::paths::PathsData;
 
 const W: f64 = 1.85;
 
-/// Every key a schema object lists as required is present in the value, recursively through
-/// object properties and array items.
-fn check_required(schema: &serde_json::Value, value: &serde_json::Value, at: &str) {
-    if let Some(req) = schema.get("required").and_then(|r| r.as_array()) {
-        for k in req {
-            let k = k.as_str().unwrap();
-            assert!(value.get(k).is_some(), "{at}: missing required field {k}");
-        }
-    }
-    if let (Some(props), Some(obj)) = (
-        schema.get("properties").and_then(|p| p.as_object()),
-        value.as_object(),
-    ) {
-        for (k, sub) in props {
-            if let Some(v) = obj.get(k) {
-                check_required(sub, v, &format!("{at}.{k}"));
-            }
-        }
-    }
-    if let (Some(items), Some(arr)) = (schema.get("items"), value.as_array()) {
-        for (i, v) in arr.iter().enumerate() {
-            check_required(items, v, &format!("{at}[{i}]"));
-        }
+fn record(tracers: usize, t_end: f64, dt: f64, compression: Compression) -> (PathsData, Vec<u8>) {
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), compression).unwrap();
+    let data = release(tracers, t_end, dt)
+        .run(&FLOW_30_70, 1 << 34, &Silent, &mut rec)
+        .unwrap();
+    let (out, r) = rec.finish(&data, "{\"name\":\"t\"}", "30:70").unwrap();
+    let bytes = out.into_inner();
+    assert_eq!(r.bytes as usize, bytes.len());
+    (data, bytes)
+}
+
+/// The message type a schema names, from the descriptor set the schema carries.
+fn descriptor(schema: &mcap::Schema) -> MessageDescriptor {
+    assert_eq!(schema.encoding, "protobuf", "{}", schema.name);
+    let pool = DescriptorPool::decode(&schema.data[..])
+        .unwrap_or_else(|e| panic!("{}: descriptor set does not decode: {e}", schema.name));
+    pool.get_message_by_name(&schema.name)
+        .unwrap_or_else(|| panic!("{}: not in its own descriptor set", schema.name))
+}
+
+fn field<'a>(m: &'a DynamicMessage, name: &str) -> std::borrow::Cow<'a, Value> {
+    assert!(
+        prost_reflect::ReflectMessage::descriptor(m)
+            .get_field_by_name(name)
+            .is_some(),
+        "{} has no field {name}",
+        prost_reflect::ReflectMessage::descriptor(m).full_name()
+    );
+    m.get_field_by_name(name).unwrap()
+}
+
+fn list(m: &DynamicMessage, name: &str) -> Vec<Value> {
+    field(m, name).as_list().unwrap().to_vec()
+}
+
+fn num(m: &DynamicMessage, name: &str) -> f64 {
+    match &*field(m, name) {
+        Value::F64(v) => *v,
+        Value::U32(v) => *v as f64,
+        Value::I32(v) => *v as f64,
+        Value::I64(v) => *v as f64,
+        Value::U64(v) => *v as f64,
+        v => panic!("{name}: {v:?}"),
     }
 }
 
-/// Foxglove Studio's own JSON-Schema parser drops a channel whose schema has an object without
-/// `properties` (even an array's item object that stays empty) or a `type` that is not one
-/// string (`["number", "null"]`). Every message must also leave absent fields out, not `null`.
-fn check_foxglove_rules(schema: &serde_json::Value, at: &str) {
-    if let Some(t) = schema.get("type") {
-        assert!(t.is_string(), "{at}: type {t} is not one string");
-        if t == "object" {
-            assert!(
-                schema.get("properties").is_some_and(|p| p.is_object()),
-                "{at}: an object schema without properties"
-            );
-        }
-    }
-    if let Some(props) = schema.get("properties").and_then(|p| p.as_object()) {
-        for (k, sub) in props {
-            check_foxglove_rules(sub, &format!("{at}.{k}"));
-        }
-    }
-    if let Some(items) = schema.get("items") {
-        check_foxglove_rules(items, &format!("{at}[]"));
-    }
+fn msg(v: &Value) -> &DynamicMessage {
+    v.as_message().unwrap()
 }
 
-fn no_nulls(v: &serde_json::Value, at: &str) {
-    match v {
-        serde_json::Value::Null => panic!("{at}: null (leave the field out instead)"),
-        serde_json::Value::Array(a) => a.iter().for_each(|x| no_nulls(x, at)),
-        serde_json::Value::Object(o) => o
-            .iter()
-            .for_each(|(k, x)| no_nulls(x, &format!("{at}.{k}"))),
-        _ => {}
-    }
+fn xyz(p: &DynamicMessage) -> [f64; 3] {
+    [num(p, "x"), num(p, "y"), num(p, "z")]
+}
+
+/// Point `i` of a `foxglove.PointCloud` as `(x, y, z)` and its alpha.
+fn cloud_point(data: &[u8], i: usize) -> ([f32; 3], u8) {
+    let p = &data[16 * i..16 * i + 16];
+    let f = |o: usize| f32::from_le_bytes(p[o..o + 4].try_into().unwrap());
+    ([f(0), f(4), f(8)], p[15])
 }
 
 #[test]
-fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
-    let data = release(12, 3.0, 0.05)
-        .run(&FLOW_30_70, 1 << 34, &Silent)
-        .unwrap();
-    let (bytes, rec) = write_mcap(&data, "{\"name\":\"t\"}", "30:70").unwrap();
-    assert_eq!(rec.bytes as usize, bytes.len());
+fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() {
+    let (data, bytes) = record(12, 3.0, 0.05, Compression::None);
     let summary = mcap::Summary::read(&bytes)
         .unwrap()
         .expect("a summary section");
@@ -83,20 +85,26 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         .values()
         .map(|s| (s.name.clone(), s.encoding.clone()))
         .collect();
-    assert_eq!(
-        schemas.get("foxglove.SceneUpdate").map(String::as_str),
-        Some("jsonschema")
-    );
-    assert_eq!(
-        schemas.get("stripes.TracerSamples").map(String::as_str),
-        Some("jsonschema")
-    );
+    for name in [
+        "foxglove.SceneUpdate",
+        "foxglove.PointCloud",
+        "tracersamples.TracerSamples",
+    ] {
+        assert_eq!(
+            schemas.get(name).map(String::as_str),
+            Some("protobuf"),
+            "{name}"
+        );
+    }
     let mut topics: Vec<String> = summary.channels.values().map(|c| c.topic.clone()).collect();
     topics.sort();
     assert_eq!(
         topics,
         [
-            "/paths",
+            "/playback/bulk",
+            "/playback/large",
+            "/playback/small",
+            "/scene",
             "/tracers/bulk",
             "/tracers/large",
             "/tracers/small"
@@ -106,95 +114,151 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         summary
             .channels
             .values()
-            .all(|c| c.message_encoding == "json")
+            .all(|c| c.message_encoding == "protobuf")
     );
     let samples = data.samples;
     assert_eq!(samples, 61);
     let stats = summary.stats.expect("statistics");
-    assert_eq!(stats.message_count, 1 + 3 * samples as u64);
-    assert!(!summary.chunk_indexes.is_empty(), "chunked, with indexes");
+    assert_eq!(stats.message_count, 1 + 6 * samples as u64);
     for (id, count) in &stats.channel_message_counts {
         let topic = &summary.channels[id].topic;
-        assert_eq!(
-            *count,
-            if topic == "/paths" { 1 } else { samples as u64 },
-            "{topic}"
-        );
+        let want = if topic == "/scene" { 1 } else { samples as u64 };
+        assert_eq!(*count, want, "{topic}");
     }
-    // Messages: time order, valid JSON with every required field, samples inside the cell, bulk
-    // tracers on their streamlines.
     let wave = data.wave.unwrap();
     let bulk_starts = &data.species[0].starts;
     let mut last = 0u64;
     let mut seen = 0;
+    // The first tracer's playback position at each sample time, per species.
+    let mut first_point: HashMap<String, Vec<[f32; 3]>> = HashMap::new();
+    let mut tracer_positions: HashMap<(String, u64), Vec<[f64; 3]>> = HashMap::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         assert!(m.log_time >= last, "log times must not go back");
         last = m.log_time;
-        let schema: serde_json::Value =
-            serde_json::from_slice(&m.channel.schema.as_ref().unwrap().data).unwrap();
-        let v: serde_json::Value = serde_json::from_slice(&m.data).unwrap();
-        check_required(&schema, &v, &m.channel.topic);
-        check_foxglove_rules(&schema, &m.channel.topic);
-        no_nulls(&v, &m.channel.topic);
+        let desc = descriptor(m.channel.schema.as_ref().unwrap());
+        let v = DynamicMessage::decode(desc, &m.data[..]).unwrap();
         seen += 1;
-        if m.channel.topic == "/paths" {
-            let entities = v["entities"].as_array().unwrap();
-            assert_eq!(entities.len(), 6);
-            for e in entities {
-                let lines = e["lines"].as_array().unwrap();
-                assert!(
-                    lines
-                        .iter()
-                        .all(|l| l["type"] == 0 && !l["points"].as_array().unwrap().is_empty())
-                );
-                let id = e["id"].as_str().unwrap();
+        let topic = m.channel.topic.clone();
+        if topic == "/scene" {
+            assert_eq!(m.log_time, 0);
+            let entities = list(&v, "entities");
+            assert_eq!(entities.len(), 9);
+            for e in &entities {
+                let e = msg(e);
+                let id = field(e, "id").as_str().unwrap().to_string();
+                let lines = list(e, "lines");
                 if id.ends_with("end-line") {
                     // The end-time line, refined: neighbours at most 0.01 W apart in (ỹ, z̃).
                     assert_eq!(lines.len(), 1);
-                    let pts = lines[0]["points"].as_array().unwrap();
+                    let pts = list(msg(&lines[0]), "points");
                     assert!(pts.len() >= 12, "{id}: {}", pts.len());
                     for p in pts.windows(2) {
-                        let d = (p[0]["y"].as_f64().unwrap() - p[1]["y"].as_f64().unwrap())
-                            .hypot(p[0]["z"].as_f64().unwrap() - p[1]["z"].as_f64().unwrap());
+                        let (a, b) = (xyz(msg(&p[0])), xyz(msg(&p[1])));
+                        let d = (a[1] - b[1]).hypot(a[2] - b[2]);
                         assert!(d <= 0.01 * W + 1e-12, "{id}: a gap of {d}");
                     }
+                } else if id.ends_with("surface") {
+                    // An indexed triangle list over tracers × times, every index a vertex,
+                    // every vertex coloured, and no face wider than the mesh allows.
+                    let tri = list(e, "triangles");
+                    assert_eq!(tri.len(), 1, "{id}");
+                    let t = msg(&tri[0]);
+                    let pts: Vec<[f64; 3]> =
+                        list(t, "points").iter().map(|p| xyz(msg(p))).collect();
+                    assert!(pts.len() >= 300, "{id}: {} points", pts.len());
+                    assert_eq!(list(t, "colors").len(), pts.len());
+                    let idx: Vec<usize> = list(t, "indices")
+                        .iter()
+                        .map(|i| i.as_u32().unwrap() as usize)
+                        .collect();
+                    assert!(!idx.is_empty() && idx.len().is_multiple_of(3));
+                    assert!(idx.iter().all(|&i| i < pts.len()));
+                    for f in idx.chunks(3) {
+                        for (a, b) in [(f[0], f[1]), (f[1], f[2]), (f[2], f[0])] {
+                            let (p, q) = (pts[a], pts[b]);
+                            let d = (p[1] - q[1]).hypot(p[2] - q[2]);
+                            // a diagonal of a face between rows at most 0.02 W apart and one
+                            // time step of the mesh
+                            assert!(d < 0.2 * W, "{id}: an edge of {d}");
+                        }
+                    }
                 } else {
-                    // every tracer, five highlighted paths and the release line
-                    assert_eq!(lines.len(), 12 + 5 + 1, "{id}");
+                    // five highlighted paths and the release line
+                    assert_eq!(lines.len(), 5 + 1, "{id}");
+                    for l in &lines {
+                        assert_eq!(field(msg(l), "type").as_enum_number(), Some(0));
+                        assert!(!list(msg(l), "points").is_empty());
+                    }
                 }
             }
             continue;
         }
-        let t = v["t"].as_f64().unwrap();
+        let species = topic.rsplit('/').next().unwrap().to_string();
+        if topic.starts_with("/playback/") {
+            assert_eq!(num(&v, "point_stride"), 16.0);
+            let names: Vec<String> = list(&v, "fields")
+                .iter()
+                .map(|f| field(msg(f), "name").as_str().unwrap().to_string())
+                .collect();
+            assert_eq!(names, ["x", "y", "z", "red", "green", "blue", "alpha"]);
+            let cloud = field(&v, "data").as_bytes().unwrap().to_vec();
+            assert_eq!(cloud.len() % 16, 0);
+            let n = cloud.len() / 16;
+            // every tracer now, then at most three trail points each
+            assert!((12..=12 * 4).contains(&n), "{topic}: {n} points");
+            assert_eq!(cloud_point(&cloud, 0).1, 255);
+            let stamp = msg(&field(&v, "timestamp")).clone();
+            // google.protobuf.Timestamp, as the SDK writes it
+            let ns = num(&stamp, "seconds") as u64 * 1_000_000_000 + num(&stamp, "nanos") as u64;
+            assert_eq!(ns, m.log_time);
+            first_point
+                .entry(species.clone())
+                .or_default()
+                .push(cloud_point(&cloud, 0).0);
+            continue;
+        }
+        assert!(topic.starts_with("/tracers/"), "{topic}");
+        let t = num(&v, "t");
         assert_eq!(m.log_time, (t * 1e9).round() as u64);
-        let species = v["species"].as_str().unwrap();
-        assert_eq!(m.channel.topic, format!("/tracers/{species}"));
-        let tracers = v["tracers"].as_array().unwrap();
+        assert_eq!(field(&v, "species").as_str().unwrap(), species);
+        let tracers = list(&v, "tracers");
         assert_eq!(tracers.len(), 12);
-        for tr in tracers {
-            let (x, y, z) = (
-                tr["x"].as_f64().unwrap(),
-                tr["y"].as_f64().unwrap(),
-                tr["z"].as_f64().unwrap(),
-            );
+        let mut here = Vec::new();
+        for tr in &tracers {
+            let tr = msg(tr);
+            let [x, y, z] = xyz(tr);
             assert!(
                 (0.0..=W).contains(&y) && (0.0..=1.0).contains(&z) && x >= 0.0,
                 "{species} at t={t}: ({x},{y},{z})"
             );
-            let phi = tr["phi"].as_f64().unwrap();
-            assert_eq!(phi, wave.phi(y, z));
+            assert_eq!(num(tr, "phi"), wave.phi(y, z));
             if species == "bulk" {
-                let y0 = bulk_starts[tr["id"].as_u64().unwrap() as usize];
+                let y0 = bulk_starts[num(tr, "id") as usize];
                 let drift = wave.cell.psi(y, z) - wave.cell.psi_mid(y0);
                 assert!(
                     drift.abs() < 1e-9,
                     "bulk tracer off its streamline by {drift:e} at t={t}"
                 );
             }
+            here.push([x, y, z]);
         }
+        tracer_positions.insert((species, m.log_time), here);
     }
     assert_eq!(seen, stats.message_count);
+    // Playback shows where the samples say the tracers are, and it moves.
+    for (species, pts) in &first_point {
+        assert_eq!(pts.len(), samples);
+        for (k, p) in pts.iter().enumerate() {
+            let ns = (k as f64 * data.dt * 1e9).round() as u64;
+            let want = tracer_positions[&(species.clone(), ns)][0];
+            for c in 0..3 {
+                assert!((p[c] as f64 - want[c]).abs() < 1e-6, "{species} frame {k}");
+            }
+        }
+        let moved = pts.windows(2).filter(|w| w[0] != w[1]).count();
+        assert!(moved >= samples - 2, "{species}: still frames");
+    }
     // The metadata record and the scene attachment.
     assert_eq!(summary.metadata_indexes.len(), 1);
     let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
@@ -204,7 +268,7 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         meta.metadata["phi_eye"].parse::<f64>().unwrap(),
         wave.phi_eye
     );
-    assert!(meta.metadata["time_scale"].contains("1e9"));
+    assert!(meta.metadata["time_scale"].contains("Unix epoch"));
     assert_eq!(summary.attachment_indexes.len(), 1);
     let att = mcap::read::attachment(&bytes, &summary.attachment_indexes[0]).unwrap();
     assert_eq!(
@@ -212,4 +276,22 @@ fn the_recording_reads_back_with_its_schemas_channels_and_messages() {
         ("scene.json", "application/json")
     );
     assert_eq!(&att.data[..], b"{\"name\":\"t\"}");
+}
+
+#[test]
+fn compressed_recordings_hold_the_same_messages() {
+    let (_, plain) = record(6, 1.0, 0.1, Compression::None);
+    for c in [Compression::Zstd, Compression::Lz4] {
+        let (_, packed) = record(6, 1.0, 0.1, c);
+        let read = |b: &[u8]| -> Vec<(String, u64, Vec<u8>)> {
+            mcap::MessageStream::new(b)
+                .unwrap()
+                .map(|m| {
+                    let m = m.unwrap();
+                    (m.channel.topic.clone(), m.log_time, m.data.to_vec())
+                })
+                .collect()
+        };
+        assert_eq!(read(&plain), read(&packed), "{c:?}");
+    }
 }

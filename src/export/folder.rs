@@ -129,24 +129,71 @@ impl OutputRoot {
         artefacts: &[Artefact],
         writer: &mut dyn FileWriter,
     ) -> Result<Vec<PathBuf>, WriteError> {
-        let target = self.dir.join(name);
-        let staging = self.dir.join(staging_name(name, std::process::id()));
-        let result = (|| {
-            std::fs::create_dir(&staging).map_err(io(&staging))?;
-            for a in artefacts {
-                let p = staging.join(&a.name);
-                writer.write(&p, &a.bytes).map_err(io(&p))?;
-            }
-            sync_dir(&staging)?;
-            swap_in(&staging, &target, &self.dir)?;
-            sync_dir(&self.dir)
-        })();
-        // After a swap the staging name holds the old folder; on failure, the partial new one.
-        if staging.exists() {
-            let _ = std::fs::remove_dir_all(&staging);
+        let staging = self.stage(name)?;
+        let written = staging.write(artefacts, writer)?;
+        staging.commit()?;
+        Ok(written)
+    }
+
+    /// A new staging folder for `DIR/name/`: files are written into it (also while a run
+    /// streams them), and [`Staging::commit`] swaps it in. Dropped uncommitted, it is removed
+    /// and the old folder stays as it was.
+    pub fn stage(&self, name: &str) -> Result<Staging<'_>, WriteError> {
+        let dir = self.dir.join(staging_name(name, std::process::id()));
+        if dir.exists() {
+            std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
         }
-        result?;
+        std::fs::create_dir(&dir).map_err(io(&dir))?;
+        Ok(Staging {
+            root: self,
+            name: name.to_string(),
+            dir,
+        })
+    }
+}
+
+/// A scene's folder being written, beside the one it will replace.
+pub struct Staging<'a> {
+    root: &'a OutputRoot,
+    name: String,
+    dir: PathBuf,
+}
+
+impl Staging<'_> {
+    /// Where the new files go.
+    pub fn dir(&self) -> &Path {
+        &self.dir
+    }
+
+    /// Writes `artefacts` into the staging folder; returns where they will be once committed.
+    pub fn write(
+        &self,
+        artefacts: &[Artefact],
+        writer: &mut dyn FileWriter,
+    ) -> Result<Vec<PathBuf>, WriteError> {
+        for a in artefacts {
+            let p = self.dir.join(&a.name);
+            writer.write(&p, &a.bytes).map_err(io(&p))?;
+        }
+        let target = self.root.dir.join(&self.name);
         Ok(artefacts.iter().map(|a| target.join(&a.name)).collect())
+    }
+
+    /// Swaps the staging folder in for the old one, in one step.
+    pub fn commit(self) -> Result<(), WriteError> {
+        let target = self.root.dir.join(&self.name);
+        sync_dir(&self.dir)?;
+        swap_in(&self.dir, &target, &self.root.dir)?;
+        sync_dir(&self.root.dir)
+        // Drop removes what is left at the staging name: after the swap, the old folder.
+    }
+}
+
+impl Drop for Staging<'_> {
+    fn drop(&mut self) {
+        if self.dir.exists() {
+            let _ = std::fs::remove_dir_all(&self.dir);
+        }
     }
 }
 

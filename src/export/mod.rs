@@ -74,13 +74,7 @@ pub trait Exporter: Sync {
 }
 
 /// Every format, in the order their files are written.
-pub const EXPORTERS: &[&dyn Exporter] = &[
-    &svg::Svg,
-    &csv::Csv,
-    &json::Json,
-    &mcap::Mcap,
-    &notes::Notes,
-];
+pub const EXPORTERS: &[&dyn Exporter] = &[&svg::Svg, &csv::Csv, &json::Json, &notes::Notes];
 
 impl Artefact {
     /// Compact JSON, for the numbers behind figures.

@@ -30,7 +30,8 @@ use events::locate;
 use ode_solvers::SVector;
 use ode_solvers::dop_shared::System;
 use rhs::Rhs;
-use sampler::Sampler;
+use sampler::Marks;
+pub use sampler::Sampler;
 use stepper::{Span, drive};
 
 /// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
@@ -65,6 +66,53 @@ pub struct Run<const N: usize> {
     pub extent: f64,
 }
 
+/// Where a piece of a run starts: from here to the next piece's start the run used one frozen
+/// formula, with steps of at most `h_max`. The samples are made of these ([`Sampler`]).
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Piece<const N: usize> {
+    pub t: f64,
+    pub state: State<N>,
+    pub frozen: Option<Region>,
+    pub h_max: f64,
+}
+
+/// A finished run together with what its samples are made of.
+#[derive(Debug, Clone)]
+pub struct Traced<const N: usize> {
+    pub run: Run<N>,
+    frame: (f64, f64),
+    pieces: Vec<Piece<N>>,
+    marks: Vec<State<N>>,
+}
+
+impl<const N: usize> Traced<N> {
+    /// States at `t = j·every` up to the run's end (see [`trace`]), in cell coordinates: by
+    /// cubic Hermite interpolation between steps, for figures and meshes, not for samples.
+    pub fn marks(&self) -> Vec<State<N>> {
+        let (at, _) = self.frame;
+        self.marks
+            .iter()
+            .map(|s| {
+                let mut c = *s;
+                c[0] += at;
+                c[1] += 0.5;
+                c
+            })
+            .collect()
+    }
+
+    /// The run's samples at `t = k·dt`, made on demand ([`Sampler::until`]); none lie past the
+    /// run's end, so a failed run has fewer.
+    pub fn sampler<'a>(
+        self,
+        tracer: &'a Tracer,
+        settings: &'a Settings,
+        dt: f64,
+    ) -> Sampler<'a, N> {
+        Sampler::new(tracer, settings, dt, self.frame, self.pieces, self.run.t)
+    }
+}
+
 /// What stopped an integration segment.
 #[derive(Debug, Clone, Copy, PartialEq)]
 enum Stop {
@@ -94,6 +142,8 @@ struct Watch<const N: usize> {
     met_wave: bool,
     /// The least and greatest `η - origin` at the step ends so far.
     span: (f64, f64),
+    /// States at fixed intervals, when asked for ([`Traced::marks`]).
+    marks: Option<Marks<N>>,
 }
 
 impl<const N: usize> Watch<N> {
@@ -167,6 +217,13 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
             return true;
         }
         w.side = side;
+        if let Some(m) = w.marks.as_mut() {
+            let mut f = State::<N>::zeros();
+            self.rhs.eval(s, &mut f);
+            let f0 = m.f_last;
+            m.between((w.prev_t, &w.prev, &f0), (t, s, &f));
+            m.f_last = f;
+        }
         false
     }
 }
@@ -233,6 +290,34 @@ pub fn run<const N: usize, const M: usize>(
     goal: Goal,
     dt: Option<f64>,
 ) -> Run<N> {
+    let traced = trace::<N, M>(tracer, y0, settings, goal, None);
+    let Some(dt) = dt else {
+        return traced.run;
+    };
+    let mut run = traced.run.clone();
+    let mut sampler = traced.sampler(tracer, settings, dt);
+    let mut samples = Vec::with_capacity(sampler.last_index() + 1);
+    let filled = sampler.until(usize::MAX, &mut samples);
+    run.stats += sampler.stats();
+    if let Err(s) = filled
+        && run.status == Status::Ok
+    {
+        run.status = s;
+    }
+    run.samples = samples;
+    run
+}
+
+/// Runs `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`) to `goal`, keeping what its samples
+/// can be made of later, and the states at every multiple of `marks` when asked
+/// ([`Traced::marks`]). `M` must be `N + 1`.
+pub fn trace<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    marks: Option<f64>,
+) -> Traced<N> {
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
     let mut stats = Stats::default();
@@ -240,7 +325,8 @@ pub fn run<const N: usize, const M: usize>(
     let mut state = State::<N>::zeros();
     state[0] = y0 - at;
     let mut t = 0.0;
-    let mut sampler = dt.map(Sampler::<N>::new);
+    let frame = (at, origin);
+    let mut pieces: Vec<Piece<N>> = Vec::new();
     let to_cell = |s: State<N>| {
         let mut c = s;
         c[0] += at;
@@ -251,17 +337,21 @@ pub fn run<const N: usize, const M: usize>(
                   t,
                   state: State<N>,
                   stats,
-                  sampler: Option<Sampler<N>>,
-                  (met_wave, span): (bool, (f64, f64))| Run {
-        status,
-        t,
-        state: to_cell(state),
-        stats,
-        samples: sampler
-            .map(|s| s.out.into_iter().map(to_cell).collect())
-            .unwrap_or_default(),
-        met_wave,
-        extent: span.1 - span.0,
+                  pieces: Vec<Piece<N>>,
+                  marks: Option<Marks<N>>,
+                  (met_wave, span): (bool, (f64, f64))| Traced {
+        run: Run {
+            status,
+            t,
+            state: to_cell(state),
+            stats,
+            samples: Vec::new(),
+            met_wave,
+            extent: span.1 - span.0,
+        },
+        frame,
+        pieces,
+        marks: marks.map(|m| m.out).unwrap_or_default(),
     };
     let (t_end, loops) = match goal {
         Goal::Loop => (settings.t_max, true),
@@ -275,7 +365,8 @@ pub fn run<const N: usize, const M: usize>(
             t,
             state,
             stats,
-            sampler,
+            pieces,
+            None,
             (false, (0.0, 0.0)),
         );
     }
@@ -294,6 +385,7 @@ pub fn run<const N: usize, const M: usize>(
         exit: None,
         met_wave: false,
         span: (state[0], state[0]),
+        marks: marks.map(|every| Marks::new(every, state)),
     };
     let mut h = 0.0;
     // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
@@ -302,15 +394,42 @@ pub fn run<const N: usize, const M: usize>(
     let h_limit = 0.2 * 2.0 * std::f64::consts::SQRT_2 * tracer.cell().width;
     let mut h_cap = h_limit;
     let mut retries = 0;
+    let mut new_piece = true;
     loop {
         if t >= t_end {
             let status = if loops { Status::NoReturn } else { Status::Ok };
-            return finish(status, t, state, stats, sampler, watch.seen());
+            return finish(
+                status,
+                t,
+                state,
+                stats,
+                pieces,
+                watch.marks.take(),
+                watch.seen(),
+            );
         }
         if stats.steps >= settings.max_steps {
-            return finish(Status::MaxSteps, t, state, stats, sampler, watch.seen());
+            return finish(
+                Status::MaxSteps,
+                t,
+                state,
+                stats,
+                pieces,
+                watch.marks.take(),
+                watch.seen(),
+            );
         }
         let frozen = regions.then_some(watch.place.region);
+        let cap = fan_cap(tracer, frozen, origin, &state);
+        if new_piece {
+            pieces.push(Piece {
+                t,
+                state,
+                frozen,
+                h_max: h_limit.min(cap),
+            });
+            new_piece = false;
+        }
         watch.prev_t = t;
         watch.prev = state;
         watch.last_t = t;
@@ -327,6 +446,9 @@ pub fn run<const N: usize, const M: usize>(
             frozen,
             origin,
         };
+        if let Some(m) = watch.marks.as_mut() {
+            rhs.eval(&state, &mut m.f_last);
+        }
         let seg = Segment {
             rhs,
             regions,
@@ -336,22 +458,9 @@ pub fn run<const N: usize, const M: usize>(
             from: t,
             to: t_end,
             first: h,
-            max: settings.max_step(
-                h_cap
-                    .min(t_end - t)
-                    .min(fan_cap(tracer, frozen, origin, &state)),
-            ),
+            max: settings.max_step(h_cap.min(t_end - t).min(cap)),
         };
-        let d = drive(
-            scheme,
-            seg,
-            span,
-            state,
-            settings,
-            budget.max(1),
-            sampler.is_some(),
-        );
-        let points = d.points;
+        let d = drive(scheme, seg, span, state, settings, budget.max(1), false);
         match d.result {
             Ok(s) => stats += s,
             Err(status) => {
@@ -360,20 +469,13 @@ pub fn run<const N: usize, const M: usize>(
                     watch.last_t,
                     watch.last,
                     stats,
-                    sampler,
+                    pieces,
+                    watch.marks.take(),
                     watch.seen(),
                 );
             }
         }
         let last_step = watch.last_t - watch.prev_t;
-        // Accepted states that are valid: all of them, or up to the last before a crossing.
-        let valid = |upto_prev: bool| {
-            if upto_prev {
-                &points[..points.len().saturating_sub(1)]
-            } else {
-                &points[..]
-            }
-        };
         match watch.stop {
             None => {
                 let (tt, ss) = (watch.last_t, watch.last);
@@ -383,14 +485,10 @@ pub fn run<const N: usize, const M: usize>(
                         t,
                         state,
                         stats,
-                        sampler,
+                        pieces,
+                        watch.marks.take(),
                         watch.seen(),
                     );
-                }
-                if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(rhs, settings, valid(false), tt, &mut stats)
-                {
-                    return finish(s, t, state, stats, sampler, watch.seen());
                 }
                 t = tt;
                 state = ss;
@@ -413,13 +511,25 @@ pub fn run<const N: usize, const M: usize>(
                 ) {
                     Ok(l) => l,
                     Err(s) => {
-                        return finish(s, watch.prev_t, watch.prev, stats, sampler, watch.seen());
+                        return finish(
+                            s,
+                            watch.prev_t,
+                            watch.prev,
+                            stats,
+                            pieces,
+                            watch.marks.take(),
+                            watch.seen(),
+                        );
                     }
                 };
-                if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(rhs, settings, valid(true), located.t, &mut stats)
-                {
-                    return finish(s, t, state, stats, sampler, watch.seen());
+                if let Some(m) = watch.marks.as_mut() {
+                    let mut f = State::<N>::zeros();
+                    rhs.eval(&located.state, &mut f);
+                    let f0 = m.f_last;
+                    m.between(
+                        (watch.prev_t, &watch.prev, &f0),
+                        (located.t, &located.state, &f),
+                    );
                 }
                 match to {
                     None => {
@@ -428,7 +538,8 @@ pub fn run<const N: usize, const M: usize>(
                             located.t,
                             located.state,
                             stats,
-                            sampler,
+                            pieces,
+                            watch.marks.take(),
                             watch.seen(),
                         );
                     }
@@ -440,6 +551,7 @@ pub fn run<const N: usize, const M: usize>(
                         h = last_step;
                         h_cap = h_limit;
                         retries = 0;
+                        new_piece = true;
                     }
                 }
             }
@@ -452,14 +564,10 @@ pub fn run<const N: usize, const M: usize>(
                         watch.prev_t,
                         watch.prev,
                         stats,
-                        sampler,
+                        pieces,
+                        watch.marks.take(),
                         watch.seen(),
                     );
-                }
-                if let Some(sm) = sampler.as_mut()
-                    && let Err(s) = sm.fill(rhs, settings, valid(true), watch.prev_t, &mut stats)
-                {
-                    return finish(s, t, state, stats, sampler, watch.seen());
                 }
                 t = watch.prev_t;
                 state = watch.prev;
@@ -499,6 +607,7 @@ mod tests {
                 exit: None,
                 met_wave: false,
                 span: (0.0, 0.0),
+                marks: None,
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {

@@ -1,93 +1,274 @@
-//! Fixed-interval samples of a run.
+//! Fixed-interval samples of a run, from the method's own continuous output.
 //!
-//! The state at a sample time `t_k` comes from an accepted state `(t_i, s_i)` before it: one
-//! step of the same method over the remaining time, with the same frozen formula. Its local
-//! error is of the method's own order, so samples are as accurate as the steps themselves (the
-//! crate exposes no continuous output for Dop853).
+//! A run ([`super::run`]) records where each of its pieces starts: the time, the state and the
+//! frozen formula, which holds up to the next piece. Samples are made afterwards, piece by
+//! piece: a piece is re-integrated from its first sample time with the crate's dense output
+//! (the 7th-order interpolant of Dop853, the 4th-order one of Dopri5), which costs three more
+//! right-hand sides a step and none per sample. Only the stretch from a piece's start to its
+//! first sample time is one partial step. Runs that must resume later (a recording written a
+//! block of time at a time) resume from their last sample, on the grid.
+//!
+//! rk4 has no continuous output: its samples come from its own fixed steps, each sample
+//! interval taken in whole steps of at most the step size.
 
 use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
 use super::settings::Settings;
-use super::stepper::{Span, drive};
-use ode_solvers::SVector;
+use super::stepper::{Span, drive, drive_dense};
+use super::{Piece, State};
+use crate::tracer::Tracer;
 
-/// The state at `t_k` from `(t_i, s_i)`, `t_i <= t_k`.
-fn partial_step<const N: usize>(
-    rhs: Rhs<'_>,
-    settings: &Settings,
-    t_i: f64,
-    s_i: &SVector<f64, N>,
-    t_k: f64,
-    stats: &mut Stats,
-) -> Option<SVector<f64, N>> {
-    let h = t_k - t_i;
-    if h <= 0.0 {
-        return Some(*s_i);
-    }
-    let span = Span {
-        from: t_i,
-        to: t_k,
-        first: h,
-        max: h,
-    };
-    let d = drive(
-        settings.method.info().scheme,
-        rhs,
-        span,
-        *s_i,
-        settings,
-        1000,
-        false,
-    );
-    *stats += d.result.ok()?;
-    d.last
-        .map(|l| l.1)
-        .filter(|e| e.iter().all(|v| v.is_finite()))
+/// Samples of one finished run at `t = k·dt`, made on demand in time order.
+pub struct Sampler<'a, const N: usize> {
+    tracer: &'a Tracer,
+    settings: &'a Settings,
+    dt: f64,
+    /// Cell `y` of the state's origin, and its `η` (see [`super::origin`]).
+    at: f64,
+    origin: f64,
+    pieces: Vec<Piece<N>>,
+    /// Where the run ended: no sample lies past it.
+    end: f64,
+    /// The piece in use, and the last state reached in it.
+    piece: usize,
+    t: f64,
+    state: State<N>,
+    /// Index of the next grid time to fill.
+    next: usize,
+    stats: Stats,
+    failed: Option<Status>,
 }
 
-/// Samples at `t = 0, dt, 2dt, ...`, in centred coordinates.
-pub(super) struct Sampler<const N: usize> {
-    pub dt: f64,
-    /// Index of the next grid time `k·dt` to fill.
-    pub next: usize,
-    pub out: Vec<SVector<f64, N>>,
-}
-
-impl<const N: usize> Sampler<N> {
-    pub fn new(dt: f64) -> Self {
+impl<'a, const N: usize> Sampler<'a, N> {
+    pub(super) fn new(
+        tracer: &'a Tracer,
+        settings: &'a Settings,
+        dt: f64,
+        (at, origin): (f64, f64),
+        pieces: Vec<Piece<N>>,
+        end: f64,
+    ) -> Self {
+        let (t, state) = pieces
+            .first()
+            .map_or((0.0, State::<N>::zeros()), |p| (p.t, p.state));
         Sampler {
+            tracer,
+            settings,
             dt,
+            at,
+            origin,
+            pieces,
+            end,
+            piece: 0,
+            t,
+            state,
             next: 0,
-            out: Vec::new(),
+            stats: Stats::default(),
+            failed: None,
         }
     }
 
-    /// Fills every grid time in `(t_from, t_to]` from the accepted states `points` (time-ordered,
-    /// starting at `t_from`, all valid up to `t_to`).
-    pub fn fill(
-        &mut self,
-        rhs: Rhs<'_>,
-        settings: &Settings,
-        points: &[(f64, SVector<f64, N>)],
-        t_to: f64,
-        stats: &mut Stats,
-    ) -> Result<(), Status> {
-        let mut i = 0;
-        loop {
-            let t_k = self.next as f64 * self.dt;
-            if t_k > t_to * (1.0 + 1e-15) {
-                return Ok(());
-            }
-            while i + 1 < points.len() && points[i + 1].0 <= t_k {
-                i += 1;
-            }
-            let (t_i, s_i) = points[i];
-            let s = if t_k == t_i {
-                s_i
-            } else {
-                partial_step(rhs, settings, t_i, &s_i, t_k, stats).ok_or(Status::StepUnderflow)?
+    /// Index of the next sample to be made.
+    pub fn next(&self) -> usize {
+        self.next
+    }
+
+    /// The work the samples cost so far (on top of the run's own).
+    pub fn stats(&self) -> Stats {
+        self.stats
+    }
+
+    /// The grid index of the last sample the run reaches.
+    pub fn last_index(&self) -> usize {
+        (self.end / self.dt * (1.0 + 1e-15)).floor().max(0.0) as usize
+    }
+
+    fn to_cell(&self, s: State<N>) -> State<N> {
+        let mut c = s;
+        c[0] += self.at;
+        c[1] += 0.5;
+        c
+    }
+
+    fn rhs(&self) -> Rhs<'a> {
+        Rhs {
+            tracer: self.tracer,
+            frozen: self.pieces[self.piece].frozen,
+            origin: self.origin,
+        }
+    }
+
+    /// One drive of the method from the present state to `to` (`to - t` at most one sample
+    /// interval for rk4, or from a piece's start to its first sample time).
+    fn step_to(&mut self, to: f64) -> Result<State<N>, Status> {
+        let h = to - self.t;
+        if h <= 0.0 {
+            return Ok(self.state);
+        }
+        let cap = self.pieces[self.piece].h_max;
+        let (mut t, mut state) = (self.t, self.state);
+        // A fixed-step drive stops short of `to` by less than a step, which the next one takes.
+        while t < to {
+            let h = to - t;
+            let span = Span {
+                from: t,
+                to,
+                first: h.min(cap),
+                max: self.settings.max_step(h.min(cap)),
             };
-            self.out.push(s);
+            let d = drive(
+                self.settings.method.info().scheme,
+                self.rhs(),
+                span,
+                state,
+                self.settings,
+                self.settings.max_steps.min(u32::MAX as u64) as u32,
+                false,
+            );
+            self.stats += d.result?;
+            let (tl, sl) = d.last.ok_or(Status::StepUnderflow)?;
+            if !sl.iter().all(|v| v.is_finite()) || tl <= t {
+                return Err(Status::StepUnderflow);
+            }
+            (t, state) = (tl, sl);
+        }
+        Ok(state)
+    }
+
+    /// Appends the samples up to grid index `k_last` (or the run's end, if sooner) to `out`,
+    /// in cell coordinates. A failure stops the samples where it happened, for good.
+    pub fn until(&mut self, k_last: usize, out: &mut Vec<State<N>>) -> Result<(), Status> {
+        if let Some(s) = self.failed {
+            return Err(s);
+        }
+        let r = self.fill(k_last.min(self.last_index()), out);
+        if let Err(s) = r {
+            self.failed = Some(s);
+        }
+        r
+    }
+
+    fn fill(&mut self, k_last: usize, out: &mut Vec<State<N>>) -> Result<(), Status> {
+        let dt = self.dt;
+        let scheme = self.settings.method.info().scheme;
+        while self.next <= k_last {
+            let t_k = self.next as f64 * dt;
+            let piece_end = self.pieces.get(self.piece + 1).map_or(self.end, |p| p.t);
+            if t_k > piece_end && self.piece + 1 < self.pieces.len() {
+                self.piece += 1;
+                self.t = self.pieces[self.piece].t;
+                self.state = self.pieces[self.piece].state;
+                continue;
+            }
+            // Onto the grid: the piece's start to its first sample, or a sample the continuous
+            // output left out at a piece's end.
+            if self.t < t_k {
+                self.state = self.step_to(t_k)?;
+                self.t = t_k;
+            }
+            out.push(self.to_cell(self.state));
+            self.next += 1;
+            // The rest of the piece (or of the block) from this sample on.
+            let to = piece_end.min(k_last as f64 * dt);
+            if self.next > k_last || to <= self.t {
+                continue;
+            }
+            let h_max = self.settings.max_step(self.pieces[self.piece].h_max);
+            match drive_dense(
+                scheme,
+                self.rhs(),
+                self.t,
+                to,
+                h_max,
+                self.state,
+                self.settings,
+                dt,
+            ) {
+                Some(r) => {
+                    let (points, stats) = r?;
+                    self.stats += stats;
+                    for (x, s) in points {
+                        let k = (x / dt).round();
+                        if k as usize == self.next
+                            && (x - k * dt).abs() <= 1e-9 * dt
+                            && self.next <= k_last
+                            && x > self.t
+                        {
+                            if !s.iter().all(|v| v.is_finite()) {
+                                return Err(Status::StepUnderflow);
+                            }
+                            out.push(self.to_cell(s));
+                            self.next += 1;
+                            self.t = x;
+                            self.state = s;
+                        }
+                    }
+                }
+                None => {
+                    // rk4: each sample interval in the method's own steps.
+                    while self.next <= k_last {
+                        let t_k = self.next as f64 * dt;
+                        if t_k > to * (1.0 + 1e-15) {
+                            break;
+                        }
+                        self.state = self.step_to(t_k)?;
+                        self.t = t_k;
+                        out.push(self.to_cell(self.state));
+                        self.next += 1;
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// States at `t = j·every` made during a run, by cubic Hermite interpolation between the ends
+/// of its accepted steps (the states and their velocities under the step's frozen formula).
+/// Fourth order: on these paths (steps of about 0.1) within about 1e-6 of the run, enough for
+/// a surface to look at, and one right-hand side a step. Samples that must be as exact as the
+/// run come from [`Sampler`].
+#[derive(Debug, Clone)]
+pub(crate) struct Marks<const N: usize> {
+    pub every: f64,
+    /// Index of the next mark to make.
+    pub next: usize,
+    /// The marks so far, in the run's own (centred) coordinates.
+    pub out: Vec<State<N>>,
+    /// Velocity at the last accepted state, under the formula in use.
+    pub f_last: State<N>,
+}
+
+impl<const N: usize> Marks<N> {
+    pub fn new(every: f64, start: State<N>) -> Self {
+        Marks {
+            every,
+            next: 1,
+            out: vec![start],
+            f_last: State::<N>::zeros(),
+        }
+    }
+
+    /// Makes every mark in `(t0, t1]` from the states and velocities at both ends.
+    pub fn between(
+        &mut self,
+        (t0, s0, f0): (f64, &State<N>, &State<N>),
+        (t1, s1, f1): (f64, &State<N>, &State<N>),
+    ) {
+        let h = t1 - t0;
+        loop {
+            let t = self.next as f64 * self.every;
+            if t > t1 || h <= 0.0 {
+                return;
+            }
+            let th = ((t - t0) / h).clamp(0.0, 1.0);
+            let (a, b) = (1.0 - th, th);
+            let h00 = (1.0 + 2.0 * b) * a * a;
+            let h10 = b * a * a;
+            let h01 = b * b * (3.0 - 2.0 * b);
+            let h11 = -b * b * a;
+            self.out
+                .push(s0 * h00 + f0 * (h10 * h) + s1 * h01 + f1 * (h11 * h));
             self.next += 1;
         }
     }

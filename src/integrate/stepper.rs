@@ -106,16 +106,86 @@ pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
             let dist = x1 - x0;
             let h = h_max.abs().copysign(dist);
             let whole = (dist / h * (1.0 + 1e-12)).floor().min(RK4_CHUNK);
-            let (end, h) = if whole < 1.0 {
-                (x1, dist)
+            let (end, n) = if whole < 1.0 {
+                (x1, 1.0)
             } else if whole * h.abs() >= dist.abs() {
-                (x1, h)
+                (x1, whole)
             } else {
-                (x0 + whole * h, h)
+                (x0 + whole * h, whole)
             };
+            // The crate takes ceil((end - x0)/h) steps: choose h so that this is exactly n,
+            // or the last step would carry the run past `end`.
+            let mut h = (end - x0) / n;
+            while ((end - x0) / h).ceil() > n {
+                h *= 1.0 + f64::EPSILON;
+            }
             let mut s = Rk4::new(f, x0, y0, end, h);
             let r = s.integrate();
             finish!(s, r)
         }
+    }
+}
+
+/// Continuous output at `from + j·dx`, and the work it cost.
+pub type Dense<const D: usize> = (Vec<(f64, SVector<f64, D>)>, Stats);
+
+/// Runs `f` from `from` to `to` with an adaptive scheme's own continuous output, sampled every
+/// `dx` from `from` (7th order for Dop853, 4th for Dopri5): the outputs at `from + j·dx` and
+/// at `to` when it falls on that grid, in order, with the work they cost. A fixed-step scheme
+/// has no continuous output and gives `None`.
+///
+/// In dense mode ode_solvers 0.6.2 hands `solout` the last *dense* output instead of the step's
+/// end, so `f` must not watch the steps: only plain right-hand sides go through here.
+#[allow(clippy::too_many_arguments)]
+pub fn drive_dense<const D: usize, F: System<f64, SVector<f64, D>>>(
+    scheme: Scheme,
+    f: F,
+    from: f64,
+    to: f64,
+    h_max: f64,
+    y0: SVector<f64, D>,
+    settings: &Settings,
+    dx: f64,
+) -> Option<Result<Dense<D>, Status>> {
+    let (rtol, atol) = (settings.rtol, settings.atol);
+    let n_max = settings.max_steps.min(u32::MAX as u64) as u32;
+    macro_rules! dense {
+        ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
+            let mut s = $solver::from_param(
+                f,
+                from,
+                to,
+                dx,
+                y0,
+                rtol,
+                atol,
+                0.9,
+                $beta,
+                $fmin,
+                $fmax,
+                h_max,
+                0.0,
+                n_max,
+                1000,
+                OutputType::Dense,
+            );
+            let r = s.integrate();
+            Some(match r {
+                Ok(st) => Ok((
+                    s.x_out()
+                        .iter()
+                        .copied()
+                        .zip(s.y_out().iter().copied())
+                        .collect(),
+                    Stats::from(st),
+                )),
+                Err(e) => Err(Status::of(&e)),
+            })
+        }};
+    }
+    match scheme {
+        Scheme::Dopri5 => dense!(Dopri5, 0.04, 0.2, 10.0),
+        Scheme::Dop853 => dense!(Dop853, 0.0, 0.333, 6.0),
+        Scheme::Rk4 => None,
     }
 }

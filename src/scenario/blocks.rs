@@ -410,6 +410,9 @@ pub struct PathsSpec {
     /// Draw figures 13/16 and 14/17 (SVG). Default true.
     #[serde(default = "yes")]
     pub figures: bool,
+    /// Compression of the recording's chunks: `none` (default), `zstd` or `lz4`.
+    #[serde(default)]
+    pub compression: crate::export::mcap::Compression,
 }
 
 fn default_tracers() -> usize {

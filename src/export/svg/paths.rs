@@ -61,8 +61,8 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
             chart
                 .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
                 .map_err(e)?;
-            for (h, &i) in data.highlighted(sp).iter().enumerate() {
-                let pts: Vec<(f64, f64)> = sp.samples[i].iter().map(|p| (p[1], p[2])).collect();
+            for (h, path) in sp.highlight_paths.iter().enumerate() {
+                let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[1], p[2])).collect();
                 chart
                     .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(3)))
                     .map_err(e)?;
@@ -75,6 +75,10 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
     })
 }
 
+/// The most rows of the surface a figure draws: the gap within which rows merge grows from
+/// `MESH_GAP·W` until no more are left (60 columns, so at most 6,000 faces a species).
+const FIGURE_ROWS: usize = 100;
+
 /// Figures 13/16: a perspective view per species of the surface swept out by the released line,
 /// shaded by depth `z̃`, with the release line (orange), the line at the end time (red) and five
 /// highlighted paths. Faces are drawn far to near.
@@ -83,7 +87,13 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
     let x_max = data
         .species
         .iter()
-        .flat_map(|s| s.samples.iter().flat_map(|p| p.iter().map(|q| q[0])))
+        .flat_map(|s| {
+            s.surface
+                .points
+                .iter()
+                .chain(&s.highlight_paths)
+                .flat_map(|p| p.iter().map(|q| q[0]))
+        })
         .fold(1.0, f64::max);
     render("paths-3d", (560 * n as u32, 500), |root| {
         let (top, body) = root.split_vertically(30);
@@ -113,7 +123,6 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                 .max_light_lines(3)
                 .draw()
                 .map_err(e)?;
-            let full: Vec<&Vec<[f64; 3]>> = data.complete(sp).collect();
             // Faces of the surface and segments of the lines, drawn together far to near so
             // that the surface hides what lies behind it.
             type P3 = (f64, f64, f64);
@@ -130,22 +139,22 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                 chart.as_coord_spec().projected_depth(&cx, &cy, &cz)
             };
             let to3 = |p: &[f64; 3]| (p[0], p[2], p[1]);
-            if full.len() >= 2 {
-                let ti = full.len().div_ceil(60).max(1);
-                let tk = data.samples.div_ceil(120).max(1);
-                let rows: Vec<usize> = (0..full.len()).step_by(ti).collect();
-                let cols: Vec<usize> = (0..data.samples).step_by(tk).collect();
-                for r in rows.windows(2) {
-                    for c in cols.windows(2) {
-                        let pts = vec![
-                            to3(&full[r[0]][c[0]]),
-                            to3(&full[r[1]][c[0]]),
-                            to3(&full[r[1]][c[1]]),
-                            to3(&full[r[0]][c[1]]),
-                        ];
-                        let z = pts.iter().map(|p| p.1).sum::<f64>() / 4.0;
-                        items.push((depth(&pts), Item::Face(pts, phi_colour(z))));
-                    }
+            // The faces are those of the recording's mesh, with rows merged while they stay
+            // close at every time, so that the figure stays small.
+            let surface = &sp.surface;
+            let cols: Vec<usize> = thinned(surface.times.len(), surface.times.len().div_ceil(60));
+            let mut gap = crate::paths::MESH_GAP * data.width;
+            let mut rows = surface.merged_rows(gap);
+            while rows.len() > FIGURE_ROWS {
+                gap *= 1.5;
+                rows = surface.merged_rows(gap);
+            }
+            for r in rows.windows(2) {
+                for c in cols.windows(2) {
+                    let (a, b) = (&surface.points[r[0]], &surface.points[r[1]]);
+                    let pts = vec![to3(&a[c[0]]), to3(&b[c[0]]), to3(&b[c[1]]), to3(&a[c[1]])];
+                    let z = pts.iter().map(|p| p.1).sum::<f64>() / 4.0;
+                    items.push((depth(&pts), Item::Face(pts, phi_colour(z))));
                 }
             }
             // Lines lie on the surface they sweep: pulled a little towards the viewer they win
@@ -162,10 +171,8 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                 3,
             );
             line(data.end_line(sp).iter().map(to3).collect(), END_LINE, 2);
-            let stride = data.samples.div_ceil(600).max(1);
-            for (h, &i) in data.highlighted(sp).iter().enumerate() {
-                let path = &sp.samples[i];
-                let pts = thinned(path.len(), stride)
+            for (h, path) in sp.highlight_paths.iter().enumerate() {
+                let pts = thinned(path.len(), path.len().div_ceil(600))
                     .into_iter()
                     .map(|k| to3(&path[k]))
                     .collect();
