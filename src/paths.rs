@@ -47,9 +47,9 @@ pub const MESH_COLUMNS: usize = 100;
 /// The most points a highlighted path keeps (it is thinned evenly beyond that).
 pub const HIGHLIGHT_POINTS: usize = 4000;
 
-/// Bytes of memory a streamed tracer holds, measured with a margin (peak RSS over the tracer
-/// count, 1,000 and 10,000 small tracers × 2,001 samples): its pieces, its block of samples
-/// with the trail, its share of the block's encoded messages and of the mesh.
+/// Bytes of memory a streamed tracer holds, with a margin: its pieces, two blocks of samples
+/// with their trail, its surface rows and its share of the messages in flight. Measured peak
+/// resident memory: 48 MiB for 1,000 small tracers × 2,001 samples, 324 MiB for 10,000.
 const BYTES_PER_TRACER: u64 = 40_000;
 /// Memory a release holds whatever its size: the wave, the writer's chunk and its compressor.
 const BYTES_FIXED: u64 = 64 << 20;

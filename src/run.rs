@@ -148,22 +148,22 @@ fn record_paths(
     observer: &dyn Observer,
     dir: &std::path::Path,
 ) -> Result<(crate::paths::PathsData, crate::export::mcap::Recording), RunError> {
+    let start = std::time::Instant::now();
     let path = dir.join("paths.mcap");
     let io = |error: std::io::Error| RunError::Io {
         path: path.clone(),
         error,
     };
-    let file = std::fs::File::create(&path).map_err(io)?;
-    let out = std::io::BufWriter::with_capacity(1 << 20, file);
+    let out = crate::export::folder::SyncedStream::create(&path).map_err(io)?;
     let mut recorder = Recorder::new(out, spec.compression).map_err(ExportError::from)?;
     let data = spec
         .release()
         .run(flow, memory_available, observer, &mut recorder)?;
     let scene_json = serde_json::to_string_pretty(scene)?;
-    let (out, rec) = recorder
+    let (out, mut rec) = recorder
         .finish(&data, &scene_json, &scene.flow.mix)
         .map_err(ExportError::from)?;
-    let file = out.into_inner().map_err(|e| io(e.into_error()))?;
-    file.sync_all().map_err(io)?;
+    out.close().map_err(io)?;
+    rec.wall_seconds = start.elapsed().as_secs_f64();
     Ok((data, rec))
 }

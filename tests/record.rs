@@ -295,3 +295,45 @@ fn compressed_recordings_hold_the_same_messages() {
         assert_eq!(read(&plain), read(&packed), "{c:?}");
     }
 }
+
+/// The samples are written by hand for speed; decoded with the schema the SDK derives, they must
+/// be the message the SDK's own encoder writes, for every case: a wave or none, tracers that
+/// stopped early, ids past one varint byte.
+#[test]
+fn hand_encoded_samples_decode_as_the_sdk_encoded_message() {
+    use foxglove::Encode;
+    use stripes::export::mcap::{TracerSamples, encode_samples, samples_message};
+    use stripes::tracer::Species;
+    let schema = TracerSamples::get_schema().unwrap();
+    let desc = descriptor(&mcap::Schema {
+        id: 1,
+        name: schema.name.clone(),
+        encoding: schema.encoding.clone(),
+        data: std::borrow::Cow::Owned(schema.data.to_vec()),
+    });
+    let wave = stripes::wave::Wave::solve(1.5, W, 0.7).unwrap();
+    let mut rng = common::Rng(0x9e37_79b9_7f4a_7c15);
+    let rows: Vec<Vec<[f64; 3]>> = (0..300)
+        .map(|i| {
+            let len = if i % 7 == 3 { 2 } else { 5 };
+            (0..len)
+                .map(|_| [rng.range(0.0, 30.0), rng.range(0.0, W), rng.range(0.0, 1.0)])
+                .collect()
+        })
+        .collect();
+    for (k, wave) in [(0, Some(&wave)), (4, Some(&wave)), (4, None)] {
+        for sp in Species::ALL {
+            let ours = encode_samples(&rows, 0, k, 0.05, sp, wave);
+            let msg = samples_message(&rows, 0, k, 0.05, sp, wave);
+            let mut sdk = Vec::new();
+            msg.encode(&mut sdk).unwrap();
+            let a = DynamicMessage::decode(desc.clone(), &ours[..]).unwrap();
+            let b = DynamicMessage::decode(desc.clone(), &sdk[..]).unwrap();
+            assert_eq!(a, b, "{sp:?} k={k} wave={}", wave.is_some());
+            assert_eq!(
+                list(&a, "tracers").len(),
+                if k == 0 { 300 } else { 300 - 43 }
+            );
+        }
+    }
+}

@@ -51,6 +51,55 @@ impl FileWriter for Synced {
     }
 }
 
+/// A file written as a stream and synced to disk as it goes: every [`SyncedStream::EVERY`]
+/// bytes the data so far is flushed and synced (on the writing thread, while the run goes on),
+/// so that closing it waits for the last stretch only.
+pub struct SyncedStream {
+    buf: std::io::BufWriter<File>,
+    unsynced: u64,
+}
+
+impl SyncedStream {
+    /// Bytes written between syncs.
+    pub const EVERY: u64 = 32 << 20;
+
+    pub fn create(path: &Path) -> std::io::Result<SyncedStream> {
+        Ok(SyncedStream {
+            buf: std::io::BufWriter::with_capacity(1 << 20, File::create(path)?),
+            unsynced: 0,
+        })
+    }
+
+    /// Flushes and syncs what is left; the file is whole on disk when this returns.
+    pub fn close(mut self) -> std::io::Result<()> {
+        self.buf.flush()?;
+        self.buf.get_ref().sync_all()
+    }
+}
+
+impl Write for SyncedStream {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        let n = self.buf.write(b)?;
+        self.unsynced += n as u64;
+        if self.unsynced >= Self::EVERY {
+            self.buf.flush()?;
+            self.buf.get_ref().sync_data()?;
+            self.unsynced = 0;
+        }
+        Ok(n)
+    }
+
+    fn flush(&mut self) -> std::io::Result<()> {
+        self.buf.flush()
+    }
+}
+
+impl std::io::Seek for SyncedStream {
+    fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
+        self.buf.seek(pos)
+    }
+}
+
 /// The output folder of a run, locked while this value lives.
 pub struct OutputRoot {
     dir: PathBuf,

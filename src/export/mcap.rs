@@ -332,6 +332,9 @@ pub struct Recording {
     pub messages: u64,
     /// Wall time spent encoding and writing, seconds.
     pub seconds: f64,
+    /// Wall time of the whole block, from the first run to the file synced on disk (set by
+    /// whoever closes the file; 0 until then).
+    pub wall_seconds: f64,
 }
 
 /// Channels of a begun recording.
@@ -366,9 +369,16 @@ fn put<W: Write + Seek>(w: &mut mcap::Writer<W>, m: &Encoded) -> Result<(), Reco
     Ok(())
 }
 
-/// Batches of encoded messages in flight to the writer thread, at most: they bound what the
-/// recording holds besides the samples (a batch is 16 sample times).
-const BATCHES_IN_FLIGHT: usize = 4;
+/// Batches of encoded messages in flight to the writer thread, at most: with the one being
+/// encoded and the one being written they bound what the recording holds besides the samples.
+const BATCHES_IN_FLIGHT: usize = 2;
+
+/// Encoded bytes a batch holds, about: sample times are batched up to this (and at most 32).
+const BATCH_BYTES: usize = 4 << 20;
+
+/// Encoded bytes of one tracer at one sample time: its sample (about 42) and its playback
+/// point with the trail (16 a point).
+const BYTES_PER_TRACER_FRAME: usize = 42 + 16 * (TRAIL_POINTS + 1);
 
 type Worker<W> = std::thread::JoinHandle<Result<mcap::Writer<W>, RecordError>>;
 
@@ -533,6 +543,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 bytes,
                 messages: self.messages,
                 seconds: self.seconds,
+                wall_seconds: 0.0,
             },
         ))
     }
@@ -606,9 +617,15 @@ fn cloud(frames: &Frames, c: &Channels, s: usize, k: usize, ns: u64) -> PointClo
 }
 
 /// The samples of one species at sample `k`.
-fn samples_message(frames: &Frames, c: &Channels, s: usize, k: usize) -> TracerSamples {
-    let base = frames.k0 - frames.lead;
-    let tracers = frames.rows[s]
+pub fn samples_message(
+    rows: &[Vec<[f64; 3]>],
+    base: usize,
+    k: usize,
+    dt: f64,
+    species: Species,
+    wave: Option<&crate::wave::Wave>,
+) -> TracerSamples {
+    let tracers = rows
         .iter()
         .enumerate()
         .filter_map(|(id, row)| {
@@ -617,15 +634,70 @@ fn samples_message(frames: &Frames, c: &Channels, s: usize, k: usize) -> TracerS
                 x: p[0],
                 y: p[1],
                 z: p[2],
-                phi: c.wave.as_ref().map(|w| w.phi(p[1], p[2])),
+                phi: wave.map(|w| w.phi(p[1], p[2])),
             })
         })
         .collect();
     TracerSamples {
-        t: k as f64 * frames.dt,
-        species: c.species[s].name().to_string(),
+        t: k as f64 * dt,
+        species: species.name().to_string(),
         tracers,
     }
+}
+
+fn put_varint(buf: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        buf.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    buf.push(v as u8);
+}
+
+fn varint_len(v: u64) -> usize {
+    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
+}
+
+fn put_double(buf: &mut Vec<u8>, field: u64, v: f64) {
+    put_varint(buf, field << 3 | 1);
+    buf.extend_from_slice(&v.to_le_bytes());
+}
+
+/// The protobuf bytes of [`samples_message`], written straight from the rows: the SDK's derived
+/// encoder builds every tracer as a message of its own first, which took a fifth of a
+/// recording's time. The schema stays the derived one; a test decodes both encodings with it
+/// and compares.
+pub fn encode_samples(
+    rows: &[Vec<[f64; 3]>],
+    base: usize,
+    k: usize,
+    dt: f64,
+    species: Species,
+    wave: Option<&crate::wave::Wave>,
+) -> Vec<u8> {
+    let name = species.name().as_bytes();
+    let mut buf = Vec::with_capacity(16 + name.len() + rows.len() * 48);
+    put_double(&mut buf, 1, k as f64 * dt);
+    put_varint(&mut buf, 2 << 3 | 2);
+    put_varint(&mut buf, name.len() as u64);
+    buf.extend_from_slice(name);
+    for (id, row) in rows.iter().enumerate() {
+        let Some(p) = row.get(k - base) else {
+            continue;
+        };
+        let phi = wave.map(|w| w.phi(p[1], p[2]));
+        let len = 1 + varint_len(id as u64) + 27 + if phi.is_some() { 9 } else { 0 };
+        put_varint(&mut buf, 3 << 3 | 2);
+        put_varint(&mut buf, len as u64);
+        put_varint(&mut buf, 1 << 3);
+        put_varint(&mut buf, id as u64);
+        put_double(&mut buf, 2, p[0]);
+        put_double(&mut buf, 3, p[1]);
+        put_double(&mut buf, 4, p[2]);
+        if let Some(phi) = phi {
+            put_double(&mut buf, 5, phi);
+        }
+    }
+    buf
 }
 
 impl<W: Write + Seek + Send + 'static> SampleSink for Recorder<W> {
@@ -647,7 +719,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     fn write_frames(&mut self, frames: &Frames, c: &Channels) -> Result<(), RecordError> {
         // Messages are encoded in parallel a few sample times at a time, then written in time
         // order.
-        let batch = 32;
+        let tracers: usize = frames.rows.iter().map(Vec::len).sum();
+        let batch = (BATCH_BYTES / (BYTES_PER_TRACER_FRAME * tracers).max(1)).clamp(1, 32);
         for first in (frames.k0..frames.k0 + frames.len).step_by(batch) {
             let ks: Vec<usize> = (first..(first + batch).min(frames.k0 + frames.len)).collect();
             let encoded: Vec<Vec<(Vec<u8>, Vec<u8>)>> = ks
@@ -658,7 +731,14 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                         .map(|s| {
                             let n = frames.rows[s].len();
                             Ok((
-                                encode(&samples_message(frames, c, s, k), 48 * n + 64)?,
+                                encode_samples(
+                                    &frames.rows[s],
+                                    frames.k0 - frames.lead,
+                                    k,
+                                    frames.dt,
+                                    c.species[s],
+                                    c.wave.as_ref(),
+                                ),
                                 encode(&cloud(frames, c, s, k, ns), 64 * n + 256)?,
                             ))
                         })
@@ -706,22 +786,26 @@ pub fn summary(data: &PathsData, rec: &Recording) -> Result<Exported, serde_json
         .iter()
         .flat_map(|s| s.reached.iter().map(|&r| r as u64))
         .sum();
-    let rate = samples as f64 / data.seconds.max(1e-9);
+    let wall = rec.wall_seconds.max(data.seconds);
+    let rate = samples as f64 / wall.max(1e-9);
     let note = format!(
         "paths.mcap: {}, {} species × {per_species} tracers × {} samples ({tracers} tracers, {all_failed} failed); \
-         {:.2} s in all ({:.2} s encoding and writing), {:.1} M samples/s",
+         {wall:.2} s from the first run to the file on disk ({:.2} s encoding and writing), {} samples/s",
         human_bytes(rec.bytes),
         data.species.len(),
         data.samples,
-        data.seconds,
         rec.seconds,
-        rate / 1e6,
+        if rate >= 1e6 {
+            format!("{:.1} M", rate / 1e6)
+        } else {
+            format!("{:.0} k", rate / 1e3)
+        },
     );
     let summary = Artefact::json_pretty(
         "paths-summary.json",
         &json!({
             "recording": rec,
-            "seconds": data.seconds,
+            "seconds": wall,
             "samples": samples,
             "samples_per_second": rate,
             "samples_per_tracer": data.samples,
