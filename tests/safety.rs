@@ -82,6 +82,50 @@ fn a_writer_failing_at_any_file_leaves_the_old_folder_whole() {
         || String::from_utf8_lossy(b).starts_with("new ")));
 }
 
+/// A recording that fails while it streams (a full disk, here a sink that refuses its third
+/// block): the run stops with the sink's error, the half-written staging folder goes, and the
+/// old folder is as it was.
+#[test]
+fn a_recording_failing_mid_stream_leaves_the_old_folder_whole() {
+    struct FailAt(usize, usize);
+    impl stripes::paths::SampleSink for FailAt {
+        fn begin(
+            &mut self,
+            _: &stripes::paths::PathsData,
+        ) -> Result<(), stripes::paths::SinkError> {
+            Ok(())
+        }
+        fn frames(&mut self, _: &stripes::paths::Frames) -> Result<(), stripes::paths::SinkError> {
+            self.1 += 1;
+            if self.1 == self.0 {
+                return Err(stripes::paths::SinkError("no space left on device".into()));
+            }
+            Ok(())
+        }
+    }
+    let d = tempfile::tempdir().unwrap();
+    let (root, _) = OutputRoot::open(d.path()).unwrap();
+    root.replace("scene", &artefacts("old"), &mut Synced)
+        .unwrap();
+    let before = snapshot(d.path());
+    {
+        let staging = root.stage("scene").unwrap();
+        std::fs::write(staging.dir().join("paths.mcap"), b"half a recording").unwrap();
+        let e = common::release(6, 20.0, 0.01)
+            .run(
+                &common::FLOW_30_70,
+                1 << 34,
+                &stripes::observe::Silent,
+                &mut FailAt(3, 0),
+            )
+            .unwrap_err()
+            .to_string();
+        assert_eq!(e, "recording: no space left on device");
+        // `staging` is dropped here uncommitted.
+    }
+    assert_eq!(snapshot(d.path()), before);
+}
+
 #[test]
 fn a_second_run_on_a_locked_output_is_refused_at_once() {
     let d = tempfile::tempdir().unwrap();

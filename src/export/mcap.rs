@@ -64,7 +64,8 @@ const CHUNK_BYTES: u64 = 4 << 20;
 
 /// Points of a playback trail behind each tracer.
 pub const TRAIL_POINTS: usize = 3;
-/// The trail spans about this much `t̃`.
+/// The trail spans about this much `t̃` (less when `dt` is so small that this is more than
+/// [`crate::paths::HISTORY_SAMPLES`] samples).
 pub const TRAIL_SPAN: f64 = 0.3;
 
 /// One tracer at one sample time (schema `tracersamples.TracerSample`, derived by the SDK).
@@ -506,7 +507,9 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             species: data.species.iter().map(|s| s.species).collect(),
             width: data.width,
             wave: data.wave,
-            trail_stride: ((TRAIL_SPAN / TRAIL_POINTS as f64 / data.dt).round() as usize).max(1),
+            // A trail reaches back as far as the samples a block carries before its first.
+            trail_stride: ((TRAIL_SPAN / TRAIL_POINTS as f64 / data.dt).round() as usize)
+                .clamp(1, crate::paths::HISTORY_SAMPLES / TRAIL_POINTS),
         });
         self.seconds += t0.elapsed().as_secs_f64();
         Ok(())
