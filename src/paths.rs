@@ -64,11 +64,18 @@ impl Release {
         (self.t_end / self.dt + 1e-9).floor().min(MAX_SAMPLES) as usize + 1
     }
 
-    /// Memory the release needs while it runs, or `None` when the count overflows.
+    /// Memory the release needs while it runs, at most (its surface refined to the cap), or
+    /// `None` when the count overflows.
     pub fn memory_needed(&self) -> Option<u64> {
-        let tracers = (self.species.len() as u64).checked_mul(self.tracers as u64)?;
+        let species = self.species.len() as u64;
+        let tracers = species.checked_mul(self.tracers as u64)?;
+        // The refined surface at its cap: rows of (x, y, z) at every mesh time.
+        let surface = species
+            .checked_mul(END_LINE_CAP as u64)?
+            .checked_mul((MESH_COLUMNS as u64 + 1) * 24)?;
         tracers
             .checked_mul(BYTES_PER_TRACER)?
+            .checked_add(surface)?
             .checked_add(BYTES_FIXED)
     }
 

@@ -29,15 +29,16 @@ def main(path, tracers, samples, width):
         want = ["/playback/" + s for s in SPECIES] + ["/scene"] + ["/tracers/" + s for s in SPECIES]
         assert topics == want, topics
         assert all(c.message_encoding == "protobuf" for c in summary.channels.values())
-        assert summary.statistics.message_count == 1 + 6 * samples, summary.statistics.message_count
+        assert summary.statistics.message_count == 3 + 6 * samples, summary.statistics.message_count
         count = 0
         frames = {}
+        scene_ids = []
         for schema, channel, message, proto in reader.iter_decoded_messages(log_time_order=True):
             count += 1
             if channel.topic == "/scene":
                 assert message.log_time == 0
-                ids = sorted(e.id for e in proto.entities)
-                assert len(ids) == 9, ids
+                assert len(proto.entities) == 3, [e.id for e in proto.entities]
+                scene_ids += [e.id for e in proto.entities]
                 for e in proto.entities:
                     if e.id.endswith("end-line"):
                         pts = e.lines[0].points
@@ -61,7 +62,9 @@ def main(path, tracers, samples, width):
                 assert round(proto.t * 1e9) == message.log_time
                 for t in proto.tracers:
                     assert 0.0 <= t.y <= width and 0.0 <= t.z <= 1.0
-        assert count == 1 + 6 * samples
+        assert count == 3 + 6 * samples
+        want = sorted(f"paths/{s}{part}" for s in SPECIES for part in ["", "/end-line", "/surface"])
+        assert sorted(scene_ids) == want, scene_ids
         for topic, pts in frames.items():
             assert len(pts) == samples, topic
             moved = sum(1 for a, b in zip(pts, pts[1:]) if a != b)

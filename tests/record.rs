@@ -119,10 +119,11 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
     let samples = data.samples;
     assert_eq!(samples, 61);
     let stats = summary.stats.expect("statistics");
-    assert_eq!(stats.message_count, 1 + 6 * samples as u64);
+    assert_eq!(stats.message_count, 3 + 6 * samples as u64);
     for (id, count) in &stats.channel_message_counts {
         let topic = &summary.channels[id].topic;
-        let want = if topic == "/scene" { 1 } else { samples as u64 };
+        // one scene message per species
+        let want = if topic == "/scene" { 3 } else { samples as u64 };
         assert_eq!(*count, want, "{topic}");
     }
     let wave = data.wave.unwrap();
@@ -132,6 +133,7 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
     // The first tracer's playback position at each sample time, per species.
     let mut first_point: HashMap<String, Vec<[f32; 3]>> = HashMap::new();
     let mut tracer_positions: HashMap<(String, u64), Vec<[f64; 3]>> = HashMap::new();
+    let mut scene_ids = Vec::new();
     for m in mcap::MessageStream::new(&bytes).unwrap() {
         let m = m.unwrap();
         assert!(m.log_time >= last, "log times must not go back");
@@ -143,7 +145,10 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
         if topic == "/scene" {
             assert_eq!(m.log_time, 0);
             let entities = list(&v, "entities");
-            assert_eq!(entities.len(), 9);
+            assert_eq!(entities.len(), 3);
+            for e in &entities {
+                scene_ids.push(field(msg(e), "id").as_str().unwrap().to_string());
+            }
             for e in &entities {
                 let e = msg(e);
                 let id = field(e, "id").as_str().unwrap().to_string();
@@ -246,6 +251,19 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
         tracer_positions.insert((species, m.log_time), here);
     }
     assert_eq!(seen, stats.message_count);
+    scene_ids.sort();
+    let mut want: Vec<String> = ["bulk", "small", "large"]
+        .iter()
+        .flat_map(|s| {
+            [
+                format!("paths/{s}"),
+                format!("paths/{s}/end-line"),
+                format!("paths/{s}/surface"),
+            ]
+        })
+        .collect();
+    want.sort();
+    assert_eq!(scene_ids, want);
     // Playback shows where the samples say the tracers are, and it moves.
     for (species, pts) in &first_point {
         assert_eq!(pts.len(), samples);

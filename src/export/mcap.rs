@@ -2,7 +2,7 @@
 //! the samples are made ([`Recorder`], a [`SampleSink`]).
 //!
 //! Channels:
-//! - `/scene`: one `foxglove.SceneUpdate` at `t̃ = 0` that stays: per species the release line
+//! - `/scene`: a `foxglove.SceneUpdate` per species at `t̃ = 0` that stays: the release line
 //!   and the five highlighted paths (`paths/<species>`), the end-time line
 //!   (`paths/<species>/end-line`) and the swept surface as a triangle mesh coloured by depth
 //!   (`paths/<species>/surface`).
@@ -182,14 +182,14 @@ pub fn surface_mesh(sp: &SpeciesPaths, width: f64, y_offset: f64) -> TriangleLis
     }
 }
 
-/// The `/scene` message: per species, the release line and the five highlighted paths, the
-/// end-time line and the swept surface, each an entity that stays for the whole recording.
-pub fn scene_update(data: &PathsData) -> SceneUpdate {
-    let entities = data
-        .species
+/// The `/scene` messages, one per species (so that no one message holds every mesh): the
+/// release line and the five highlighted paths, the end-time line and the swept surface, each
+/// an entity that stays for the whole recording.
+pub fn scene_updates(data: &PathsData) -> Vec<SceneUpdate> {
+    data.species
         .iter()
         .enumerate()
-        .flat_map(|(si, sp)| {
+        .map(|(si, sp)| {
             let off = y_offset(data.width, si);
             let name = sp.species.name();
             let entity = |id: String| SceneEntity {
@@ -235,7 +235,7 @@ pub fn scene_update(data: &PathsData) -> SceneUpdate {
                 0.02,
                 off,
             );
-            [
+            let entities = [
                 SceneEntity {
                     lines,
                     ..entity(format!("paths/{name}"))
@@ -248,13 +248,13 @@ pub fn scene_update(data: &PathsData) -> SceneUpdate {
                     triangles: vec![surface_mesh(sp, data.width, off)],
                     ..entity(format!("paths/{name}/surface"))
                 },
-            ]
+            ];
+            SceneUpdate {
+                deletions: Vec::new(),
+                entities: entities.into(),
+            }
         })
-        .collect();
-    SceneUpdate {
-        deletions: Vec::new(),
-        entities,
-    }
+        .collect()
 }
 
 /// Key facts of the run, for the file's metadata record.
@@ -490,17 +490,20 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 &m,
             )?);
         }
-        let bytes = encode(&scene_update(data), 1 << 20)?;
-        put(
-            w,
-            &Encoded {
-                channel_id: scene,
-                sequence: 0,
-                log_time: 0,
-                bytes,
-            },
-        )?;
-        self.messages += 1;
+        let updates = scene_updates(data);
+        for (i, update) in updates.iter().enumerate() {
+            let bytes = encode(update, 1 << 20)?;
+            put(
+                w,
+                &Encoded {
+                    channel_id: scene,
+                    sequence: i as u32,
+                    log_time: 0,
+                    bytes,
+                },
+            )?;
+        }
+        self.messages += updates.len() as u64;
         self.channels = Some(Channels {
             tracers,
             playback,

@@ -102,7 +102,9 @@ impl<'a, const N: usize> Sampler<'a, N> {
     /// interval for rk4, or from a piece's start to its first sample time).
     fn step_to(&mut self, to: f64) -> Result<State<N>, Status> {
         let h = to - self.t;
-        if h <= 0.0 {
+        // A stretch of a rounding (a crossing located a few ulps before a sample time) moves
+        // the state by less than the rounding itself.
+        if h <= 1e-12 * self.dt {
             return Ok(self.state);
         }
         let cap = self.pieces[self.piece].h_max;
@@ -149,6 +151,9 @@ impl<'a, const N: usize> Sampler<'a, N> {
     }
 
     fn fill(&mut self, k_last: usize, out: &mut Vec<State<N>>) -> Result<(), Status> {
+        if self.pieces.is_empty() {
+            return Ok(());
+        }
         let dt = self.dt;
         let scheme = self.settings.method.info().scheme;
         while self.next <= k_last {
@@ -170,7 +175,9 @@ impl<'a, const N: usize> Sampler<'a, N> {
             self.next += 1;
             // The rest of the piece (or of the block) from this sample on.
             let to = piece_end.min(k_last as f64 * dt);
-            if self.next > k_last || to <= self.t {
+            // Nothing to integrate (a piece that ends a rounding after this sample): the next
+            // piece, or the next block, takes over.
+            if self.next > k_last || to - self.t <= 1e-12 * dt {
                 continue;
             }
             let h_max = self.settings.max_step(self.pieces[self.piece].h_max);

@@ -137,15 +137,12 @@ function stampNanos(stamp) {
   return big(sec) * 1_000_000_000n + big(nsec);
 }
 
-function checkScene(scene, logTime, width) {
+// One scene message per species: its three entities.
+function checkScene(scene, logTime, width, sceneIds) {
   expect(logTime === 0n, `/scene: log time ${logTime}, expected 0`);
   const entities = scene.entities ?? [];
-  const ids = entities.map((e) => e.id).sort();
-  const want = SPECIES.flatMap((s) => [`paths/${s}`, `paths/${s}/end-line`, `paths/${s}/surface`]).sort();
-  expect(
-    JSON.stringify(ids) === JSON.stringify(want),
-    () => `/scene: entities ${JSON.stringify(ids)}, expected ${JSON.stringify(want)}`,
-  );
+  expect(entities.length === 3, `/scene: ${entities.length} entities in one message, expected 3`);
+  sceneIds.push(...entities.map((e) => e.id));
   let surfacePoints = 0;
   for (const e of entities) {
     if (e.id.endsWith("/end-line")) {
@@ -283,7 +280,7 @@ async function main(argv) {
       () => `topics ${JSON.stringify(topics)}, expected ${JSON.stringify(wantTopics)}`,
     );
 
-    const wantTotal = 1 + 6 * samples;
+    const wantTotal = SPECIES.length + 6 * samples;
     const statsCount = reader.statistics?.messageCount;
     expect(statsCount === BigInt(wantTotal), `statistics say ${statsCount} messages, expected ${wantTotal}`);
 
@@ -291,6 +288,7 @@ async function main(argv) {
     const firstPoints = new Map();
     let total = 0;
     let surfacePoints = 0;
+    const sceneIds = [];
     for await (const message of reader.readMessages({ validateCrcs: true })) {
       const channel = reader.channelsById.get(message.channelId);
       const topic = channel.topic;
@@ -303,7 +301,7 @@ async function main(argv) {
       total++;
       counts.set(topic, counts.get(topic) + 1);
       if (topic === "/scene") {
-        surfacePoints = checkScene(msg, message.logTime, width);
+        surfacePoints += checkScene(msg, message.logTime, width, sceneIds);
       } else if (topic.startsWith("/playback/")) {
         if (!firstPoints.has(topic)) firstPoints.set(topic, []);
         firstPoints.get(topic).push(checkPlayback(topic, msg, message.logTime));
@@ -313,9 +311,15 @@ async function main(argv) {
     }
     expect(total === wantTotal, `${total} messages, expected ${wantTotal}`);
     for (const [topic, n] of counts) {
-      const want = topic === "/scene" ? 1 : samples;
+      const want = topic === "/scene" ? SPECIES.length : samples;
       expect(n === want, `${topic}: ${n} messages, expected ${want}`);
     }
+    const ids = sceneIds.sort();
+    const wantIds = SPECIES.flatMap((s) => [`paths/${s}`, `paths/${s}/end-line`, `paths/${s}/surface`]).sort();
+    expect(
+      JSON.stringify(ids) === JSON.stringify(wantIds),
+      () => `/scene: entities ${JSON.stringify(ids)}, expected ${JSON.stringify(wantIds)}`,
+    );
     for (const [topic, pts] of firstPoints) {
       let moved = 0;
       for (let i = 1; i < pts.length; i++) {
