@@ -231,7 +231,8 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             "{:<28} {:>7.2} s  {} files in {}",
             scene.name,
             start.elapsed().as_secs_f64(),
-            written.len(),
+            // the recording, streamed, besides the files written after
+            written.len() + usize::from(scene.paths.is_some()),
             root.dir().join(&scene.name).display()
         );
         for line in &output.summary {

@@ -35,6 +35,19 @@ pub struct Release {
 /// The most samples a tracer may take.
 pub const MAX_SAMPLES: f64 = 1e8;
 
+/// The largest end time: log times are `t̃ × 1e9` ns, and Foxglove's timestamps hold seconds
+/// in 32 bits (4.29e9).
+pub const MAX_T_END: f64 = 4e9;
+
+/// The smallest sample interval: samples closer than the recording's 1 ns would share a time.
+pub const MIN_DT: f64 = 1e-9;
+
+/// Index of the last sample time `k·dt` that is not past `t_end` (by more than a rounding,
+/// relative: `t_end = 1, dt = 1/3` has samples 0..=3, `dt = 0.33333333334` 0..=2).
+pub fn last_sample(t_end: f64, dt: f64) -> usize {
+    (t_end / dt * (1.0 + 1e-12)).floor().min(MAX_SAMPLES) as usize
+}
+
 /// Samples made per block of time: the stream holds this many (plus the trail) per tracer.
 pub const BLOCK_SAMPLES: usize = 256;
 
@@ -56,12 +69,15 @@ const BYTES_FIXED: u64 = 64 << 20;
 /// Bytes a sample takes in the recording (compressed; measured 60-70 on 1,000 × 2,001), with a
 /// margin.
 pub const FILE_BYTES_PER_SAMPLE: u64 = 100;
+/// Bytes each species' messages at one sample time take besides their samples (headers, the
+/// point cloud's fields and pose; measured 330), with a margin.
+pub const FILE_BYTES_PER_FRAME: u64 = 500;
 
 impl Release {
     /// Samples per tracer, `t = 0, dt, ..., t_end` (at most [`MAX_SAMPLES`] + 1; see
     /// `PathsSpec::validate`).
     pub fn samples(&self) -> usize {
-        (self.t_end / self.dt + 1e-9).floor().min(MAX_SAMPLES) as usize + 1
+        last_sample(self.t_end, self.dt) + 1
     }
 
     /// Memory the release needs while it runs, at most (its surface refined to the cap), or
@@ -69,10 +85,12 @@ impl Release {
     pub fn memory_needed(&self) -> Option<u64> {
         let species = self.species.len() as u64;
         let tracers = species.checked_mul(self.tracers as u64)?;
-        // The refined surface at its cap: rows of (x, y, z) at every mesh time.
-        let surface = species
-            .checked_mul(END_LINE_CAP as u64)?
-            .checked_mul((MESH_COLUMNS as u64 + 1) * 24)?;
+        // The refined surface at its cap: rows of (x, y, z) at every mesh time; and its mesh
+        // message at most (2,000 rows, about 200 bytes a vertex while it is built).
+        let surface = species.checked_mul(
+            END_LINE_CAP as u64 * (MESH_COLUMNS as u64 + 1) * 24
+                + 2000 * (MESH_COLUMNS as u64 + 1) * 200,
+        )?;
         tracers
             .checked_mul(BYTES_PER_TRACER)?
             .checked_add(surface)?
@@ -88,7 +106,13 @@ impl Release {
 
     /// The size the recording will have, about, or `None` when it overflows.
     pub fn file_needed(&self) -> Option<u64> {
-        self.total_samples()?.checked_mul(FILE_BYTES_PER_SAMPLE)
+        // Two messages per species and sample time, each with its record header, and the
+        // point cloud's field list; then the scene messages.
+        let frames = (self.species.len() as u64).checked_mul(self.samples() as u64)?;
+        self.total_samples()?
+            .checked_mul(FILE_BYTES_PER_SAMPLE)?
+            .checked_add(frames.checked_mul(FILE_BYTES_PER_FRAME)?)?
+            .checked_add(self.species.len() as u64 * (32 << 20))
     }
 }
 
@@ -257,6 +281,12 @@ pub struct SpeciesPaths {
     pub end_line: Vec<[f64; 3]>,
     /// The refinement stopped at [`END_LINE_CAP`] added tracers before every gap closed.
     pub end_line_capped: bool,
+    /// Gaps over the limits left between neighbouring rows: where the cap stopped the
+    /// refinement, or release points a rounding apart end far apart (the flow map jumps, as
+    /// next to a fan centre).
+    pub gaps_left: usize,
+    /// Tracers added by the refinement whose runs failed (left out of the surface).
+    pub refine_failed: usize,
 }
 
 /// The largest gap allowed between neighbouring rows of the surface at any mesh time (and so
@@ -388,7 +418,7 @@ fn xyz(s: &crate::integrate::State<3>) -> [f64; 3] {
 
 /// One tracer's surface row: where it is at every mesh time (the run's marks, then its end),
 /// or `None` if its run failed.
-fn surface_row(traced: &Traced<3>, stride: usize, last: usize) -> Option<Row> {
+fn surface_row(traced: &Traced<3>, stride: usize, last: usize, width: f64) -> Option<Row> {
     if traced.run.status != Status::Ok {
         return None;
     }
@@ -400,7 +430,16 @@ fn surface_row(traced: &Traced<3>, stride: usize, last: usize) -> Option<Row> {
         .map(|(_, s)| xyz(s))
         .collect();
     row.push(xyz(&traced.run.state));
-    Some(row)
+    row.iter().all(|p| in_cell(p, width)).then_some(row)
+}
+
+/// Whether `(x, y, z)` is finite and in the cell, `0 <= y <= W`, `0 <= z <= 1` (within 1e-6 of
+/// its size): a path outside it was stepped too coarsely.
+pub fn in_cell(p: &[f64; 3], width: f64) -> bool {
+    let slack = 1e-6;
+    p.iter().all(|v| v.is_finite())
+        && (-slack * width..=width * (1.0 + slack)).contains(&p[1])
+        && (-slack..=1.0 + slack).contains(&p[2])
 }
 
 /// Runs a tracer to the end time with marks at the mesh times.
@@ -422,6 +461,17 @@ fn mesh_columns(last: usize) -> (usize, Vec<usize>) {
     (stride, cols)
 }
 
+/// A refined surface: its rows, whether the cap stopped it, its work, the gaps it could not
+/// close (neighbours whose release points are a rounding apart: the flow map jumps there) and
+/// the added tracers whose runs failed.
+struct Refined {
+    rows: Vec<(f64, Option<Row>)>,
+    capped: bool,
+    stats: Stats,
+    gaps: usize,
+    failed: usize,
+}
+
 /// Refines `rows` (release point, surface row or `None` for a failed run) by adding a tracer
 /// midway between neighbours more than `END_LINE_GAP·W` apart at the end time (or
 /// `MESH_GAP·W` before it), until none are or [`END_LINE_CAP`] tracers were added. The added
@@ -433,7 +483,7 @@ fn refine(
     dt: f64,
     (stride, last): (usize, usize),
     mut rows: Vec<(f64, Option<Row>)>,
-) -> (Vec<(f64, Option<Row>)>, bool, Stats) {
+) -> Refined {
     let limit = END_LINE_GAP * tracer.cell().width;
     // The end-time line within `END_LINE_GAP·W`, every earlier column within `MESH_GAP·W`.
     let mesh = MESH_GAP * tracer.cell().width;
@@ -445,6 +495,20 @@ fn refine(
     };
     let mut added = 0;
     let mut stats = Stats::default();
+    let mut failed = 0;
+    let finish = |rows: Vec<(f64, Option<Row>)>, capped, stats, failed| {
+        let gaps = rows
+            .windows(2)
+            .filter(|w| matches!((&w[0].1, &w[1].1), (Some(a), Some(b)) if far(a, b)))
+            .count();
+        Refined {
+            rows,
+            capped,
+            stats,
+            gaps,
+            failed,
+        }
+    };
     loop {
         let mids: Vec<f64> = rows
             .windows(2)
@@ -457,22 +521,27 @@ fn refine(
             })
             .collect();
         if mids.is_empty() {
-            return (rows, false, stats);
+            return finish(rows, false, stats, failed);
         }
         if added + mids.len() > END_LINE_CAP {
-            return (rows, true, stats);
+            return finish(rows, true, stats, failed);
         }
         added += mids.len();
         let new: Vec<(f64, Option<Row>, Stats)> = mids
             .par_iter()
             .map(|&y0| {
                 let t = mesh_trace(tracer, settings, y0, t_end, dt * stride as f64);
-                (y0, surface_row(&t, stride, last), t.run.stats)
+                (
+                    y0,
+                    surface_row(&t, stride, last, tracer.cell().width),
+                    t.run.stats,
+                )
             })
             .collect();
         for n in &new {
             stats += n.2;
         }
+        failed += new.iter().filter(|n| n.1.is_none()).count();
         rows.extend(new.into_iter().map(|(y, r, _)| (y, r)));
         rows.sort_by(|a, b| a.0.total_cmp(&b.0));
     }
@@ -497,10 +566,16 @@ fn highlight_path(
     stats += sampler.stats();
     let mut path: Vec<[f64; 3]> = out.iter().map(xyz).collect();
     // The end itself, once, unless the last thinned sample is the end.
-    let last = (t_end / dt + 1e-9).floor() as usize;
-    if ok && (path.len() - 1) * stride != last {
+    let last = last_sample(t_end, dt);
+    if ok && !path.is_empty() && (path.len() - 1) * stride != last {
         path.push(end);
     }
+    // Only the part inside the cell (a path stepped too coarsely leaves it).
+    let inside = path
+        .iter()
+        .take_while(|p| in_cell(p, tracer.cell().width))
+        .count();
+    path.truncate(inside);
     (path, stats)
 }
 
@@ -542,7 +617,7 @@ impl Release {
             let rows: Vec<(f64, Option<Row>, Stats, Traced<3>)> = starts
                 .par_iter()
                 .map(|&y0| {
-                    let t = mesh_trace(
+                    let mut t = mesh_trace(
                         tracer,
                         &self.settings,
                         y0,
@@ -550,7 +625,12 @@ impl Release {
                         self.dt * stride as f64,
                     );
                     observer.advance(1);
-                    (y0, surface_row(&t, stride, last), t.run.stats, t)
+                    let row = surface_row(&t, stride, last, flow.width);
+                    if row.is_none() && t.run.status == Status::Ok {
+                        // Its run ended well but its path left the cell: not ok.
+                        t.run.status = Status::LeftCell;
+                    }
+                    (y0, row, t.run.stats, t)
                 })
                 .collect();
             let mut stats: Stats = rows.iter().map(|r| r.2).sum();
@@ -558,7 +638,7 @@ impl Release {
             let (rows, runs): (Vec<_>, Vec<_>) =
                 rows.into_iter().map(|r| ((r.0, r.1), r.3)).unzip();
             traced.push(runs);
-            let (rows, capped, extra) = refine(
+            let refined = refine(
                 tracer,
                 &self.settings,
                 self.t_end,
@@ -566,7 +646,9 @@ impl Release {
                 (stride, last),
                 rows,
             );
-            stats += extra;
+            stats += refined.stats;
+            let capped = refined.capped;
+            let rows = refined.rows;
             let (s_starts, points): (Vec<f64>, Vec<Vec<[f64; 3]>>) = rows
                 .into_iter()
                 .filter_map(|(y, r)| r.map(|r| (y, r)))
@@ -605,6 +687,8 @@ impl Release {
                 },
                 end_line,
                 end_line_capped: capped,
+                gaps_left: refined.gaps,
+                refine_failed: refined.failed,
             });
         }
         observer.end();

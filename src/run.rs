@@ -20,6 +20,11 @@ pub enum RunError {
     Export(#[from] ExportError),
     #[error("serialising: {0}")]
     Json(#[from] serde_json::Error),
+    #[error("{}: {message}", path.display())]
+    Record {
+        path: std::path::PathBuf,
+        message: String,
+    },
     #[error("{}: {error}", path.display())]
     Io {
         path: std::path::PathBuf,
@@ -156,13 +161,21 @@ fn record_paths(
     };
     let out = crate::export::folder::SyncedStream::create(&path).map_err(io)?;
     let mut recorder = Recorder::new(out, spec.compression).map_err(ExportError::from)?;
+    let record = |message: String| RunError::Record {
+        path: path.clone(),
+        message,
+    };
     let data = spec
         .release()
-        .run(flow, memory_available, observer, &mut recorder)?;
+        .run(flow, memory_available, observer, &mut recorder)
+        .map_err(|e| match e {
+            crate::paths::ReleaseError::Sink(s) => record(s.0),
+            e => e.into(),
+        })?;
     let scene_json = serde_json::to_string_pretty(scene)?;
     let (out, mut rec) = recorder
         .finish(&data, &scene_json, &scene.flow.mix)
-        .map_err(ExportError::from)?;
+        .map_err(|e| record(e.to_string()))?;
     out.close().map_err(io)?;
     rec.wall_seconds = start.elapsed().as_secs_f64();
     Ok((data, rec))

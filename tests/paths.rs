@@ -106,3 +106,188 @@ fn fixed_step_paths_end_at_the_end_time_with_every_sample() {
         r.samples[20] - r.state
     );
 }
+
+/// Keeps the samples of every tracer at the sample indices asked for.
+struct Keep {
+    at: Vec<usize>,
+    kept: std::collections::HashMap<(usize, usize, usize), [f64; 3]>,
+}
+
+impl stripes::paths::SampleSink for Keep {
+    fn begin(&mut self, _: &stripes::paths::PathsData) -> Result<(), stripes::paths::SinkError> {
+        Ok(())
+    }
+    fn frames(&mut self, f: &stripes::paths::Frames) -> Result<(), stripes::paths::SinkError> {
+        let base = f.k0 - f.lead;
+        for &k in &self.at {
+            if (f.k0..f.k0 + f.len).contains(&k) {
+                for (s, rows) in f.rows.iter().enumerate() {
+                    for (i, row) in rows.iter().enumerate() {
+                        if let Some(p) = row.get(k - base) {
+                            self.kept.insert((s, i, k), *p);
+                        }
+                    }
+                }
+            }
+        }
+        Ok(())
+    }
+}
+
+/// The samples that end a stretch of continuous output (block ends at k = 255, 256, 511, the end
+/// time) are where ode_solvers' dense output extrapolates its end: they must be as close to the
+/// truth as the rest, for every species, next to the fan centres too.
+#[test]
+fn samples_at_block_ends_and_at_the_end_time_are_right() {
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let at = vec![254, 255, 256, 257, 511, 512, 600];
+    let mut keep = Keep {
+        at: at.clone(),
+        kept: Default::default(),
+    };
+    let r = release(9, 6.0, 0.01);
+    let data = r.run(&FLOW_30_70, 1 << 34, &Silent, &mut keep).unwrap();
+    assert_eq!(data.samples, 601);
+    for (s, sp) in data.species.iter().enumerate() {
+        let tracer = Tracer::new(sp.species, Some(w), w.cell);
+        for (i, &y0) in sp.starts.iter().enumerate() {
+            for &k in &at {
+                let p = keep.kept[&(s, i, k)];
+                let d = run::<3, 4>(&tracer, y0, &tight, Goal::Until(k as f64 * 0.01), None);
+                let e = (p[0] - d.state[2])
+                    .hypot(p[1] - d.state[0])
+                    .hypot(p[2] - d.state[1]);
+                assert!(e < 1e-8, "{:?} y0 = {y0}, sample {k}: {e:e}", sp.species);
+            }
+        }
+    }
+    // One sample interval that is the whole run: its end is a partial step, not extrapolated.
+    for sp in Species::ALL {
+        let tracer = Tracer::new(sp, Some(w), w.cell);
+        for y0 in tracer.even_starts(5) {
+            let s = run::<3, 4>(
+                &tracer,
+                y0,
+                &Settings::default(),
+                Goal::Until(1.0),
+                Some(1.0),
+            );
+            let d = run::<3, 4>(&tracer, y0, &tight, Goal::Until(1.0), None);
+            assert_eq!(s.samples.len(), 2);
+            assert!((s.samples[1] - d.state).norm() < 1e-8, "{sp:?} {y0}");
+        }
+    }
+}
+
+#[test]
+fn the_sample_count_never_passes_the_end_time() {
+    let mut r = release(3, 1.0, 1.0 / 3.0);
+    assert_eq!(r.samples(), 4);
+    r.dt = 0.33333333334;
+    assert_eq!(r.samples(), 3);
+    r.dt = 0.1;
+    assert_eq!(r.samples(), 11);
+}
+
+/// A method too coarse for the flow leaves the cell: such paths are not `ok`, their samples stop
+/// inside the cell, and neither the surface nor the end-time line holds a point outside it.
+#[test]
+fn paths_that_leave_the_cell_are_not_ok_and_stay_out_of_the_surface() {
+    let mut r = release(12, 6.0, 0.05);
+    r.settings.method = stripes::integrate::Method::Rk4;
+    r.settings.step = 1.0;
+    let mut keep = Keep {
+        at: (0..r.samples()).collect(),
+        kept: Default::default(),
+    };
+    let data = r.run(&FLOW_30_70, 1 << 34, &Silent, &mut keep).unwrap();
+    let left: usize = data
+        .species
+        .iter()
+        .map(|s| {
+            s.status
+                .iter()
+                .filter(|st| **st == stripes::integrate::Status::LeftCell)
+                .count()
+        })
+        .sum();
+    assert!(left > 0, "rk4 at step 1 should leave the cell");
+    for p in keep.kept.values() {
+        assert!(stripes::paths::in_cell(p, W), "a sample at {p:?}");
+    }
+    for sp in &data.species {
+        for p in sp.surface.points.iter().flatten().chain(&sp.end_line) {
+            assert!(
+                stripes::paths::in_cell(p, W),
+                "{:?}: a surface point at {p:?}",
+                sp.species
+            );
+        }
+        for p in sp.highlight_paths.iter().flatten() {
+            assert!(
+                stripes::paths::in_cell(p, W),
+                "{:?}: a highlight at {p:?}",
+                sp.species
+            );
+        }
+    }
+}
+
+/// Every end-time gap over 0.01 W that is left is counted (and so reported): here release
+/// points a rounding apart end 4 % of W apart, next to a fan centre.
+#[test]
+fn every_end_line_gap_left_is_counted() {
+    let flow = stripes::flow::Flow {
+        lambda: 0.5,
+        width: W,
+        small_fraction: 0.5,
+    };
+    let mut r = release(20, 20.0, 0.05);
+    r.species = vec![Species::Small, Species::Large];
+    let data = r
+        .run(&flow, 1 << 34, &Silent, &mut stripes::paths::Discard)
+        .unwrap();
+    let mut any = 0;
+    for sp in &data.species {
+        let over = sp
+            .end_line
+            .windows(2)
+            .filter(|p| (p[0][1] - p[1][1]).hypot(p[0][2] - p[1][2]) > 0.01 * W)
+            .count();
+        assert!(
+            over <= sp.gaps_left,
+            "{:?}: {over} gaps, {} counted",
+            sp.species,
+            sp.gaps_left
+        );
+        any += sp.gaps_left;
+    }
+    assert!(any > 0, "this flow's map jumps next to its fan centres");
+}
+
+/// The recording's clock: samples closer than 1 ns, or end times past 32-bit seconds, are
+/// refused with the field and the bound.
+#[test]
+fn the_time_base_bounds_are_refused_by_name() {
+    let scene = |t_end: &str, dt: &str| {
+        format!(
+            r#"{{"name":"t","flow":{{"lambda":1.5,"width":1.85,"mix":"30:70"}},
+               "paths":{{"tracers":2,"t_end":{t_end},"dt":{dt}}}}}"#
+        )
+    };
+    let e = stripes::scenario::Scene::from_json(&scene("1e-6", "1e-10"))
+        .and_then(|s| s.validate().map(|_| s))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("paths.dt") && e.contains("1e-9"), "{e}");
+    let e = stripes::scenario::Scene::from_json(&scene("5e9", "1e9"))
+        .and_then(|s| s.validate().map(|_| s))
+        .unwrap_err()
+        .to_string();
+    assert!(e.contains("paths.t_end") && e.contains("4e9"), "{e}");
+}

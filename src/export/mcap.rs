@@ -152,12 +152,22 @@ fn strip(points: Vec<Point3>, c: [f64; 3], thickness: f64, y_offset: f64) -> Lin
     }
 }
 
+/// The most rows of a recorded mesh.
+pub const MESH_ROWS: usize = 2000;
+
 /// The swept surface of one species as one indexed triangle list, coloured by depth `z̃` as in
 /// figures 13 and 16: the refined surface's rows, merged where they stay within
 /// `MESH_GAP·W` of each other at every time (no face is wider than the refined mesh allows).
 pub fn surface_mesh(sp: &SpeciesPaths, width: f64, y_offset: f64) -> TriangleListPrimitive {
     let s = &sp.surface;
-    let rows = s.merged_rows(crate::paths::MESH_GAP * width);
+    let mut gap = crate::paths::MESH_GAP * width;
+    let mut rows = s.merged_rows(gap);
+    // A surface refined far (thousands of windings round a fan centre) is coarsened until its
+    // message stays within MESH_ROWS rows (about 25 MiB).
+    while rows.len() > MESH_ROWS {
+        gap *= 1.5;
+        rows = s.merged_rows(gap);
+    }
     let vertices = || rows.iter().flat_map(|&r| &s.points[r]);
     let points = vertices().map(point).collect();
     let lut = depth_lut();
@@ -296,8 +306,8 @@ pub fn metadata(data: &PathsData, mix: &str) -> BTreeMap<String, String> {
 /// Why a recording could not be written.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("writing MCAP: {0}")]
-    Mcap(#[from] mcap::McapError),
+    #[error("writing MCAP: {}", innermost(.0))]
+    Mcap(mcap::McapError),
     #[error("encoding a message: {0}")]
     Json(#[from] serde_json::Error),
     #[error("encoding a protobuf message: {0}")]
@@ -306,6 +316,21 @@ pub enum RecordError {
     Io(#[from] std::io::Error),
     #[error("the recording was not begun before its samples")]
     NotBegun,
+}
+
+impl From<mcap::McapError> for RecordError {
+    fn from(e: mcap::McapError) -> RecordError {
+        RecordError::Mcap(e)
+    }
+}
+
+/// The root cause of an error, as the person reading it needs it ("No space left on device").
+fn innermost(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut e = e;
+    while let Some(s) = e.source() {
+        e = s;
+    }
+    e.to_string()
 }
 
 impl From<RecordError> for SinkError {
@@ -823,6 +848,8 @@ pub fn summary(data: &PathsData, rec: &Recording) -> Result<Exported, serde_json
                 "surface_rows": s.surface.points.len(),
                 "surface_columns": s.surface.times.len(),
                 "end_line_points": s.end_line.len(),
+                "gaps_left": s.gaps_left,
+                "refine_failed": s.refine_failed,
                 "stats": s.stats,
                 "failed": failed(s),
             })).collect::<Vec<_>>(),
@@ -831,13 +858,29 @@ pub fn summary(data: &PathsData, rec: &Recording) -> Result<Exported, serde_json
     Ok(Exported {
         artefacts: vec![summary],
         notes: std::iter::once(note)
-            .chain(data.species.iter().filter(|s| s.end_line_capped).map(|s| {
-                format!(
-                    "{}: the swept surface and end-time line kept gaps over {} W after {} added tracers (the cap)",
-                    s.species.name(),
-                    crate::paths::END_LINE_GAP,
-                    crate::paths::END_LINE_CAP
-                )
+            .chain(data.species.iter().flat_map(|s| {
+                let name = s.species.name();
+                let (gap, mesh) = (crate::paths::END_LINE_GAP, crate::paths::MESH_GAP);
+                let mut lines = Vec::new();
+                if s.end_line_capped {
+                    lines.push(format!(
+                        "{name}: the refinement stopped at its cap of {} added tracers with {} gaps over {gap} W (end-time line) or {mesh} W (surface) left",
+                        crate::paths::END_LINE_CAP,
+                        s.gaps_left
+                    ));
+                } else if s.gaps_left > 0 {
+                    lines.push(format!(
+                        "{name}: {} gaps over {gap} W (end-time line) or {mesh} W (surface) left between release points a rounding apart: the flow map jumps there (next to a fan centre)",
+                        s.gaps_left
+                    ));
+                }
+                if s.refine_failed > 0 {
+                    lines.push(format!(
+                        "{name}: {} tracers added to refine the surface failed and are left out of it",
+                        s.refine_failed
+                    ));
+                }
+                lines
             }))
             .collect(),
     })

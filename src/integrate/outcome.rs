@@ -26,6 +26,9 @@ pub enum Status {
     /// A loop so small that rounding alone (of its start and of the field next to a fan centre)
     /// may put its period beyond the tolerance asked for (see `loops::conditioning`).
     IllConditioned,
+    /// A path that left the cell (or stopped being finite): the method's steps are too coarse
+    /// or its tolerance too loose for this flow.
+    LeftCell,
 }
 
 impl Status {
@@ -42,6 +45,7 @@ impl Status {
             Status::BadPeriod => "bad-period",
             Status::OutOfReach => "out-of-reach",
             Status::IllConditioned => "ill-conditioned",
+            Status::LeftCell => "left-cell",
         }
     }
 

@@ -18,6 +18,12 @@ use super::stepper::{Span, drive, drive_dense};
 use super::{Piece, State};
 use crate::tracer::Tracer;
 
+/// Samples a dense run makes at most before the next starts afresh from the last of them.
+const DENSE_RUN: usize = 256;
+
+/// How far outside the cell a sample may lie (rounding), as a share of the cell's size.
+const CELL_SLACK: f64 = 1e-6;
+
 /// Samples of one finished run at `t = k·dt`, made on demand in time order.
 pub struct Sampler<'a, const N: usize> {
     tracer: &'a Tracer,
@@ -80,7 +86,7 @@ impl<'a, const N: usize> Sampler<'a, N> {
 
     /// The grid index of the last sample the run reaches.
     pub fn last_index(&self) -> usize {
-        (self.end / self.dt * (1.0 + 1e-15)).floor().max(0.0) as usize
+        crate::paths::last_sample(self.end, self.dt)
     }
 
     fn to_cell(&self, s: State<N>) -> State<N> {
@@ -88,6 +94,19 @@ impl<'a, const N: usize> Sampler<'a, N> {
         c[0] += self.at;
         c[1] += 0.5;
         c
+    }
+
+    /// `s` in cell coordinates, if it lies in the cell (`0 <= y <= W`, `0 <= z <= 1`, within
+    /// rounding) and is finite.
+    fn checked(&self, s: State<N>) -> Result<State<N>, Status> {
+        let c = self.to_cell(s);
+        let w = self.tracer.cell().width;
+        let inside = c.iter().all(|v| v.is_finite())
+            && c[0] >= -CELL_SLACK * w
+            && c[0] <= w * (1.0 + CELL_SLACK)
+            && c[1] >= -CELL_SLACK
+            && c[1] <= 1.0 + CELL_SLACK;
+        if inside { Ok(c) } else { Err(Status::LeftCell) }
     }
 
     fn rhs(&self) -> Rhs<'a> {
@@ -171,10 +190,14 @@ impl<'a, const N: usize> Sampler<'a, N> {
                 self.state = self.step_to(t_k)?;
                 self.t = t_k;
             }
-            out.push(self.to_cell(self.state));
+            out.push(self.checked(self.state)?);
             self.next += 1;
             // The rest of the piece (or of the block) from this sample on.
-            let to = piece_end.min(k_last as f64 * dt);
+            // Dense runs of at most DENSE_RUN samples: the crate steps its output times by
+            // repeated addition, which drifts off the grid over long runs.
+            let to = piece_end
+                .min(k_last as f64 * dt)
+                .min((self.next + DENSE_RUN) as f64 * dt);
             // Nothing to integrate (a piece that ends a rounding after this sample): the next
             // piece, or the next block, takes over.
             if self.next > k_last || to - self.t <= 1e-12 * dt {
@@ -194,17 +217,22 @@ impl<'a, const N: usize> Sampler<'a, N> {
                 Some(r) => {
                     let (points, stats) = r?;
                     self.stats += stats;
+                    // ode_solvers 0.6.2 pushes the end of a dense run as soon as its next
+                    // output time comes within rounding of it, from the step *before* the end:
+                    // an extrapolation (seen off by up to 1e10). An output at the run's end is
+                    // never taken; that sample comes from a partial step instead.
                     for (x, s) in points {
                         let k = (x / dt).round();
                         if k as usize == self.next
                             && (x - k * dt).abs() <= 1e-9 * dt
                             && self.next <= k_last
                             && x > self.t
+                            && x < to - 0.5 * dt
                         {
                             if !s.iter().all(|v| v.is_finite()) {
                                 return Err(Status::StepUnderflow);
                             }
-                            out.push(self.to_cell(s));
+                            out.push(self.checked(s)?);
                             self.next += 1;
                             self.t = x;
                             self.state = s;
@@ -220,7 +248,7 @@ impl<'a, const N: usize> Sampler<'a, N> {
                         }
                         self.state = self.step_to(t_k)?;
                         self.t = t_k;
-                        out.push(self.to_cell(self.state));
+                        out.push(self.checked(self.state)?);
                         self.next += 1;
                     }
                 }

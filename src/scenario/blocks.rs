@@ -398,10 +398,10 @@ pub struct PathsSpec {
     /// Tracers released evenly across each species' domain, 1 to 100,000. Default 200.
     #[serde(default = "default_tracers")]
     pub tracers: usize,
-    /// End time, > 0. Default 20 (the paper's).
+    /// End time, in (0, 4e9]. Default 20 (the paper's).
     #[serde(default = "default_t_end")]
     pub t_end: f64,
-    /// Sample interval, in (0, t_end]. Default 0.01.
+    /// Sample interval, in [1e-9, t_end]. Default 0.01.
     #[serde(default = "default_dt")]
     pub dt: f64,
     /// Method (an integrator), `rtol`, `atol`, `step`.
@@ -439,6 +439,28 @@ impl PathsSpec {
             ));
         }
         positive("paths.t_end", self.t_end)?;
+        // The recording's clock: nanoseconds (so samples at least 1 ns apart) and seconds that
+        // fit Foxglove's unsigned 32-bit timestamps.
+        if self.t_end > crate::paths::MAX_T_END {
+            return Err(SceneError::new(
+                "paths.t_end",
+                self.t_end,
+                format!(
+                    "must be at most {:e}: the recording's log time is t̃ × 1e9 ns, in seconds that fit 32 bits",
+                    crate::paths::MAX_T_END
+                ),
+            ));
+        }
+        if self.dt.is_finite() && self.dt > 0.0 && self.dt < crate::paths::MIN_DT {
+            return Err(SceneError::new(
+                "paths.dt",
+                self.dt,
+                format!(
+                    "must be at least {:e}: the recording's log time is t̃ × 1e9 ns, so samples closer than 1 ns would share a time",
+                    crate::paths::MIN_DT
+                ),
+            ));
+        }
         if !(self.dt.is_finite() && self.dt > 0.0 && self.dt <= self.t_end) {
             return Err(SceneError::new(
                 "paths.dt",
