@@ -51,9 +51,10 @@ impl FileWriter for Synced {
     }
 }
 
-/// A file written as a stream and synced to disk as it goes: every [`SyncedStream::EVERY`]
-/// bytes the data so far is flushed and synced (on the writing thread, while the run goes on),
-/// so that closing it waits for the last stretch only.
+/// A file written as a stream and sent to disk as it goes: every [`SyncedStream::EVERY`] bytes
+/// the data so far is flushed and its write-back started without waiting for it (Linux
+/// `sync_file_range`), so that dirty pages do not pile up and closing it, which syncs it whole,
+/// waits for the last stretch only.
 pub struct SyncedStream {
     buf: std::io::BufWriter<File>,
     unsynced: u64,
@@ -83,7 +84,7 @@ impl Write for SyncedStream {
         self.unsynced += n as u64;
         if self.unsynced >= Self::EVERY {
             self.buf.flush()?;
-            self.buf.get_ref().sync_data()?;
+            start_writeback(self.buf.get_ref())?;
             self.unsynced = 0;
         }
         Ok(n)
@@ -98,6 +99,24 @@ impl std::io::Seek for SyncedStream {
     fn seek(&mut self, pos: std::io::SeekFrom) -> std::io::Result<u64> {
         self.buf.seek(pos)
     }
+}
+
+/// Starts writing `f`'s dirty pages to disk, without waiting.
+#[cfg(target_os = "linux")]
+fn start_writeback(f: &File) -> std::io::Result<()> {
+    use std::os::unix::io::AsRawFd;
+    // SAFETY: a valid open file descriptor; offset 0 and length 0 mean the whole file.
+    let r = unsafe { libc::sync_file_range(f.as_raw_fd(), 0, 0, libc::SYNC_FILE_RANGE_WRITE) };
+    if r == 0 {
+        Ok(())
+    } else {
+        Err(std::io::Error::last_os_error())
+    }
+}
+
+#[cfg(not(target_os = "linux"))]
+fn start_writeback(f: &File) -> std::io::Result<()> {
+    f.sync_data()
 }
 
 /// The output folder of a run, locked while this value lives.
