@@ -11,6 +11,44 @@ use super::settings::Settings;
 use ode_solvers::dop_shared::{OutputType, System};
 use ode_solvers::{Dop853, Dopri5, Rk4, SVector};
 
+/// The crate's own step-controller parameters of an adaptive scheme: `(beta, fac_min, fac_max)`.
+fn controller(scheme: Scheme) -> (f64, f64, f64) {
+    match scheme {
+        Scheme::Dopri5 => (0.04, 0.2, 10.0),
+        Scheme::Dop853 => (0.0, 0.333, 6.0),
+        Scheme::Rk4 => (0.0, 1.0, 1.0),
+    }
+}
+
+/// One adaptive run of `$solver` over `(from, to, dx)`, with the settings' tolerances, the
+/// scheme's own controller, steps `(h_max, first h, n_max)` and output type `$out`: the solver
+/// (for its outputs) and what `integrate` returned.
+macro_rules! adaptive {
+    ($solver:ident, $scheme:expr, $f:expr, ($from:expr, $to:expr, $dx:expr), $y0:expr, $settings:expr, ($h_max:expr, $h:expr, $n_max:expr), $out:expr) => {{
+        let (beta, fac_min, fac_max) = controller($scheme);
+        let mut s = $solver::from_param(
+            $f,
+            $from,
+            $to,
+            $dx,
+            $y0,
+            $settings.rtol,
+            $settings.atol,
+            0.9,
+            beta,
+            fac_min,
+            fac_max,
+            $h_max,
+            $h,
+            $n_max,
+            1000,
+            $out,
+        );
+        let r = s.integrate();
+        (s, r)
+    }};
+}
+
 /// Where a drive runs and how large its steps may be.
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub struct Span {
@@ -46,7 +84,6 @@ pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
     n_max: u32,
     keep: bool,
 ) -> Driven<D> {
-    let (rtol, atol) = (settings.rtol, settings.atol);
     let Span {
         from: x0,
         to: x1,
@@ -72,33 +109,33 @@ pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
             }
         }};
     }
-    macro_rules! adaptive {
-        ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
-            let mut s = $solver::from_param(
-                f,
-                x0,
-                x1,
-                0.0,
-                y0,
-                rtol,
-                atol,
-                0.9,
-                $beta,
-                $fmin,
-                $fmax,
-                h_max,
-                h,
-                n_max,
-                1000,
-                OutputType::Sparse,
-            );
-            let r = s.integrate();
-            finish!(s, r)
-        }};
-    }
     match scheme {
-        Scheme::Dopri5 => adaptive!(Dopri5, 0.04, 0.2, 10.0),
-        Scheme::Dop853 => adaptive!(Dop853, 0.0, 0.333, 6.0),
+        Scheme::Dopri5 => {
+            let (s, r) = adaptive!(
+                Dopri5,
+                scheme,
+                f,
+                (x0, x1, 0.0),
+                y0,
+                settings,
+                (h_max, h, n_max),
+                OutputType::Sparse
+            );
+            finish!(s, r)
+        }
+        Scheme::Dop853 => {
+            let (s, r) = adaptive!(
+                Dop853,
+                scheme,
+                f,
+                (x0, x1, 0.0),
+                y0,
+                settings,
+                (h_max, h, n_max),
+                OutputType::Sparse
+            );
+            finish!(s, r)
+        }
         Scheme::Rk4 => {
             // Whole steps of `h_max` up to the chunk size, ending at `to` when they reach it
             // (the crate rounds its step count up, so it is never handed an end a rounding
@@ -147,29 +184,19 @@ pub fn drive_dense<const D: usize, F: System<f64, SVector<f64, D>>>(
     settings: &Settings,
     dx: f64,
 ) -> Option<Result<Dense<D>, Status>> {
-    let (rtol, atol) = (settings.rtol, settings.atol);
     let n_max = settings.max_steps.min(u32::MAX as u64) as u32;
     macro_rules! dense {
-        ($solver:ident, $beta:expr, $fmin:expr, $fmax:expr) => {{
-            let mut s = $solver::from_param(
+        ($solver:ident) => {{
+            let (s, r) = adaptive!(
+                $solver,
+                scheme,
                 f,
-                from,
-                to,
-                dx,
+                (from, to, dx),
                 y0,
-                rtol,
-                atol,
-                0.9,
-                $beta,
-                $fmin,
-                $fmax,
-                h_max,
-                0.0,
-                n_max,
-                1000,
-                OutputType::Dense,
+                settings,
+                (h_max, 0.0, n_max),
+                OutputType::Dense
             );
-            let r = s.integrate();
             Some(match r {
                 Ok(st) => Ok((
                     s.x_out()
@@ -184,8 +211,8 @@ pub fn drive_dense<const D: usize, F: System<f64, SVector<f64, D>>>(
         }};
     }
     match scheme {
-        Scheme::Dopri5 => dense!(Dopri5, 0.04, 0.2, 10.0),
-        Scheme::Dop853 => dense!(Dop853, 0.0, 0.333, 6.0),
+        Scheme::Dopri5 => dense!(Dopri5),
+        Scheme::Dop853 => dense!(Dop853),
         Scheme::Rk4 => None,
     }
 }
