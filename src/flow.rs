@@ -173,6 +173,13 @@ impl Cell {
     }
 }
 
+/// Whether `(y, z)` lies in the cell `0 <= y <= W`, `0 <= z <= 1`, within 1e-6 of its size
+/// (rounding); `false` for NaN. A path outside it was stepped too coarsely.
+pub fn in_cell(y: f64, z: f64, width: f64) -> bool {
+    let slack = 1e-6;
+    (-slack * width..=width * (1.0 + slack)).contains(&y) && (-slack..=1.0 + slack).contains(&z)
+}
+
 /// Bagnold downslope velocity (7.4), `u = 1 - (1-z)^{3/2}`.
 #[inline]
 pub fn bagnold(z: f64) -> f64 {

@@ -14,7 +14,7 @@
 //!    [`SampleSink`] (the MCAP recording) in time order.
 
 use crate::flow::Flow;
-use crate::integrate::{Goal, Sampler, Settings, Stats, Status, Traced, trace};
+use crate::integrate::{Goal, Sampler, Settings, Stats, Status, Traced, last_sample, trace};
 use crate::observe::Observer;
 use crate::tracer::{Species, Tracer};
 use crate::wave::{Wave, WaveError};
@@ -41,12 +41,6 @@ pub const MAX_T_END: f64 = 4e9;
 
 /// The smallest sample interval: samples closer than the recording's 1 ns would share a time.
 pub const MIN_DT: f64 = 1e-9;
-
-/// Index of the last sample time `k·dt` that is not past `t_end` (by more than a rounding,
-/// relative: `t_end = 1, dt = 1/3` has samples 0..=3, `dt = 0.33333333334` 0..=2).
-pub fn last_sample(t_end: f64, dt: f64) -> usize {
-    (t_end / dt * (1.0 + 1e-12)).floor().min(MAX_SAMPLES) as usize
-}
 
 /// Samples made per block of time: the stream holds this many (plus the trail) per tracer.
 pub const BLOCK_SAMPLES: usize = 256;
@@ -77,7 +71,7 @@ impl Release {
     /// Samples per tracer, `t = 0, dt, ..., t_end` (at most [`MAX_SAMPLES`] + 1; see
     /// `PathsSpec::validate`).
     pub fn samples(&self) -> usize {
-        last_sample(self.t_end, self.dt) + 1
+        last_sample(self.t_end, self.dt).min(MAX_SAMPLES as usize) + 1
     }
 
     /// Memory the release needs while it runs, at most (its surface refined to the cap), or
@@ -244,14 +238,6 @@ impl Surface {
         }
         t
     }
-
-    /// The largest distance in `(y, z)` between neighbouring rows at any one time.
-    pub fn widest_gap(&self) -> f64 {
-        self.points
-            .windows(2)
-            .flat_map(|w| w[0].iter().zip(&w[1]).map(|(a, b)| gap(a, b)))
-            .fold(0.0, f64::max)
-    }
 }
 
 fn gap(a: &[f64; 3], b: &[f64; 3]) -> f64 {
@@ -312,15 +298,9 @@ pub struct PathsData {
     pub species: Vec<SpeciesPaths>,
     /// Wall time of the run, seconds: integration, samples and handing them to the sink.
     pub seconds: f64,
-    /// Of which the sink took this long.
-    pub sink_seconds: f64,
 }
 
 impl PathsData {
-    pub fn time(&self, k: usize) -> f64 {
-        k as f64 * self.dt
-    }
-
     /// Where the release line of `sp` is at the end time, refined (see
     /// [`SpeciesPaths::end_line`]), in release order.
     pub fn end_line<'a>(&self, sp: &'a SpeciesPaths) -> &'a [[f64; 3]] {
@@ -436,21 +416,30 @@ fn surface_row(traced: &Traced<3>, stride: usize, last: usize, width: f64) -> Op
 /// Whether `(x, y, z)` is finite and in the cell, `0 <= y <= W`, `0 <= z <= 1` (within 1e-6 of
 /// its size): a path outside it was stepped too coarsely.
 pub fn in_cell(p: &[f64; 3], width: f64) -> bool {
-    let slack = 1e-6;
-    p.iter().all(|v| v.is_finite())
-        && (-slack * width..=width * (1.0 + slack)).contains(&p[1])
-        && (-slack..=1.0 + slack).contains(&p[2])
+    p[0].is_finite() && crate::flow::in_cell(p[1], p[2], width)
 }
 
-/// Runs a tracer to the end time with marks at the mesh times.
-fn mesh_trace(
+/// Runs a tracer to the end time with marks at the mesh times (every `stride` samples), and
+/// its surface row. A run that ended well but whose path left the cell is `left-cell`.
+fn mesh_row(
     tracer: &Tracer,
     settings: &Settings,
     y0: f64,
-    t_end: f64,
-    mesh_dt: f64,
-) -> Traced<3> {
-    trace::<3, 4>(tracer, y0, settings, Goal::Until(t_end), Some(mesh_dt))
+    (t_end, dt): (f64, f64),
+    (stride, last): (usize, usize),
+) -> (Traced<3>, Option<Row>) {
+    let mut t = trace::<3, 4>(
+        tracer,
+        y0,
+        settings,
+        Goal::Until(t_end),
+        Some(dt * stride as f64),
+    );
+    let row = surface_row(&t, stride, last, tracer.cell().width);
+    if row.is_none() && t.run.status == Status::Ok {
+        t.run.status = Status::LeftCell;
+    }
+    (t, row)
 }
 
 /// Mesh columns: grid indices `0, stride, 2·stride, …` below `last`, then `last`.
@@ -530,12 +519,8 @@ fn refine(
         let new: Vec<(f64, Option<Row>, Stats)> = mids
             .par_iter()
             .map(|&y0| {
-                let t = mesh_trace(tracer, settings, y0, t_end, dt * stride as f64);
-                (
-                    y0,
-                    surface_row(&t, stride, last, tracer.cell().width),
-                    t.run.stats,
-                )
+                let (t, row) = mesh_row(tracer, settings, y0, (t_end, dt), (stride, last));
+                (y0, row, t.run.stats)
             })
             .collect();
         for n in &new {
@@ -547,23 +532,20 @@ fn refine(
     }
 }
 
-/// A highlighted path, thinned to every `stride`-th sample and the last.
+/// A highlighted path from its run of stage 1, thinned to every `stride`-th sample and the last.
 fn highlight_path(
+    t: Traced<3>,
     tracer: &Tracer,
     settings: &Settings,
-    y0: f64,
-    t_end: f64,
-    dt: f64,
+    (t_end, dt): (f64, f64),
     stride: usize,
 ) -> (Vec<[f64; 3]>, Stats) {
-    let t = trace::<3, 4>(tracer, y0, settings, Goal::Until(t_end), None);
     let ok = t.run.status == Status::Ok;
     let end = xyz(&t.run.state);
-    let mut stats = t.run.stats;
     let mut sampler = t.sampler(tracer, settings, dt * stride as f64);
     let mut out = Vec::new();
     let _ = sampler.until(usize::MAX, &mut out);
-    stats += sampler.stats();
+    let stats = sampler.stats();
     let mut path: Vec<[f64; 3]> = out.iter().map(xyz).collect();
     // The end itself, once, unless the last thinned sample is the end.
     let last = last_sample(t_end, dt);
@@ -617,27 +599,21 @@ impl Release {
             let rows: Vec<(f64, Option<Row>, Stats, Traced<3>)> = starts
                 .par_iter()
                 .map(|&y0| {
-                    let mut t = mesh_trace(
+                    let (t, row) = mesh_row(
                         tracer,
                         &self.settings,
                         y0,
-                        self.t_end,
-                        self.dt * stride as f64,
+                        (self.t_end, self.dt),
+                        (stride, last),
                     );
                     observer.advance(1);
-                    let row = surface_row(&t, stride, last, flow.width);
-                    if row.is_none() && t.run.status == Status::Ok {
-                        // Its run ended well but its path left the cell: not ok.
-                        t.run.status = Status::LeftCell;
-                    }
                     (y0, row, t.run.stats, t)
                 })
                 .collect();
             let mut stats: Stats = rows.iter().map(|r| r.2).sum();
             let status: Vec<Status> = rows.iter().map(|r| r.3.run.status).collect();
-            let (rows, runs): (Vec<_>, Vec<_>) =
+            let (rows, runs): (Vec<_>, Vec<Traced<3>>) =
                 rows.into_iter().map(|r| ((r.0, r.1), r.3)).unzip();
-            traced.push(runs);
             let refined = refine(
                 tracer,
                 &self.settings,
@@ -659,15 +635,15 @@ impl Release {
                 .par_iter()
                 .map(|&i| {
                     highlight_path(
+                        runs[i].clone(),
                         tracer,
                         &self.settings,
-                        starts[i],
-                        self.t_end,
-                        self.dt,
+                        (self.t_end, self.dt),
                         highlight_stride,
                     )
                 })
                 .collect();
+            traced.push(runs);
             for h in &hl {
                 stats += h.1;
             }
@@ -703,11 +679,8 @@ impl Release {
             samples,
             species,
             seconds: 0.0,
-            sink_seconds: 0.0,
         };
-        let t0 = std::time::Instant::now();
         sink.begin(&data)?;
-        let mut sink_seconds = t0.elapsed().as_secs_f64();
         // Stage 3: the stream, from the runs of stage 1.
         observer.begin("paths: samples", samples as u64);
         let mut samplers: Vec<Vec<(Sampler<'_, 3>, Status)>> = traced
@@ -735,24 +708,16 @@ impl Release {
                 rows: &current.1,
             };
             let next_k0 = k0 + len;
-            let timed_sink = |sink: &mut (dyn SampleSink + Send)| {
-                let t0 = std::time::Instant::now();
-                let r = sink.frames(&frames);
-                (r, t0.elapsed().as_secs_f64())
-            };
             if next_k0 >= samples {
-                let (r, t) = timed_sink(sink);
-                sink_seconds += t;
-                r?;
+                sink.frames(&frames)?;
                 observer.advance(len as u64);
                 break;
             }
             let next_len = BLOCK_SAMPLES.min(samples - next_k0);
-            let ((r, t), next) = rayon::join(
-                || timed_sink(sink),
+            let (r, next) = rayon::join(
+                || sink.frames(&frames),
                 || sample_block(&mut samplers, Some(&current), next_k0, next_len),
             );
-            sink_seconds += t;
             r?;
             observer.advance(len as u64);
             current = next;
@@ -768,7 +733,6 @@ impl Release {
         }
         observer.end();
         data.seconds = start.elapsed().as_secs_f64();
-        data.sink_seconds = sink_seconds;
         Ok(data)
     }
 }

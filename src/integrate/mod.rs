@@ -31,7 +31,7 @@ use ode_solvers::SVector;
 use ode_solvers::dop_shared::System;
 use rhs::Rhs;
 use sampler::Marks;
-pub use sampler::Sampler;
+pub use sampler::{Sampler, last_sample};
 use stepper::{Span, drive};
 
 /// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex

@@ -18,11 +18,14 @@ use super::stepper::{Span, drive, drive_dense};
 use super::{Piece, State};
 use crate::tracer::Tracer;
 
+/// Index of the last sample time `k·dt` that is not past `t_end` (by more than a rounding,
+/// relative: `t_end = 1, dt = 1/3` has samples 0..=3, `dt = 0.33333333334` 0..=2).
+pub fn last_sample(t_end: f64, dt: f64) -> usize {
+    (t_end / dt * (1.0 + 1e-12)).floor() as usize
+}
+
 /// Samples a dense run makes at most before the next starts afresh from the last of them.
 const DENSE_RUN: usize = 256;
-
-/// How far outside the cell a sample may lie (rounding), as a share of the cell's size.
-const CELL_SLACK: f64 = 1e-6;
 
 /// Samples of one finished run at `t = k·dt`, made on demand in time order.
 pub struct Sampler<'a, const N: usize> {
@@ -86,7 +89,7 @@ impl<'a, const N: usize> Sampler<'a, N> {
 
     /// The grid index of the last sample the run reaches.
     pub fn last_index(&self) -> usize {
-        crate::paths::last_sample(self.end, self.dt)
+        last_sample(self.end, self.dt)
     }
 
     fn to_cell(&self, s: State<N>) -> State<N> {
@@ -100,12 +103,8 @@ impl<'a, const N: usize> Sampler<'a, N> {
     /// rounding) and is finite.
     fn checked(&self, s: State<N>) -> Result<State<N>, Status> {
         let c = self.to_cell(s);
-        let w = self.tracer.cell().width;
         let inside = c.iter().all(|v| v.is_finite())
-            && c[0] >= -CELL_SLACK * w
-            && c[0] <= w * (1.0 + CELL_SLACK)
-            && c[1] >= -CELL_SLACK
-            && c[1] <= 1.0 + CELL_SLACK;
+            && crate::flow::in_cell(c[0], c[1], self.tracer.cell().width);
         if inside { Ok(c) } else { Err(Status::LeftCell) }
     }
 
