@@ -1,0 +1,541 @@
+//! The run itself: a tracer stepped segment by segment, each with one frozen formula, watched
+//! after every accepted step for the loop's end and for boundaries, which are located and
+//! restarted at ([`trace`]).
+
+use super::events::{self, Crossing, locate};
+use super::method::Scheme;
+use super::outcome::{Stats, Status};
+use super::rhs::Rhs;
+use super::sampler::Marks;
+use super::settings::Settings;
+use super::stepper::{Span, drive};
+use super::{Goal, Piece, Run, State, Traced};
+use crate::tracer::{Place, Tracer};
+use crate::wave::Region;
+use ode_solvers::dop_shared::System;
+
+/// What stopped an integration segment.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stop {
+    /// The midline crossed in the loop's own direction.
+    LoopEnd,
+    /// Into a region with another formula, across one known boundary.
+    Boundary(Place, Crossing),
+    /// Across more than one boundary in one step: retry with shorter steps.
+    Ambiguous,
+}
+
+/// What a segment's observer keeps between accepted steps.
+struct Watch<const N: usize> {
+    place: Place,
+    /// Sign of `z - 1/2` at the last state off the midline.
+    side: f64,
+    /// Sign of `dz/dt` at the start: the loop ends crossing the midline this way.
+    direction: f64,
+    prev_t: f64,
+    prev: State<N>,
+    last_t: f64,
+    last: State<N>,
+    stop: Option<Stop>,
+    /// Where the tracer leaves its own pure region, when it is in one ([`events::pure_exit`]).
+    exit: Option<events::Exit>,
+    /// Whether any step end or event so far lay outside the pure regions.
+    met_wave: bool,
+    /// The least and greatest `η - origin` at the step ends so far.
+    span: (f64, f64),
+    /// States at fixed intervals, when asked for ([`Traced::marks`]).
+    marks: Option<Marks<N>>,
+}
+
+impl<const N: usize> Watch<N> {
+    /// What the run has seen of the field so far: whether it met the wave, and its span.
+    fn seen(&self) -> (bool, (f64, f64)) {
+        (self.met_wave, self.span)
+    }
+}
+
+/// One stretch of a run with one frozen formula, watched after every accepted step.
+struct Segment<'a, const N: usize> {
+    rhs: Rhs<'a>,
+    regions: bool,
+    watch: &'a mut Watch<N>,
+}
+
+impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
+    fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
+        self.rhs.eval(s, d);
+    }
+
+    fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
+        let w = &mut *self.watch;
+        w.prev_t = w.last_t;
+        w.prev = w.last;
+        w.last_t = t;
+        w.last = *s;
+        let off = s[1];
+        let side = if off > 0.0 {
+            1.0
+        } else if off < 0.0 {
+            -1.0
+        } else {
+            w.side
+        };
+        let ends = w.side == -w.direction && side == w.direction;
+        let origin = self.rhs.origin;
+        let place = self.rhs.tracer.place_centred(origin + s[0], s[1]);
+        w.met_wave |= !place.region.is_pure();
+        w.span = (w.span.0.min(s[0]), w.span.1.max(s[0]));
+        if self.regions {
+            if !w.place.same_formula(place) {
+                w.stop = Some(if ends {
+                    Stop::Ambiguous
+                } else {
+                    match events::crossing(w.place, place) {
+                        Some(c) => Stop::Boundary(place, c),
+                        None => Stop::Ambiguous,
+                    }
+                });
+                return true;
+            }
+            if let Some(exit) = w.exit {
+                let cell = self.rhs.tracer.cell();
+                let from = cell.turn_angle(origin + w.prev[0], w.prev[1]);
+                let to = cell.turn_angle(origin + s[0], s[1]);
+                if exit.passed(from, to) {
+                    // Through a sliver of the wave and out again within one step.
+                    w.stop = Some(if ends {
+                        Stop::Ambiguous
+                    } else {
+                        Stop::Boundary(exit.to, exit.crossing)
+                    });
+                    return true;
+                }
+            }
+            w.place = place;
+        }
+        if ends {
+            w.stop = Some(Stop::LoopEnd);
+            return true;
+        }
+        w.side = side;
+        if let Some(m) = w.marks.as_mut() {
+            let mut f = State::<N>::zeros();
+            self.rhs.eval(s, &mut f);
+            let f0 = m.f_last;
+            m.between((w.prev_t, &w.prev, &f0), (t, s, &f));
+            m.f_last = f;
+        }
+        false
+    }
+}
+
+/// Where a run's state is measured from: the cell `y` of the origin and its `η`. The vortex
+/// centre, unless the start lies within a tenth of its distance from the centre of a fan (A or
+/// C), where loops shrink to nothing (figure 15): then that fan centre, so that the tolerances,
+/// which act relative to the state, act relative to the loop's own size there too.
+fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
+    let half = 0.5 * tracer.cell().width;
+    let near = |c: f64| (y0 - c).abs() < 0.1 * (y0 - half).abs();
+    match tracer.wave() {
+        Some(w) if near(w.xi_a) => (w.xi_a, w.xi_a - half),
+        Some(w) if near(w.xi_c) => (w.xi_c, w.xi_c - half),
+        _ => (half, 0.0),
+    }
+}
+
+/// The longest step a segment frozen in a fan may take: half the time the tracer needs, at its
+/// present speed, to reach the fan's centre (A for (6.21), C for (6.27)). There the continued
+/// fan formula is singular; a step whose stages reach past it sees a formula that flips and is
+/// clamped, which the embedded error estimate of dop853 was seen to pass with errors 10⁴ times
+/// its tolerance (loops that start or pass within 1e-7 of A or C).
+fn fan_cap<const N: usize>(
+    tracer: &Tracer,
+    frozen: Option<Region>,
+    origin: f64,
+    state: &State<N>,
+) -> f64 {
+    let (Some(w), Some(region)) = (tracer.wave(), frozen) else {
+        return f64::INFINITY;
+    };
+    let centre = match region {
+        Region::UpperFan => w.xi_a,
+        Region::LowerFan => w.xi_c,
+        _ => return f64::INFINITY,
+    };
+    let eta = origin + state[0];
+    let (vy, vz) = tracer.velocity_centred(frozen, eta, state[1]);
+    let distance = (eta - (centre - 0.5 * w.width)).hypot(state[1]);
+    let speed = vy.hypot(vz);
+    if speed > 0.0 {
+        0.5 * distance / speed
+    } else {
+        f64::INFINITY
+    }
+}
+
+/// Why [`Tracing::step`] returned, in the manner of diffsol's `OdeSolverStopReason`: the run
+/// goes on, or it ended, well or not, at its present `(t, state)`.
+#[derive(Debug, Clone, Copy, PartialEq)]
+enum Stepped {
+    On,
+    Stopped(Status),
+}
+
+/// A run in progress: where it is, what it has cost and what it keeps, stepped from piece to
+/// piece by [`Tracing::step`] and closed by [`Tracing::finish`].
+struct Tracing<'a, const N: usize, const M: usize> {
+    tracer: &'a Tracer,
+    settings: &'a Settings,
+    /// The cell `y` of the origin and its `η` (see [`origin`]).
+    frame: (f64, f64),
+    /// Whether the run ends at the next midline crossing in the start's own direction.
+    loops: bool,
+    t_end: f64,
+    regions: bool,
+    scheme: Scheme,
+    /// The longest step ever, and the present cap (shorter while retrying an ambiguous step).
+    h_limit: f64,
+    h_cap: f64,
+    /// The first step the next segment tries.
+    h: f64,
+    retries: u32,
+    /// Whether the next segment starts a new piece (at the start or after a boundary).
+    new_piece: bool,
+    t: f64,
+    state: State<N>,
+    stats: Stats,
+    pieces: Vec<Piece<N>>,
+    watch: Watch<N>,
+}
+
+impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
+    fn new(
+        tracer: &'a Tracer,
+        y0: f64,
+        settings: &'a Settings,
+        goal: Goal,
+        marks: Option<f64>,
+    ) -> Self {
+        let (at, origin) = self::origin(tracer, y0);
+        let mut state = State::<N>::zeros();
+        state[0] = y0 - at;
+        let (t_end, loops) = match goal {
+            Goal::Loop => (settings.t_max, true),
+            Goal::Until(te) => (te, false),
+        };
+        let (_, vz) = tracer.velocity_centred(None, origin + state[0], 0.0);
+        // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
+        // midline crossings: cap steps at a fifth of the shortest bulk loop, 2√2 W at the centre
+        // (half-loops of species tracers that meet the wave are cut shorter by their events).
+        let h_limit = 0.2 * 2.0 * std::f64::consts::SQRT_2 * tracer.cell().width;
+        Tracing {
+            tracer,
+            settings,
+            frame: (at, origin),
+            loops,
+            t_end,
+            regions: settings.method.uses_regions() && tracer.wave().is_some(),
+            scheme: settings.method.info().scheme,
+            h_limit,
+            h_cap: h_limit,
+            h: 0.0,
+            retries: 0,
+            new_piece: true,
+            t: 0.0,
+            state,
+            stats: Stats::default(),
+            pieces: Vec::new(),
+            watch: Watch {
+                place: tracer.place_centred(origin + state[0], 0.0),
+                side: 0.0,
+                // A run to a fixed time never ends on the midline.
+                direction: if loops { vz.signum() } else { f64::NAN },
+                prev_t: 0.0,
+                prev: state,
+                last_t: 0.0,
+                last: state,
+                stop: None,
+                exit: None,
+                met_wave: false,
+                span: (state[0], state[0]),
+                marks: marks.map(|every| Marks::new(every, state)),
+            },
+        }
+    }
+
+    /// Whether a loop starts at a stagnation point (the vortex centre for bulk and core
+    /// tracers), where it never moves.
+    fn stagnant(&self) -> bool {
+        let (_, origin) = self.frame;
+        let (_, vz) = self
+            .tracer
+            .velocity_centred(None, origin + self.state[0], 0.0);
+        self.loops && (vz.abs() <= 1e-12 || !vz.is_finite())
+    }
+
+    /// Ends the run at `(t, state)` with `status`.
+    fn stop_at(&mut self, status: Status, (t, state): (f64, State<N>)) -> Stepped {
+        self.t = t;
+        self.state = state;
+        Stepped::Stopped(status)
+    }
+
+    /// Integrates one segment with one frozen formula, up to the next event, the end time or
+    /// a failure, and handles what stopped it: a located boundary starts a new piece, the loop's
+    /// end or the end time ends the run, a step across two boundaries is retried shorter.
+    fn step(&mut self) -> Stepped {
+        if self.t >= self.t_end {
+            let status = if self.loops {
+                Status::NoReturn
+            } else {
+                Status::Ok
+            };
+            return Stepped::Stopped(status);
+        }
+        if self.stats.steps >= self.settings.max_steps {
+            return Stepped::Stopped(Status::MaxSteps);
+        }
+        let (tracer, settings, (_, origin)) = (self.tracer, self.settings, self.frame);
+        let (t, state) = (self.t, self.state);
+        let frozen = self.regions.then_some(self.watch.place.region);
+        let cap = fan_cap(tracer, frozen, origin, &state);
+        if self.new_piece {
+            self.pieces.push(Piece {
+                t,
+                state,
+                frozen,
+                h_max: self.h_limit.min(cap),
+            });
+            self.new_piece = false;
+        }
+        let watch = &mut self.watch;
+        watch.prev_t = t;
+        watch.prev = state;
+        watch.last_t = t;
+        watch.last = state;
+        watch.stop = None;
+        watch.exit = if self.regions {
+            events::pure_exit(tracer, watch.place.region, origin + state[0], state[1])
+        } else {
+            None
+        };
+        let budget = (settings.max_steps - self.stats.steps).min(u32::MAX as u64) as u32;
+        let rhs = Rhs {
+            tracer,
+            frozen,
+            origin,
+        };
+        if let Some(m) = watch.marks.as_mut() {
+            rhs.eval(&state, &mut m.f_last);
+        }
+        let seg = Segment {
+            rhs,
+            regions: self.regions,
+            watch,
+        };
+        let span = Span {
+            from: t,
+            to: self.t_end,
+            first: self.h,
+            max: settings.max_step(self.h_cap.min(self.t_end - t).min(cap)),
+        };
+        let d = drive(
+            self.scheme,
+            seg,
+            span,
+            state,
+            settings,
+            budget.max(1),
+            false,
+        );
+        let watch = &mut self.watch;
+        let (prev, last) = ((watch.prev_t, watch.prev), (watch.last_t, watch.last));
+        match d.result {
+            Ok(s) => self.stats += s,
+            Err(status) => return self.stop_at(status, last),
+        }
+        let last_step = last.0 - prev.0;
+        match watch.stop {
+            None => {
+                if !last.1.iter().all(|v| v.is_finite()) {
+                    return Stepped::Stopped(Status::StepUnderflow);
+                }
+                (self.t, self.state) = last;
+            }
+            Some(Stop::LoopEnd) | Some(Stop::Boundary(..)) => {
+                let (crossing, to) = match watch.stop {
+                    Some(Stop::Boundary(to, c)) => (c, Some(to)),
+                    _ => (Crossing::Midline, None),
+                };
+                self.stats.events += 1;
+                let located = match locate::<N, M>(
+                    tracer,
+                    frozen,
+                    origin,
+                    crossing,
+                    (prev.0, &prev.1),
+                    (last.0, &last.1),
+                    settings,
+                    &mut self.stats,
+                ) {
+                    Ok(l) => l,
+                    Err(s) => return self.stop_at(s, prev),
+                };
+                let watch = &mut self.watch;
+                if let Some(m) = watch.marks.as_mut() {
+                    let mut f = State::<N>::zeros();
+                    rhs.eval(&located.state, &mut f);
+                    let f0 = m.f_last;
+                    m.between((prev.0, &prev.1, &f0), (located.t, &located.state, &f));
+                }
+                let Some(to) = to else {
+                    return self.stop_at(Status::Ok, (located.t, located.state));
+                };
+                watch.met_wave |= !to.region.is_pure();
+                watch.place = to;
+                (self.t, self.state) = (located.t, located.state);
+                self.h = last_step;
+                self.h_cap = self.h_limit;
+                self.retries = 0;
+                self.new_piece = true;
+            }
+            Some(Stop::Ambiguous) => {
+                // Two boundaries in one step (near a fan centre): go back and take shorter steps.
+                self.retries += 1;
+                if self.retries > 40 || last_step <= 1e-14 {
+                    return self.stop_at(Status::StepUnderflow, prev);
+                }
+                (self.t, self.state) = prev;
+                self.h_cap = (0.25 * last_step).min(self.h_limit);
+                self.h = self.h_cap;
+            }
+        }
+        Stepped::On
+    }
+
+    /// The finished run, ended with `status` where it stands, in cell coordinates.
+    fn finish(self, status: Status) -> Traced<N> {
+        let (at, _) = self.frame;
+        let mut state = self.state;
+        state[0] += at;
+        state[1] += 0.5;
+        let (met_wave, span) = self.watch.seen();
+        Traced {
+            run: Run {
+                status,
+                t: self.t,
+                state,
+                stats: self.stats,
+                samples: Vec::new(),
+                met_wave,
+                extent: span.1 - span.0,
+            },
+            frame: self.frame,
+            pieces: self.pieces,
+            marks: self.watch.marks.map(|m| m.out).unwrap_or_default(),
+        }
+    }
+}
+
+/// Runs `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`) to `goal`, keeping what its samples
+/// can be made of later, and the states at every multiple of `marks` when asked
+/// ([`Traced::marks`]). `M` must be `N + 1`.
+pub fn trace<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    marks: Option<f64>,
+) -> Traced<N> {
+    assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
+    assert_eq!(M, N + 1, "the Hénon state adds time");
+    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks);
+    if run.stagnant() {
+        // Not a mark either: a stagnant start made none.
+        run.watch.marks = None;
+        return run.finish(Status::NoReturn);
+    }
+    loop {
+        if let Stepped::Stopped(status) = run.step() {
+            return run.finish(status);
+        }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+    use crate::tracer::Species;
+    use crate::wave::{Boundary, Region, Wave};
+    use events::{EventForm, Henon};
+    use ode_solvers::SVector;
+
+    /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`
+    /// are 0 instead of 1), which is harmless only while no right-hand side reads its independent
+    /// variable. This fails if one starts to: the segment, the Hénon system and the plain
+    /// right-hand side of the sampler's partial steps.
+    #[test]
+    fn every_system_handed_to_the_crate_is_autonomous() {
+        let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+        for sp in Species::ALL {
+            let tracer = Tracer::new(sp, Some(w), w.cell);
+            let s = State::<3>::new(0.2, 0.13, 0.4);
+            let mut watch = Watch {
+                place: tracer.place_centred(s[0], s[1]),
+                side: 1.0,
+                direction: 1.0,
+                prev_t: 0.0,
+                prev: s,
+                last_t: 0.0,
+                last: s,
+                stop: None,
+                exit: None,
+                met_wave: false,
+                span: (0.0, 0.0),
+                marks: None,
+            };
+            for frozen in [None, Some(Region::UpperFan)] {
+                let rhs = Rhs {
+                    tracer: &tracer,
+                    frozen,
+                    origin: 0.1,
+                };
+                let mut d0 = State::<3>::zeros();
+                rhs.system(0.0, &s, &mut d0);
+                let seg = Segment {
+                    rhs,
+                    regions: true,
+                    watch: &mut watch,
+                };
+                for t in [1.0, -7.5, 1e6] {
+                    let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());
+                    seg.system(t, &s, &mut d);
+                    rhs.system(t, &s, &mut e);
+                    assert_eq!(d, d0, "{sp:?} segment depends on t");
+                    assert_eq!(e, d0, "{sp:?} sampler's right-hand side depends on t");
+                }
+            }
+            for form in [EventForm::Height, EventForm::Stream] {
+                let h = Henon::<4> {
+                    tracer: &tracer,
+                    frozen: Some(Region::UpperFan),
+                    origin: 0.1,
+                    crossing: match sp {
+                        Species::Bulk => Crossing::Midline,
+                        _ => Crossing::Wave(Boundary::ShockBc),
+                    },
+                    form,
+                };
+                let e = SVector::<f64, 4>::new(3.0, 0.2, 0.13, 0.4);
+                let mut d0 = SVector::<f64, 4>::zeros();
+                h.system(0.0, &e, &mut d0);
+                assert!(d0.iter().all(|v| v.is_finite() && *v != 0.0), "{d0:?}");
+                for g in [0.3, -0.2] {
+                    let mut d = SVector::<f64, 4>::zeros();
+                    h.system(g, &e, &mut d);
+                    assert_eq!(d, d0, "{sp:?} Hénon system depends on g");
+                }
+            }
+        }
+    }
+}
