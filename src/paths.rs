@@ -275,6 +275,13 @@ pub struct SpeciesPaths {
     pub refine_failed: usize,
 }
 
+impl SpeciesPaths {
+    /// Tracers whose runs or samples did not end well.
+    pub fn failed(&self) -> usize {
+        self.status.iter().filter(|st| **st != Status::Ok).count()
+    }
+}
+
 /// The largest gap allowed between neighbouring rows of the surface at any mesh time (and so
 /// between points of the end-time line), as a share of W.
 pub const END_LINE_GAP: f64 = 0.01;

@@ -2,7 +2,7 @@
 //! its files of it.
 
 use crate::export::mcap::Recorder;
-use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError, Exported};
+use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError};
 use crate::observe::Observer;
 use crate::scenario::{Scene, SceneError};
 
@@ -97,10 +97,8 @@ pub fn run_scene(
         artefacts: vec![Artefact::json_pretty("scene.json", scene)?],
         summary: Vec::new(),
     };
-    // Each block's files: what was made while it ran (`made`), then every exporter's.
-    let mut emit = |block: Block, made: Exported| -> Result<(), ExportError> {
-        out.artefacts.extend(made.artefacts);
-        out.summary.extend(made.notes);
+    // Each block's files: every exporter's.
+    let mut emit = |block: Block| -> Result<(), ExportError> {
         for exporter in EXPORTERS {
             let e = exporter.export(&block, &ctx)?;
             out.artefacts.extend(e.artefacts);
@@ -112,34 +110,28 @@ pub fn run_scene(
         observer.begin("field", 1);
         let lambdas = spec.lambdas(flow.lambda);
         let columns = spec.columns(lambdas.len());
-        emit(
-            Block::Field(crate::field::compute(
-                &lambdas,
-                spec.grid(),
-                columns,
-                &flow,
-            )?),
-            Exported::default(),
-        )?;
+        emit(Block::Field(crate::field::compute(
+            &lambdas,
+            spec.grid(),
+            columns,
+            &flow,
+        )?))?;
         observer.advance(1);
         observer.end();
     }
     if let Some(spec) = &scene.loops {
-        emit(
-            Block::Loops(spec.sweep().run(&flow, observer)?),
-            Exported::default(),
-        )?;
+        emit(Block::Loops(spec.sweep().run(&flow, observer)?))?;
     }
     if let Some(spec) = &scene.study {
-        emit(
-            Block::Study(crate::study::run(&spec.plan(), &flow, observer)?),
-            Exported::default(),
-        )?;
+        emit(Block::Study(crate::study::run(
+            &spec.plan(),
+            &flow,
+            observer,
+        )?))?;
     }
     if let Some(spec) = &scene.paths {
         let (data, rec) = record_paths(scene, &flow, spec, memory_available, observer, stream_dir)?;
-        let made = crate::export::mcap::summary(&data, &rec)?;
-        emit(Block::Paths(data), made)?;
+        emit(Block::Paths(data, rec))?;
     }
     Ok(out)
 }

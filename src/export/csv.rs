@@ -183,7 +183,7 @@ impl Exporter for Csv {
                 }
                 v
             }
-            Block::Field(_) | Block::Paths(_) => vec![],
+            Block::Field(_) | Block::Paths(..) => vec![],
         }
         .into())
     }

@@ -1,7 +1,9 @@
 //! JSON: the numbers behind the figures (`field.json`, `loops.json`) and the study's targets
-//! (`bars.json`). The recording's summary is written beside the recording (`mcap`).
+//! (`bars.json`), and what a recording holds (`paths-summary.json`).
 
 use super::{Artefact, Block, Context, ExportError, Exported, Exporter};
+use crate::paths::PathsData;
+use serde_json::json;
 
 pub struct Json;
 
@@ -14,8 +16,39 @@ impl Exporter for Json {
                 Some(bars) => vec![Artefact::json_pretty("bars.json", bars)?],
                 None => vec![],
             },
-            Block::Paths(_) => vec![],
+            Block::Paths(data, rec) => vec![paths_summary(data, rec)?],
         }
         .into())
     }
+}
+
+/// `paths-summary.json`: the recording, its throughput, and each species' runs and surface.
+fn paths_summary(
+    data: &PathsData,
+    rec: &super::mcap::Recording,
+) -> Result<Artefact, serde_json::Error> {
+    let (samples, wall, rate) = rec.throughput(data);
+    Artefact::json_pretty(
+        "paths-summary.json",
+        &json!({
+            "recording": rec,
+            "seconds": wall,
+            "samples": samples,
+            "samples_per_second": rate,
+            "samples_per_tracer": data.samples,
+            "dt": data.dt,
+            "t_end": data.t_end,
+            "species": data.species.iter().map(|s| json!({
+                "species": s.species,
+                "tracers": s.starts.len(),
+                "surface_rows": s.surface.points.len(),
+                "surface_columns": s.surface.times.len(),
+                "end_line_points": s.end_line.len(),
+                "gaps_left": s.gaps_left,
+                "refine_failed": s.refine_failed,
+                "stats": s.stats,
+                "failed": s.failed(),
+            })).collect::<Vec<_>>(),
+        }),
+    )
 }

@@ -24,7 +24,8 @@ pub enum Block {
     Field(FieldData),
     Loops(LoopsData),
     Study(StudyData),
-    Paths(PathsData),
+    /// Paths, and what their recording holds.
+    Paths(PathsData, mcap::Recording),
 }
 
 /// The scene a block belongs to: titles, labels and the scene itself for the recordings.

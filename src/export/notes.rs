@@ -1,6 +1,9 @@
-//! Lines for a person: what each sweep and study found, printed by the command line.
+//! Lines for a person: what each sweep and study found and what each recording holds, printed
+//! by the command line.
 
+use super::mcap::Recording;
 use super::{Block, Context, ExportError, Exported, Exporter};
+use crate::paths::{END_LINE_CAP, END_LINE_GAP, MESH_GAP, PathsData, human_bytes};
 use crate::study::Targets;
 use crate::tracer::Species;
 
@@ -66,6 +69,52 @@ pub fn study_summary(b: &Targets) -> Vec<String> {
         verdict(b.wall_seconds < 60.0)
     ));
     out
+}
+
+/// What was recorded, and the gaps the refinement left or could not fill.
+fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
+    let tracers: usize = data.species.iter().map(|s| s.starts.len()).sum();
+    let all_failed: usize = data.species.iter().map(|s| s.failed()).sum();
+    let per_species = data.species.first().map_or(0, |s| s.starts.len());
+    let (_, wall, rate) = rec.throughput(data);
+    let note = format!(
+        "paths.mcap: {}, {} species × {per_species} tracers × {} samples ({tracers} tracers, {all_failed} failed); \
+         {wall:.2} s from the first run to the file on disk ({:.2} s encoding and writing), {} samples/s",
+        human_bytes(rec.bytes),
+        data.species.len(),
+        data.samples,
+        rec.seconds,
+        if rate >= 1e6 {
+            format!("{:.1} M", rate / 1e6)
+        } else {
+            format!("{:.0} k", rate / 1e3)
+        },
+    );
+    std::iter::once(note)
+        .chain(data.species.iter().flat_map(|s| {
+            let name = s.species.name();
+            let (gap, mesh) = (END_LINE_GAP, MESH_GAP);
+            let mut lines = Vec::new();
+            if s.end_line_capped {
+                lines.push(format!(
+                    "{name}: the refinement stopped at its cap of {END_LINE_CAP} added tracers with {} gaps over {gap} W (end-time line) or {mesh} W (surface) left",
+                    s.gaps_left
+                ));
+            } else if s.gaps_left > 0 {
+                lines.push(format!(
+                    "{name}: {} gaps over {gap} W (end-time line) or {mesh} W (surface) left between release points a rounding apart: the flow map jumps there (next to a fan centre)",
+                    s.gaps_left
+                ));
+            }
+            if s.refine_failed > 0 {
+                lines.push(format!(
+                    "{name}: {} tracers added to refine the surface failed and are left out of it",
+                    s.refine_failed
+                ));
+            }
+            lines
+        }))
+        .collect()
 }
 
 pub struct Notes;
@@ -135,7 +184,8 @@ impl Exporter for Notes {
                     notes.push(format!("approach study: {}", shares.join("; ")));
                 }
             }
-            Block::Field(_) | Block::Paths(_) => {}
+            Block::Paths(data, rec) => notes.extend(paths_summary(data, rec)),
+            Block::Field(_) => {}
         }
         Ok(Exported {
             artefacts: Vec::new(),

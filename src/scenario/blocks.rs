@@ -412,7 +412,7 @@ pub struct PathsSpec {
     pub figures: bool,
     /// Compression of the recording's chunks: `none` (default), `zstd` or `lz4`.
     #[serde(default)]
-    pub compression: crate::export::mcap::Compression,
+    pub compression: super::Compression,
 }
 
 fn default_tracers() -> usize {

@@ -99,7 +99,7 @@ impl Exporter for Svg {
                     out.push(svg("approach.svg", approach_svg(d)?));
                 }
             }
-            Block::Paths(d) => {
+            Block::Paths(d, _) => {
                 if ctx.scene.paths.as_ref().is_some_and(|p| p.figures) {
                     let what = format!("{mix} mix, {lambda}, t̃ = 0 to {}", d.t_end);
                     out.push(svg(

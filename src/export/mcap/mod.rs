@@ -1,0 +1,85 @@
+//! Recording 3-D paths to MCAP for Foxglove and the `mcap` readers, written as a stream while
+//! the samples are made ([`Recorder`], a [`SampleSink`]).
+//!
+//! Channels:
+//! - `/scene`: a `foxglove.SceneUpdate` per species at `t̃ = 0` that stays: the release line
+//!   and the five highlighted paths (`paths/<species>`), the end-time line
+//!   (`paths/<species>/end-line`) and the swept surface as a triangle mesh coloured by depth
+//!   (`paths/<species>/surface`).
+//! - `/playback/<species>`: a `foxglove.PointCloud` at every sample time: every tracer where it
+//!   is then, with a trail of its recent path, so that playback in the 3D panel moves.
+//! - `/tracers/<species>`: a `tracersamples.TracerSamples` message at every sample time, every
+//!   tracer's `x, y, z` (and `φ^s` with a wave), for plots.
+//!
+//! Every channel is protobuf with its descriptor set as the schema: the Foxglove messages are
+//! the SDK's own types (`foxglove::messages`), and the samples' schema is derived from
+//! [`TracerSamples`] by the SDK's `Encode` derive. Foxglove and the official protobuf decoders
+//! read them from the file alone; protobuf also keeps the samples at 40 bytes where JSON took
+//! 100, which is what lets the recording keep up with the integration.
+//!
+//! Time base: log time is `t̃ × 10⁹` nanoseconds, `t̃ = 0` at the Unix epoch (1970-01-01
+//! 00:00:00 UTC): one unit of `t̃` (the rotation time `1/Ω`) plays as one second. Messages are
+//! written in time order, with the crate's defaults (zstd chunks, indexes, summary, CRCs), and
+//!
+//! The pieces: [`scene`] (the Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds),
+//! [`samples`] (the samples' schema and their hand-written encoder), [`metadata`] (the file's
+//! metadata record) and [`recorder`] (the [`SampleSink`](crate::paths::SampleSink) with its
+//! writer thread). What was recorded is summed up by the JSON and notes exporters.
+
+pub mod metadata;
+pub mod playback;
+pub mod recorder;
+pub mod samples;
+pub mod scene;
+
+pub use crate::scenario::Compression;
+pub use metadata::metadata;
+pub use recorder::{Recorder, Recording};
+pub use samples::{TracerSample, TracerSamples, encode_samples, samples_message};
+pub use scene::{MESH_ROWS, scene_updates, surface_mesh, y_offset};
+
+use crate::paths::SinkError;
+
+/// Nanoseconds of log time per unit of `t̃`.
+pub const NANOS_PER_TIME_UNIT: f64 = 1e9;
+
+/// Log time of `t̃`, nanoseconds from the Unix epoch.
+pub fn log_time(t: f64) -> u64 {
+    (t * NANOS_PER_TIME_UNIT).round() as u64
+}
+
+/// Why a recording could not be written.
+#[derive(Debug, thiserror::Error)]
+pub enum RecordError {
+    #[error("writing MCAP: {}", innermost(.0))]
+    Mcap(mcap::McapError),
+    #[error("encoding a message: {0}")]
+    Json(#[from] serde_json::Error),
+    #[error("encoding a protobuf message: {0}")]
+    Protobuf(String),
+    #[error("{0}")]
+    Io(#[from] std::io::Error),
+    #[error("the recording was not begun before its samples")]
+    NotBegun,
+}
+
+impl From<mcap::McapError> for RecordError {
+    fn from(e: mcap::McapError) -> RecordError {
+        RecordError::Mcap(e)
+    }
+}
+
+/// The root cause of an error, as the person reading it needs it ("No space left on device").
+fn innermost(e: &(dyn std::error::Error + 'static)) -> String {
+    let mut e = e;
+    while let Some(s) = e.source() {
+        e = s;
+    }
+    e.to_string()
+}
+
+impl From<RecordError> for SinkError {
+    fn from(e: RecordError) -> SinkError {
+        SinkError(e.to_string())
+    }
+}

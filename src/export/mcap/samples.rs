@@ -1,0 +1,112 @@
+//! The `/tracers/<species>` channel: every tracer's sample at one time, its schema derived by
+//! the SDK from [`TracerSamples`], and the bytes of that message written straight from the rows.
+
+use crate::tracer::Species;
+
+/// One tracer at one sample time (schema `tracersamples.TracerSample`, derived by the SDK).
+#[derive(Debug, Clone, PartialEq, foxglove::Encode)]
+pub struct TracerSample {
+    /// Index of the tracer in release order.
+    pub id: u32,
+    /// Downslope, in units `u*/Ω`.
+    pub x: f64,
+    /// Cross-slope, `0 <= y <= W`.
+    pub y: f64,
+    /// Normal to the slope, `0 <= z <= 1`.
+    pub z: f64,
+    /// `φ^s` at the tracer; absent without a wave.
+    pub phi: Option<f64>,
+}
+
+/// Every tracer of one species at one sample time (schema `tracersamples.TracerSamples`).
+#[derive(Debug, Clone, PartialEq, foxglove::Encode)]
+pub struct TracerSamples {
+    /// Time `t̃` in rotation units `1/Ω`.
+    pub t: f64,
+    pub species: String,
+    pub tracers: Vec<TracerSample>,
+}
+
+/// The samples of one species at sample `k`.
+pub fn samples_message(
+    rows: &[Vec<[f64; 3]>],
+    base: usize,
+    k: usize,
+    dt: f64,
+    species: Species,
+    wave: Option<&crate::wave::Wave>,
+) -> TracerSamples {
+    let tracers = rows
+        .iter()
+        .enumerate()
+        .filter_map(|(id, row)| {
+            row.get(k - base).map(|p| TracerSample {
+                id: id as u32,
+                x: p[0],
+                y: p[1],
+                z: p[2],
+                phi: wave.map(|w| w.phi(p[1], p[2])),
+            })
+        })
+        .collect();
+    TracerSamples {
+        t: k as f64 * dt,
+        species: species.name().to_string(),
+        tracers,
+    }
+}
+
+fn put_varint(buf: &mut Vec<u8>, mut v: u64) {
+    while v >= 0x80 {
+        buf.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    buf.push(v as u8);
+}
+
+fn varint_len(v: u64) -> usize {
+    (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
+}
+
+fn put_double(buf: &mut Vec<u8>, field: u64, v: f64) {
+    put_varint(buf, field << 3 | 1);
+    buf.extend_from_slice(&v.to_le_bytes());
+}
+
+/// The protobuf bytes of [`samples_message`], written straight from the rows: the SDK's derived
+/// encoder builds every tracer as a message of its own first, which took a fifth of a
+/// recording's time. The schema stays the derived one; a test decodes both encodings with it
+/// and compares.
+pub fn encode_samples(
+    rows: &[Vec<[f64; 3]>],
+    base: usize,
+    k: usize,
+    dt: f64,
+    species: Species,
+    wave: Option<&crate::wave::Wave>,
+) -> Vec<u8> {
+    let name = species.name().as_bytes();
+    let mut buf = Vec::with_capacity(16 + name.len() + rows.len() * 48);
+    put_double(&mut buf, 1, k as f64 * dt);
+    put_varint(&mut buf, 2 << 3 | 2);
+    put_varint(&mut buf, name.len() as u64);
+    buf.extend_from_slice(name);
+    for (id, row) in rows.iter().enumerate() {
+        let Some(p) = row.get(k - base) else {
+            continue;
+        };
+        let phi = wave.map(|w| w.phi(p[1], p[2]));
+        let len = 1 + varint_len(id as u64) + 27 + if phi.is_some() { 9 } else { 0 };
+        put_varint(&mut buf, 3 << 3 | 2);
+        put_varint(&mut buf, len as u64);
+        put_varint(&mut buf, 1 << 3);
+        put_varint(&mut buf, id as u64);
+        put_double(&mut buf, 2, p[0]);
+        put_double(&mut buf, 3, p[1]);
+        put_double(&mut buf, 4, p[2]);
+        if let Some(phi) = phi {
+            put_double(&mut buf, 5, phi);
+        }
+    }
+    buf
+}
