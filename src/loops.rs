@@ -355,12 +355,7 @@ impl Sweep {
     /// The tracers and their starts, every start checked against its domain. The wave is built
     /// only when a species other than bulk is asked for.
     pub fn prepare(&self, flow: &Flow) -> Result<Prepared, SweepError> {
-        let needs_wave = self.species.iter().any(|s| *s != Species::Bulk);
-        let wave = if needs_wave {
-            Some(Wave::solve(flow.lambda, flow.width, flow.small_fraction)?)
-        } else {
-            None
-        };
+        let wave = crate::tracer::wave_for(&self.species, flow)?;
         let mut jobs = Vec::new();
         for &sp in &self.species {
             let tracer = Tracer::new(sp, wave, flow.cell());

@@ -70,13 +70,7 @@ pub fn preflight(
         {
             return Err(crate::paths::ReleaseError::from(e).into());
         }
-        if release
-            .species
-            .iter()
-            .any(|s| *s != crate::tracer::Species::Bulk)
-        {
-            crate::wave::Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
-        }
+        crate::tracer::wave_for(&release.species, &flow)?;
     }
     Ok(())
 }
@@ -92,7 +86,12 @@ pub fn run_scene(
 ) -> Result<SceneOutput, RunError> {
     scene.validate()?;
     let flow = scene.flow.resolve()?;
-    let ctx = Context { scene, flow };
+    let ctx = Context {
+        flow,
+        mix: &scene.flow.mix,
+        drift: scene.loops.as_ref().is_some_and(|l| l.drift),
+        figures: scene.paths.as_ref().is_some_and(|p| p.figures),
+    };
     let mut out = SceneOutput {
         artefacts: vec![Artefact::json_pretty("scene.json", scene)?],
         summary: Vec::new(),

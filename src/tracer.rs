@@ -5,7 +5,7 @@
 //! A bulk tracer carries just the cell and never builds the wave.
 
 use crate::flow::{Cell, Sheet};
-use crate::wave::{Region, Wave};
+use crate::wave::{Region, Wave, WaveError};
 use serde::{Deserialize, Serialize};
 
 #[derive(Debug, Clone, Copy, PartialEq, Eq, Hash, Serialize, Deserialize)]
@@ -30,6 +30,21 @@ impl Species {
     /// Every species, for a block that names none.
     pub fn all() -> Vec<Species> {
         Species::ALL.to_vec()
+    }
+
+    /// Whether this species' paths depend on the wave: bulk grains follow the vortex alone.
+    pub fn needs_wave(self) -> bool {
+        self != Species::Bulk
+    }
+}
+
+/// The wave tracers of `species` move through in `flow`: solved when any of them needs it
+/// ([`Species::needs_wave`]), none otherwise.
+pub fn wave_for(species: &[Species], flow: &crate::flow::Flow) -> Result<Option<Wave>, WaveError> {
+    if species.iter().any(|s| s.needs_wave()) {
+        Wave::solve(flow.lambda, flow.width, flow.small_fraction).map(Some)
+    } else {
+        Ok(None)
     }
 }
 

@@ -14,7 +14,6 @@ use crate::field::FieldData;
 use crate::flow::Flow;
 use crate::loops::LoopsData;
 use crate::paths::PathsData;
-use crate::scenario::Scene;
 use crate::study::StudyData;
 use serde::Serialize;
 
@@ -28,10 +27,16 @@ pub enum Block {
     Paths(PathsData, mcap::Recording),
 }
 
-/// The scene a block belongs to: titles, labels and the scene itself for the recordings.
+/// What the exporters need of the scene a block belongs to: the flow and its mix for titles
+/// and labels, and which figures were asked for.
 pub struct Context<'a> {
-    pub scene: &'a Scene,
     pub flow: Flow,
+    /// The mix as the scene gives it, `"LARGE:SMALL"`.
+    pub mix: &'a str,
+    /// The loops' drift figure (`loops.drift`).
+    pub drift: bool,
+    /// The paths' figures (`paths.figures`).
+    pub figures: bool,
 }
 
 /// One output file: its name inside the scene's folder and its bytes.

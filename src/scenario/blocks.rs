@@ -412,7 +412,7 @@ pub struct PathsSpec {
     pub figures: bool,
     /// Compression of the recording's chunks: `none` (default), `zstd` or `lz4`.
     #[serde(default)]
-    pub compression: super::Compression,
+    pub compression: crate::export::mcap::Compression,
 }
 
 fn default_tracers() -> usize {
@@ -441,23 +441,23 @@ impl PathsSpec {
         positive("paths.t_end", self.t_end)?;
         // The recording's clock: nanoseconds (so samples at least 1 ns apart) and seconds that
         // fit Foxglove's unsigned 32-bit timestamps.
-        if self.t_end > crate::paths::MAX_T_END {
+        if self.t_end > crate::export::mcap::MAX_T_END {
             return Err(SceneError::new(
                 "paths.t_end",
                 self.t_end,
                 format!(
                     "must be at most {:e}: the recording's log time is t̃ × 1e9 ns, in seconds that fit 32 bits",
-                    crate::paths::MAX_T_END
+                    crate::export::mcap::MAX_T_END
                 ),
             ));
         }
-        if self.dt.is_finite() && self.dt > 0.0 && self.dt < crate::paths::MIN_DT {
+        if self.dt.is_finite() && self.dt > 0.0 && self.dt < crate::export::mcap::MIN_DT {
             return Err(SceneError::new(
                 "paths.dt",
                 self.dt,
                 format!(
                     "must be at least {:e}: the recording's log time is t̃ × 1e9 ns, so samples closer than 1 ns would share a time",
-                    crate::paths::MIN_DT
+                    crate::export::mcap::MIN_DT
                 ),
             ));
         }

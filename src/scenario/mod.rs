@@ -40,21 +40,6 @@ pub struct FlowSpec {
     pub mix: String,
 }
 
-/// How the chunks of a recording are compressed.
-///
-/// Measured on 1,000 small tracers × 2,001 samples (2 cores): uncompressed 224 MiB in about
-/// 0.6 s of encoding and writing, zstd 169 MiB in about 0.9 s, lz4 183 MiB in about 0.9 s. The
-/// samples are binary floats, which compress by a quarter at most, so the default writes them
-/// as they are.
-#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, Serialize, Deserialize)]
-#[serde(rename_all = "lowercase")]
-pub enum Compression {
-    #[default]
-    None,
-    Zstd,
-    Lz4,
-}
-
 /// A bad scene value.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{path}{}: {allowed}", if value.is_empty() { String::new() } else { format!(" = {value}") })]

@@ -21,32 +21,27 @@
 //! 00:00:00 UTC): one unit of `t̃` (the rotation time `1/Ω`) plays as one second. Messages are
 //! written in time order, with the crate's defaults (zstd chunks, indexes, summary, CRCs), and
 //!
-//! The pieces: [`scene`] (the Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds),
+//! The pieces: [`limits`] (the time base and the bytes a recording takes), [`scene`] (the Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds),
 //! [`samples`] (the samples' schema and their hand-written encoder), [`metadata`] (the file's
 //! metadata record) and [`recorder`] (the [`SampleSink`](crate::paths::SampleSink) with its
 //! writer thread). What was recorded is summed up by the JSON and notes exporters.
 
+pub mod limits;
 pub mod metadata;
 pub mod playback;
 pub mod recorder;
 pub mod samples;
 pub mod scene;
 
-pub use crate::scenario::Compression;
+pub use limits::{
+    FILE_BYTES_PER_FRAME, FILE_BYTES_PER_SAMPLE, MAX_T_END, MIN_DT, NANOS_PER_TIME_UNIT, log_time,
+};
 pub use metadata::metadata;
-pub use recorder::{Recorder, Recording};
+pub use recorder::{Compression, Recorder, Recording};
 pub use samples::{TracerSample, TracerSamples, encode_samples, samples_message};
 pub use scene::{MESH_ROWS, scene_updates, surface_mesh, y_offset};
 
 use crate::paths::SinkError;
-
-/// Nanoseconds of log time per unit of `t̃`.
-pub const NANOS_PER_TIME_UNIT: f64 = 1e9;
-
-/// Log time of `t̃`, nanoseconds from the Unix epoch.
-pub fn log_time(t: f64) -> u64 {
-    (t * NANOS_PER_TIME_UNIT).round() as u64
-}
 
 /// Why a recording could not be written.
 #[derive(Debug, thiserror::Error)]

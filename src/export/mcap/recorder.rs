@@ -4,7 +4,7 @@
 
 use super::playback::{TRAIL_POINTS, TRAIL_SPAN, cloud};
 use super::samples::{TracerSamples, encode_samples};
-use super::{Compression, RecordError, log_time, metadata, scene_updates};
+use super::{RecordError, log_time, metadata, scene_updates};
 use crate::paths::{Frames, PathsData, SampleSink, SinkError};
 use crate::tracer::Species;
 use foxglove::Encode;
@@ -13,6 +13,21 @@ use rayon::prelude::*;
 use serde::Serialize;
 use std::collections::BTreeMap;
 use std::io::{Seek, Write};
+
+/// How the chunks of a recording are compressed.
+///
+/// Measured on 1,000 small tracers × 2,001 samples (2 cores): uncompressed 224 MiB in about
+/// 0.6 s of encoding and writing, zstd 169 MiB in about 0.9 s, lz4 183 MiB in about 0.9 s. The
+/// samples are binary floats, which compress by a quarter at most, so the default writes them
+/// as they are.
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Default, serde::Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Compression {
+    #[default]
+    None,
+    Zstd,
+    Lz4,
+}
 
 /// zstd level of the chunks.
 const ZSTD_LEVEL: u32 = 1;

@@ -70,7 +70,7 @@ pub struct Svg;
 
 impl Exporter for Svg {
     fn export(&self, block: &Block, ctx: &Context) -> Result<Exported, ExportError> {
-        let mix = &ctx.scene.flow.mix;
+        let mix = ctx.mix;
         let lambda = lambda_label(Some(ctx.flow.lambda));
         let svg = |name: &str, text: String| Artefact::text(name, text);
         let mut out = Vec::new();
@@ -82,7 +82,7 @@ impl Exporter for Svg {
                     "loops.svg",
                     loops_svg(d, &title, LoopQuantity::Period)?,
                 ));
-                if ctx.scene.loops.as_ref().is_some_and(|l| l.drift) {
+                if ctx.drift {
                     let title = format!("Mean downslope speed per loop, {mix} mix, {lambda}");
                     out.push(svg("drift.svg", loops_svg(d, &title, LoopQuantity::Drift)?));
                 }
@@ -100,7 +100,7 @@ impl Exporter for Svg {
                 }
             }
             Block::Paths(d, _) => {
-                if ctx.scene.paths.as_ref().is_some_and(|p| p.figures) {
+                if ctx.figures {
                     let what = format!("{mix} mix, {lambda}, t̃ = 0 to {}", d.t_end);
                     out.push(svg(
                         "paths-3d.svg",

@@ -1,0 +1,85 @@
+//! The memory a release holds while it runs, counted before any work so that a release too
+//! large for the machine is refused with its need; the disk its recording needs is counted by
+//! the recording (`export::mcap::limits`), which knows its own bytes.
+
+use super::{END_LINE_CAP, MESH_COLUMNS, Release};
+
+/// Bytes of memory a streamed tracer holds, with a margin: its pieces, two blocks of samples
+/// with their trail, its surface rows and its share of the messages in flight. Measured peak
+/// resident memory: 48 MiB for 1,000 small tracers × 2,001 samples, 324 MiB for 10,000.
+const BYTES_PER_TRACER: u64 = 40_000;
+/// Memory a release holds whatever its size: the wave, the writer's chunk and its compressor.
+const BYTES_FIXED: u64 = 64 << 20;
+
+impl Release {
+    /// `None` when the count overflows.
+    pub fn memory_needed(&self) -> Option<u64> {
+        let species = self.species.len() as u64;
+        let tracers = species.checked_mul(self.tracers as u64)?;
+        // The refined surface at its cap: rows of (x, y, z) at every mesh time; and its mesh
+        // message at most (2,000 rows, about 200 bytes a vertex while it is built).
+        let surface = species.checked_mul(
+            END_LINE_CAP as u64 * (MESH_COLUMNS as u64 + 1) * 24
+                + 2000 * (MESH_COLUMNS as u64 + 1) * 200,
+        )?;
+        tracers
+            .checked_mul(BYTES_PER_TRACER)?
+            .checked_add(surface)?
+            .checked_add(BYTES_FIXED)
+    }
+
+    /// Refuses a release that would not fit in `available` bytes of memory.
+    pub fn check_memory(&self, available: u64) -> Result<(), RoomError> {
+        let need = self.memory_needed();
+        if need.is_none_or(|n| n > available) {
+            return Err(RoomError::Memory {
+                species: self.species.len(),
+                tracers: self.tracers,
+                need,
+                available,
+            });
+        }
+        Ok(())
+    }
+}
+
+/// A release too large for this machine: for its memory, or for the disk it is written to.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum RoomError {
+    #[error(
+        "paths.tracers = {tracers}: {species} species × {tracers} tracers would need {} of memory; this machine has {}",
+        need.map_or("more than 16 EiB".into(), human_bytes),
+        human_bytes(*available)
+    )]
+    Memory {
+        species: usize,
+        tracers: usize,
+        need: Option<u64>,
+        available: u64,
+    },
+    #[error(
+        "paths.dt = {dt}: {species} species × {tracers} tracers × {samples} samples would make a recording of about {}; the output folder's disk has {} free",
+        need.map_or("more than 16 EiB".into(), human_bytes),
+        human_bytes(*available)
+    )]
+    Disk {
+        dt: f64,
+        species: usize,
+        tracers: usize,
+        samples: usize,
+        need: Option<u64>,
+        available: u64,
+    },
+}
+
+/// `1.5 GiB` and the like.
+pub fn human_bytes(b: u64) -> String {
+    let units = ["B", "KiB", "MiB", "GiB", "TiB", "PiB", "EiB"];
+    let mut v = b as f64;
+    let mut u = 0;
+    while v >= 1024.0 && u + 1 < units.len() {
+        v /= 1024.0;
+        u += 1;
+    }
+    format!("{v:.1} {}", units[u])
+}

@@ -1,0 +1,166 @@
+//! 3-D tracer paths (7.1)-(7.4) released along `x = 0, z = 1/2`, sampled at a fixed interval:
+//! the material of figures 13, 14, 16 and 17 and of the MCAP recordings.
+//!
+//! A release runs in three stages, so that what it holds is bounded by the tracer count and not
+//! by the run's length:
+//! 1. every tracer is integrated to the end time, keeping only where the pieces of its run
+//!    start ([`crate::integrate::Traced`]);
+//! 2. the surface swept out by the release line is built as a mesh of tracers × times, and
+//!    refined with added tracers until neighbours stay within [`END_LINE_GAP`]`·W` of each
+//!    other at every mesh time; its last column is the end-time line. The five highlighted
+//!    paths are sampled whole;
+//! 3. the samples of the tracers asked for are made a block of time at a time, from the
+//!    method's continuous output ([`crate::integrate::Sampler`]), and handed to a
+//!    [`SampleSink`] (the MCAP recording) in time order.
+//!
+//! The pieces: [`budget`] (the memory a release needs), `surface` (the swept surface and its
+//! refinement), [`stream`] (the samples handed to a [`SampleSink`] a block at a time), and
+//! `release` (the run of the three stages and the highlighted paths); here the release and
+//! what it produces.
+
+pub mod budget;
+mod release;
+pub mod stream;
+mod surface;
+
+pub use budget::{RoomError, human_bytes};
+pub use release::{HIGHLIGHT_POINTS, highlighted};
+pub use stream::{BLOCK_SAMPLES, Discard, Frames, HISTORY_SAMPLES, SampleSink, SinkError};
+pub use surface::{END_LINE_CAP, END_LINE_GAP, MESH_COLUMNS, MESH_GAP, Surface};
+
+use crate::integrate::{Settings, Stats, Status, last_sample};
+use crate::tracer::Species;
+use crate::wave::{Wave, WaveError};
+use serde::Serialize;
+
+/// A release of tracers along `x = 0, z = 1/2`: evenly across each species' domain, sampled
+/// every `dt` to `t_end`.
+#[derive(Debug, Clone, PartialEq)]
+pub struct Release {
+    pub species: Vec<Species>,
+    pub tracers: usize,
+    pub t_end: f64,
+    pub dt: f64,
+    pub settings: Settings,
+}
+
+/// The most samples a tracer may take.
+pub const MAX_SAMPLES: f64 = 1e8;
+
+impl Release {
+    /// Samples per tracer, `t = 0, dt, ..., t_end` (at most [`MAX_SAMPLES`] + 1; see
+    /// `PathsSpec::validate`).
+    pub fn samples(&self) -> usize {
+        last_sample(self.t_end, self.dt).min(MAX_SAMPLES as usize) + 1
+    }
+
+    /// Samples of every tracer, or `None` when the count overflows.
+    pub fn total_samples(&self) -> Option<u64> {
+        (self.species.len() as u64)
+            .checked_mul(self.tracers as u64)?
+            .checked_mul(self.samples() as u64)
+    }
+}
+
+/// One species' tracers.
+#[derive(Debug, Clone, Serialize)]
+pub struct SpeciesPaths {
+    pub species: Species,
+    /// Release points `y0` on `x = 0, z = 1/2`.
+    pub starts: Vec<f64>,
+    /// Samples each tracer reached (all of them unless its run failed).
+    pub reached: Vec<usize>,
+    pub status: Vec<Status>,
+    /// Work of the runs, their samples, the refinement and the highlighted paths.
+    pub stats: Stats,
+    /// The five highlighted tracers (see [`PathsData::highlighted`]), and their paths as
+    /// `(x, y, z)` at `t = k·highlight_stride·dt` (and the last sample).
+    pub highlighted: [usize; 5],
+    pub highlight_paths: Vec<Vec<[f64; 3]>>,
+    pub highlight_stride: usize,
+    /// The swept surface, refined.
+    pub surface: Surface,
+    /// Where the release line is at the end time: the surface's last column, as `(x, y, z)`
+    /// in release order, neighbours at most [`END_LINE_GAP`]`·W` apart in `(ỹ, z̃)`.
+    pub end_line: Vec<[f64; 3]>,
+    /// The refinement stopped at [`END_LINE_CAP`] added tracers before every gap closed.
+    pub end_line_capped: bool,
+    /// Gaps over the limits left between neighbouring rows: where the cap stopped the
+    /// refinement, or release points a rounding apart end far apart (the flow map jumps, as
+    /// next to a fan centre).
+    pub gaps_left: usize,
+    /// Tracers added by the refinement whose runs failed (left out of the surface).
+    pub refine_failed: usize,
+}
+
+impl SpeciesPaths {
+    /// Tracers whose runs or samples did not end well.
+    pub fn failed(&self) -> usize {
+        self.status.iter().filter(|st| **st != Status::Ok).count()
+    }
+}
+
+/// Everything a `paths` block produces besides its stream of samples.
+#[derive(Debug, Clone, Serialize)]
+pub struct PathsData {
+    pub lambda: f64,
+    pub width: f64,
+    pub small_fraction: f64,
+    pub wave: Option<Wave>,
+    pub settings: Settings,
+    pub dt: f64,
+    pub t_end: f64,
+    pub samples: usize,
+    pub species: Vec<SpeciesPaths>,
+    /// Wall time of the run, seconds: integration, samples and handing them to the sink.
+    pub seconds: f64,
+}
+
+impl PathsData {
+    /// Where the release line of `sp` is at the end time, refined (see
+    /// [`SpeciesPaths::end_line`]), in release order.
+    pub fn end_line<'a>(&self, sp: &'a SpeciesPaths) -> &'a [[f64; 3]] {
+        &sp.end_line
+    }
+
+    /// The five highlighted tracers of figures 13/14 and 16/17 (see [`highlighted`]).
+    pub fn highlighted(&self, sp: &SpeciesPaths) -> [usize; 5] {
+        sp.highlighted
+    }
+}
+
+/// Why a release could not run.
+#[derive(Debug, thiserror::Error)]
+pub enum ReleaseError {
+    #[error(transparent)]
+    Wave(#[from] WaveError),
+    #[error(transparent)]
+    Room(#[from] RoomError),
+    #[error("recording: {0}")]
+    Sink(#[from] SinkError),
+}
+
+/// A surface row: `(x, y, z)` at every mesh time.
+pub(crate) type Row = Vec<[f64; 3]>;
+
+/// A run's state rotated into `(x, y, z)`.
+pub(crate) fn xyz(s: &crate::integrate::State<3>) -> [f64; 3] {
+    [s[2], s[0], s[1]]
+}
+
+/// Whether `(x, y, z)` is finite and in the cell, `0 <= y <= W`, `0 <= z <= 1` (within 1e-6 of
+/// its size): a path outside it was stepped too coarsely.
+pub fn in_cell(p: &[f64; 3], width: f64) -> bool {
+    p[0].is_finite() && crate::flow::in_cell(p[1], p[2], width)
+}
+
+/// Indices of every `stride`-th sample of `len`, and the last one, each once.
+pub fn thinned(len: usize, stride: usize) -> Vec<usize> {
+    let mut idx: Vec<usize> = (0..len).step_by(stride.max(1)).collect();
+    if let Some(last) = len.checked_sub(1)
+        && idx.last() != Some(&last)
+    {
+        idx.push(last);
+    }
+    idx
+}
