@@ -221,7 +221,7 @@ fn earned(
         let width = tracer.cell().width;
         let wall = y0.min(width - y0);
         // What the start's own rounding already allows next to a wall (its `ulp/d`).
-        let input = 100.0 * y0.abs() * f64::EPSILON / wall;
+        let input = START_ROUNDING_ULPS * y0.abs() * f64::EPSILON / wall;
         let allowed = (CONDITIONING_SHARE * settings.rtol).max(input);
         if conditioning(tracer, y0, extent) > allowed {
             return Status::IllConditioned;
@@ -232,7 +232,7 @@ fn earned(
         // tenth of that was seen to reach the period (3e-3 to 3.5e-2 of it for dop853 and
         // dopri5, against the exact reference, small grains 1e-6 and 1e-7 from the wall in
         // 90:10 and 70:30 cells). Bulk loops there stayed within their tolerance.
-        if met_wave && 0.1 * settings.rtol * 0.5 * width / wall > allowed {
+        if met_wave && WALL_SHARE * settings.rtol * 0.5 * width / wall > allowed {
             return Status::IllConditioned;
         }
         // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
@@ -242,7 +242,7 @@ fn earned(
         // dopri5 and the exact reference agree there).
         if let Some(w) = tracer.wave() {
             let to_centre = (y0 - w.xi_a).abs().min((y0 - w.xi_c).abs());
-            if to_centre < 1e-2 * extent && extent < 1e-3 * w.width {
+            if to_centre < NEAR_FAN_CENTRE * extent && extent < SMALL_LOOP * w.width {
                 return Status::IllConditioned;
             }
         }
@@ -253,6 +253,26 @@ fn earned(
 /// How far past its tolerance a loop's relative error may be put by rounding before it is
 /// flagged: the allowance is `10⁴ rtol`.
 const CONDITIONING_SHARE: f64 = 1e4;
+
+/// Ulps of its start that rounding alone may put on a loop next to a wall, relative to its
+/// distance from the wall: a start `d` from the wall is known to `ulp(y0)/d` at best, and 100
+/// ulps covered what the approach study saw there.
+const START_ROUNDING_ULPS: f64 = 100.0;
+
+/// The share of a position error `rtol W/2`, relative to the distance `d` from the wall, seen
+/// to reach the period of a loop through the wave that starts next to a wall: 3e-3 to 3.5e-2
+/// for dop853 and dopri5 against the exact reference (small grains 1e-6 and 1e-7 from the
+/// wall in 90:10 and 70:30 cells), rounded up to a tenth.
+const WALL_SHARE: f64 = 0.1;
+
+/// A loop under this share of `W` across is small: next to a fan centre its steps reach the
+/// singular point of the continued fan formula.
+const SMALL_LOOP: f64 = 1e-3;
+
+/// A small loop that starts within this share of its own size from a fan centre (A or C) is
+/// ill-conditioned: dop853's error estimate was seen to pass steps that left its period 10⁴
+/// times its tolerance off (50:50, small grains 1e-7 right of A).
+const NEAR_FAN_CENTRE: f64 = 1e-2;
 
 /// The relative error that rounding alone may put on the period of a loop from `y0` reaching
 /// `extent` across the cell, the larger of two estimates, each measured against the exact
