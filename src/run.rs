@@ -18,16 +18,18 @@ pub enum RunError {
     Paths(#[from] crate::paths::ReleaseError),
     #[error(transparent)]
     Export(#[from] ExportError),
-    #[error("serialising: {0}")]
+    #[error("serialising")]
     Json(#[from] serde_json::Error),
-    #[error("{}: {message}", path.display())]
+    #[error("{}", path.display())]
     Record {
         path: std::path::PathBuf,
-        message: String,
+        #[source]
+        source: crate::paths::SinkError,
     },
-    #[error("{}: {error}", path.display())]
+    #[error("{}", path.display())]
     Io {
         path: std::path::PathBuf,
+        #[source]
         error: std::io::Error,
     },
 }
@@ -152,21 +154,21 @@ fn record_paths(
     };
     let out = crate::export::folder::SyncedStream::create(&path).map_err(io)?;
     let mut recorder = Recorder::new(out, spec.compression).map_err(ExportError::from)?;
-    let record = |message: String| RunError::Record {
+    let record = |source: crate::paths::SinkError| RunError::Record {
         path: path.clone(),
-        message,
+        source,
     };
     let data = spec
         .release()
         .run(flow, memory_available, observer, &mut recorder)
         .map_err(|e| match e {
-            crate::paths::ReleaseError::Sink(s) => record(s.0),
+            crate::paths::ReleaseError::Sink(s) => record(s),
             e => e.into(),
         })?;
     let scene_json = serde_json::to_string_pretty(scene)?;
     let (out, mut rec) = recorder
         .finish(&data, &scene_json, &scene.flow.mix)
-        .map_err(|e| record(e.to_string()))?;
+        .map_err(|e| record(e.into()))?;
     out.close().map_err(io)?;
     rec.wall_seconds = start.elapsed().as_secs_f64();
     Ok((data, rec))

@@ -118,9 +118,13 @@ fn a_recording_failing_mid_stream_leaves_the_old_folder_whole() {
                 &stripes::observe::Silent,
                 &mut FailAt(3, 0),
             )
-            .unwrap_err()
-            .to_string();
-        assert_eq!(e, "recording: no space left on device");
+            .unwrap_err();
+        // The sink's error is kept whole, as the cause.
+        let chain: Vec<String> =
+            std::iter::successors(Some(&e as &dyn std::error::Error), |e| e.source())
+                .map(|e| e.to_string())
+                .collect();
+        assert_eq!(chain, ["recording", "no space left on device"]);
         // `staging` is dropped here uncommitted.
     }
     assert_eq!(snapshot(d.path()), before);

@@ -69,7 +69,7 @@ pub enum ExportError {
     Plot(#[from] svg::PlotError),
     #[error(transparent)]
     Record(#[from] mcap::RecordError),
-    #[error("serialising: {0}")]
+    #[error("serialising")]
     Json(#[from] serde_json::Error),
 }
 

@@ -136,7 +136,7 @@ pub enum ReleaseError {
     Wave(#[from] WaveError),
     #[error(transparent)]
     Room(#[from] RoomError),
-    #[error("recording: {0}")]
+    #[error("recording")]
     Sink(#[from] SinkError),
 }
 

@@ -47,10 +47,10 @@ impl SampleSink for Discard {
     }
 }
 
-/// Why a sink could not take its samples.
+/// Why a sink could not take its samples: the sink's own error, whole, with its causes.
 #[derive(Debug, thiserror::Error)]
-#[error("{0}")]
-pub struct SinkError(pub String);
+#[error(transparent)]
+pub struct SinkError(pub Box<dyn std::error::Error + Send + Sync>);
 
 /// A block of samples: where it starts, its length and its lead, and for species `s` and tracer
 /// `i` the samples from `k0 - lead` on (see [`Frames`]).

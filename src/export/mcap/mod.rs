@@ -43,38 +43,27 @@ pub use scene::{MESH_ROWS, scene_updates, surface_mesh, y_offset};
 
 use crate::paths::SinkError;
 
-/// Why a recording could not be written.
+/// Why a recording could not be written; the causes are kept as its sources, for whoever
+/// prints the chain.
 #[derive(Debug, thiserror::Error)]
 pub enum RecordError {
-    #[error("writing MCAP: {}", innermost(.0))]
-    Mcap(mcap::McapError),
-    #[error("encoding a message: {0}")]
-    Json(#[from] serde_json::Error),
-    #[error("encoding a protobuf message: {0}")]
-    Protobuf(String),
-    #[error("{0}")]
+    #[error("writing MCAP")]
+    Mcap(#[from] mcap::McapError),
+    /// The SDK's encoders differ in their error types (prost's, foxglove's).
+    #[error("encoding a protobuf message")]
+    Protobuf(#[source] Box<dyn std::error::Error + Send + Sync>),
+    #[error("no schema for {0}")]
+    NoSchema(&'static str),
+    #[error("writing the recording")]
     Io(#[from] std::io::Error),
+    #[error("the recording's writer thread panicked")]
+    WriterPanicked,
     #[error("the recording was not begun before its samples")]
     NotBegun,
 }
 
-impl From<mcap::McapError> for RecordError {
-    fn from(e: mcap::McapError) -> RecordError {
-        RecordError::Mcap(e)
-    }
-}
-
-/// The root cause of an error, as the person reading it needs it ("No space left on device").
-fn innermost(e: &(dyn std::error::Error + 'static)) -> String {
-    let mut e = e;
-    while let Some(s) = e.source() {
-        e = s;
-    }
-    e.to_string()
-}
-
 impl From<RecordError> for SinkError {
     fn from(e: RecordError) -> SinkError {
-        SinkError(e.to_string())
+        SinkError(Box::new(e))
     }
 }

@@ -35,15 +35,18 @@ const ZSTD_LEVEL: u32 = 1;
 /// Uncompressed bytes per chunk: large enough for zstd's two workers to share a chunk.
 const CHUNK_BYTES: u64 = 4 << 20;
 
-fn encode<T: Encode>(m: &T, size_hint: usize) -> Result<Vec<u8>, RecordError> {
+fn encode<T: Encode>(m: &T, size_hint: usize) -> Result<Vec<u8>, RecordError>
+where
+    T::Error: Send + Sync + 'static,
+{
     let mut buf = Vec::with_capacity(m.encoded_len().unwrap_or(size_hint));
     m.encode(&mut buf)
-        .map_err(|e| RecordError::Protobuf(e.to_string()))?;
+        .map_err(|e| RecordError::Protobuf(Box::new(e)))?;
     Ok(buf)
 }
 
 fn add_schema<T: Encode, W: Write + Seek>(w: &mut mcap::Writer<W>) -> Result<u16, RecordError> {
-    let s = T::get_schema().ok_or_else(|| RecordError::Protobuf("no schema".into()))?;
+    let s = T::get_schema().ok_or(RecordError::NoSchema(std::any::type_name::<T>()))?;
     Ok(w.add_schema(&s.name, &s.encoding, &s.data)?)
 }
 
@@ -190,9 +193,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     fn join(&mut self) -> Result<(), RecordError> {
         self.tx = None;
         if let Some(h) = self.worker.take() {
-            let w = h
-                .join()
-                .map_err(|_| RecordError::Protobuf("the writer thread panicked".into()))??;
+            let w = h.join().map_err(|_| RecordError::WriterPanicked)??;
             self.w = Some(w);
         }
         Ok(())

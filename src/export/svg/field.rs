@@ -11,15 +11,13 @@ fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     data: &PanelData,
     width: f64,
-) -> Result<(), String> {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let mut chart = ChartBuilder::on(area)
         .caption(&data.label, ("sans-serif", 20))
         .margin(10)
         .x_label_area_size(38)
         .y_label_area_size(42)
-        .build_cartesian_2d(0.0..width, 0.0..1.0)
-        .map_err(e)?;
+        .build_cartesian_2d(0.0..width, 0.0..1.0)?;
     chart
         .configure_mesh()
         .disable_mesh()
@@ -29,52 +27,39 @@ fn draw_panel<DB: DrawingBackend>(
         .y_labels(6)
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 17))
-        .draw()
-        .map_err(e)?;
+        .draw()?;
     match &data.panel {
         Panel::Flat { small_fraction, .. } => {
             let f = *small_fraction;
-            chart
-                .draw_series([
-                    Rectangle::new([(0.0, 0.0), (width, f)], phi_colour(1.0).filled()),
-                    Rectangle::new([(0.0, f), (width, 1.0)], phi_colour(0.0).filled()),
-                ])
-                .map_err(e)?;
-            chart
-                .draw_series(LineSeries::new(
-                    [(0.0, f), (width, f)],
-                    SHOCK.stroke_width(3),
-                ))
-                .map_err(e)?;
+            chart.draw_series([
+                Rectangle::new([(0.0, 0.0), (width, f)], phi_colour(1.0).filled()),
+                Rectangle::new([(0.0, f), (width, 1.0)], phi_colour(0.0).filled()),
+            ])?;
+            chart.draw_series(LineSeries::new(
+                [(0.0, f), (width, f)],
+                SHOCK.stroke_width(3),
+            ))?;
         }
         Panel::Wave { wave, .. } => {
             for (poly, phi) in wave.region_polygons(48) {
                 let colour = phi_colour(phi);
-                chart
-                    .draw_series([
-                        Polygon::new(poly.clone(), colour.filled()),
-                        // An outline of the same colour hides the seams between bands.
-                        Polygon::new(poly, colour.stroke_width(1)),
-                    ])
-                    .map_err(e)?;
+                chart.draw_series([
+                    Polygon::new(poly.clone(), colour.filled()),
+                    // An outline of the same colour hides the seams between bands.
+                    Polygon::new(poly, colour.stroke_width(1)),
+                ])?;
             }
             for b in Boundary::ALL {
                 let pts = wave.boundary_curve(b, 160);
                 match b {
                     Boundary::ShockBc | Boundary::ShockDa => {
-                        chart
-                            .draw_series(LineSeries::new(pts, SHOCK.stroke_width(3)))
-                            .map_err(e)?;
+                        chart.draw_series(LineSeries::new(pts, SHOCK.stroke_width(3)))?;
                     }
                     Boundary::LeadAb | Boundary::LeadCd => {
-                        chart
-                            .draw_series(LineSeries::new(pts, LEAD.stroke_width(2)))
-                            .map_err(e)?;
+                        chart.draw_series(LineSeries::new(pts, LEAD.stroke_width(2)))?;
                     }
                     Boundary::EyeUpper | Boundary::EyeLower => {
-                        chart
-                            .draw_series(DashedLineSeries::new(pts, 6, 4, EYE.stroke_width(2)))
-                            .map_err(e)?;
+                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, EYE.stroke_width(2)))?;
                     }
                 }
             }
@@ -86,16 +71,12 @@ fn draw_panel<DB: DrawingBackend>(
                 } else {
                     0.07
                 };
-                chart
-                    .draw_series([Circle::new((y, z), 4, BLACK.filled())])
-                    .map_err(e)?;
-                chart
-                    .draw_series([Text::new(
-                        name.to_string(),
-                        (y + 0.02, z + dz),
-                        ("sans-serif", 18).into_font().color(&BLACK),
-                    )])
-                    .map_err(e)?;
+                chart.draw_series([Circle::new((y, z), 4, BLACK.filled())])?;
+                chart.draw_series([Text::new(
+                    name.to_string(),
+                    (y + 0.02, z + dz),
+                    ("sans-serif", 18).into_font().color(&BLACK),
+                )])?;
             }
         }
     }
@@ -104,16 +85,14 @@ fn draw_panel<DB: DrawingBackend>(
 
 fn draw_colour_bar<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
-) -> Result<(), String> {
-    let e = |x: DrawingAreaErrorKind<DB::ErrorType>| x.to_string();
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     let mut chart = ChartBuilder::on(area)
         .margin_top(40)
         .margin_bottom(48)
         .margin_right(46)
         .y_label_area_size(0)
         .right_y_label_area_size(50)
-        .build_cartesian_2d(0.0..1.0, 0.0..1.0)
-        .map_err(e)?
+        .build_cartesian_2d(0.0..1.0, 0.0..1.0)?
         .set_secondary_coord(0.0..1.0, 0.0..1.0);
     chart
         .configure_secondary_axes()
@@ -121,15 +100,12 @@ fn draw_colour_bar<DB: DrawingBackend>(
         .y_labels(6)
         .label_style(("sans-serif", 13))
         .axis_desc_style(("sans-serif", 17))
-        .draw()
-        .map_err(e)?;
+        .draw()?;
     let n = 128;
-    chart
-        .draw_series((0..n).map(|k| {
-            let (a, b) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
-            Rectangle::new([(0.0, a), (1.0, b)], phi_colour(0.5 * (a + b)).filled())
-        }))
-        .map_err(e)?;
+    chart.draw_series((0..n).map(|k| {
+        let (a, b) = (k as f64 / n as f64, (k + 1) as f64 / n as f64);
+        Rectangle::new([(0.0, a), (1.0, b)], phi_colour(0.5 * (a + b)).filled())
+    }))?;
     Ok(())
 }
 

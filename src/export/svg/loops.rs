@@ -83,14 +83,12 @@ pub fn loops_svg(
         LoopQuantity::Drift => 1.0,
     };
     render("loops", (900, 560), |root| {
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
         let mut chart = ChartBuilder::on(root)
             .caption(title, ("sans-serif", 20))
             .margin(14)
             .x_label_area_size(44)
             .y_label_area_size(56)
-            .build_cartesian_2d(0.0..data.width, 0.0..top)
-            .map_err(e)?;
+            .build_cartesian_2d(0.0..data.width, 0.0..top)?;
         chart
             .configure_mesh()
             .disable_mesh()
@@ -101,31 +99,24 @@ pub fn loops_svg(
             })
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 17))
-            .draw()
-            .map_err(e)?;
+            .draw()?;
         if let Some(w) = &data.wave {
             for (x, name) in [(w.xi_a, "ỹ_A"), (w.xi_c, "ỹ_C")] {
-                chart
-                    .draw_series(DashedLineSeries::new(
-                        [(x, 0.0), (x, top)],
-                        8,
-                        6,
-                        GUIDE.stroke_width(1),
-                    ))
-                    .map_err(e)?;
-                chart
-                    .draw_series([Text::new(
-                        name,
-                        (x + 0.01, top * 0.97),
-                        ("sans-serif", 15).into_font(),
-                    )])
-                    .map_err(e)?;
+                chart.draw_series(DashedLineSeries::new(
+                    [(x, 0.0), (x, top)],
+                    8,
+                    6,
+                    GUIDE.stroke_width(1),
+                ))?;
+                chart.draw_series([Text::new(
+                    name,
+                    (x + 0.01, top * 0.97),
+                    ("sans-serif", 15).into_font(),
+                )])?;
             }
         }
         for seg in dot_dash(0.5 * data.width, 0.0, top) {
-            chart
-                .draw_series(LineSeries::new(seg, GUIDE.stroke_width(1)))
-                .map_err(e)?;
+            chart.draw_series(LineSeries::new(seg, GUIDE.stroke_width(1)))?;
         }
         for sp in Species::ALL {
             let mut pts: Vec<(f64, Option<f64>)> = data
@@ -148,9 +139,7 @@ pub fn loops_svg(
             pts.sort_by(|a, b| a.0.total_cmp(&b.0));
             let colour = species_colour(sp);
             for (i, run) in clipped_runs(&pts, top).into_iter().enumerate() {
-                let series = chart
-                    .draw_series(LineSeries::new(run, colour.stroke_width(2)))
-                    .map_err(e)?;
+                let series = chart.draw_series(LineSeries::new(run, colour.stroke_width(2)))?;
                 if i == 0 {
                     series.label(sp.name()).legend(legend_mark(colour));
                 }

@@ -13,12 +13,16 @@ pub use study::{approach_svg, cost_along_y_svg, stability_svg, work_precision_sv
 use plotters::coord::Shift;
 use plotters::prelude::*;
 
+/// Why plotters could not draw: the SVG backend's error (`std::io::Error`) inside its kind.
+pub type DrawError = DrawingAreaErrorKind<std::io::Error>;
+
 /// A drawing failed inside plotters.
 #[derive(Debug, thiserror::Error)]
-#[error("drawing {figure}: {message}")]
+#[error("drawing {figure}")]
 pub struct PlotError {
     pub figure: String,
-    pub message: String,
+    #[source]
+    pub source: DrawError,
 }
 
 /// A legend entry's mark: a short line in the series' colour.
@@ -31,7 +35,7 @@ pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTransl
     chart: &mut ChartContext<'a, DB, CT>,
     font_size: u32,
     position: SeriesLabelPosition,
-) -> Result<(), String> {
+) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
     chart
         .configure_series_labels()
         .background_style(WHITE.mix(0.9))
@@ -39,25 +43,24 @@ pub fn draw_legend<'a, DB: DrawingBackend + 'a, CT: plotters::coord::CoordTransl
         .label_font(("sans-serif", font_size))
         .position(position)
         .draw()
-        .map_err(|e| e.to_string())
 }
 
 /// Draws one figure of `size` pixels on a white page and hands back its SVG text.
 pub fn render(
     figure: &str,
     size: (u32, u32),
-    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), String>,
+    draw: impl FnOnce(&DrawingArea<SVGBackend<'_>, Shift>) -> Result<(), DrawError>,
 ) -> Result<String, PlotError> {
     let mut svg = String::new();
-    (|| -> Result<(), String> {
+    (|| -> Result<(), DrawError> {
         let root = SVGBackend::with_string(&mut svg, size).into_drawing_area();
-        root.fill(&WHITE).map_err(|e| e.to_string())?;
+        root.fill(&WHITE)?;
         draw(&root)?;
-        root.present().map_err(|e| e.to_string())
+        root.present()
     })()
-    .map_err(|message| PlotError {
+    .map_err(|source| PlotError {
         figure: figure.to_string(),
-        message,
+        source,
     })?;
     Ok(svg)
 }

@@ -12,17 +12,14 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
     let n = data.species.len().max(1);
     render("paths-axis", (520 * n as u32, 360), |root| {
         let (top, body) = root.split_vertically(30);
-        top.titled(title, ("sans-serif", 18))
-            .map_err(|e| e.to_string())?;
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        top.titled(title, ("sans-serif", 18))?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             let mut chart = ChartBuilder::on(area)
                 .caption(format!("{} paths", sp.species.name()), ("sans-serif", 16))
                 .margin(10)
                 .x_label_area_size(36)
                 .y_label_area_size(40)
-                .build_cartesian_2d(0.0..data.width, 0.0..1.0)
-                .map_err(e)?;
+                .build_cartesian_2d(0.0..data.width, 0.0..1.0)?;
             chart
                 .configure_mesh()
                 .disable_mesh()
@@ -30,45 +27,32 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
                 .y_desc("z̃")
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 15))
-                .draw()
-                .map_err(e)?;
+                .draw()?;
             match &data.wave {
                 Some(w) => {
                     for (poly, phi) in w.region_polygons(32) {
                         let colour = phi_colour(phi);
-                        chart
-                            .draw_series([
-                                Polygon::new(poly.clone(), colour.mix(0.55).filled()),
-                                Polygon::new(poly, colour.mix(0.55).stroke_width(1)),
-                            ])
-                            .map_err(e)?;
+                        chart.draw_series([
+                            Polygon::new(poly.clone(), colour.mix(0.55).filled()),
+                            Polygon::new(poly, colour.mix(0.55).stroke_width(1)),
+                        ])?;
                     }
                 }
                 None => {
-                    chart
-                        .draw_series([Rectangle::new(
-                            [(0.0, 0.0), (data.width, 1.0)],
-                            RGBColor(235, 235, 235).filled(),
-                        )])
-                        .map_err(e)?;
+                    chart.draw_series([Rectangle::new(
+                        [(0.0, 0.0), (data.width, 1.0)],
+                        RGBColor(235, 235, 235).filled(),
+                    )])?;
                 }
             }
             let release: Vec<(f64, f64)> = sp.starts.iter().map(|&y| (y, 0.5)).collect();
-            chart
-                .draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))
-                .map_err(e)?;
+            chart.draw_series(LineSeries::new(release, RELEASE.stroke_width(3)))?;
             let end: Vec<(f64, f64)> = data.end_line(sp).iter().map(|p| (p[1], p[2])).collect();
-            chart
-                .draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))
-                .map_err(e)?;
+            chart.draw_series(LineSeries::new(end, END_LINE.stroke_width(2)))?;
             for (h, path) in sp.highlight_paths.iter().enumerate() {
                 let pts: Vec<(f64, f64)> = path.iter().map(|p| (p[1], p[2])).collect();
-                chart
-                    .draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(3)))
-                    .map_err(e)?;
-                chart
-                    .draw_series(LineSeries::new(pts, HIGHLIGHT[h].stroke_width(2)))
-                    .map_err(e)?;
+                chart.draw_series(LineSeries::new(pts.clone(), BLACK.stroke_width(3)))?;
+                chart.draw_series(LineSeries::new(pts, HIGHLIGHT[h].stroke_width(2)))?;
             }
         }
         Ok(())
@@ -97,9 +81,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
         .fold(1.0, f64::max);
     render("paths-3d", (560 * n as u32, 500), |root| {
         let (top, body) = root.split_vertically(30);
-        top.titled(title, ("sans-serif", 18))
-            .map_err(|e| e.to_string())?;
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
+        top.titled(title, ("sans-serif", 18))?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             // Plotters' 3-D y axis is vertical: (x̃, z̃, ỹ).
             let mut chart = ChartBuilder::on(area)
@@ -108,8 +90,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                     ("sans-serif", 15),
                 )
                 .margin(12)
-                .build_cartesian_3d(0.0..x_max, 0.0..1.0, 0.0..data.width)
-                .map_err(e)?;
+                .build_cartesian_3d(0.0..x_max, 0.0..1.0, 0.0..data.width)?;
             chart.with_projection(|mut pb| {
                 pb.yaw = 0.55;
                 pb.pitch = 0.35;
@@ -121,8 +102,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                 .label_style(("sans-serif", 11))
                 .light_grid_style(RGBColor(230, 230, 230))
                 .max_light_lines(3)
-                .draw()
-                .map_err(e)?;
+                .draw()?;
             // Faces of the surface and segments of the lines, drawn together far to near so
             // that the surface hides what lies behind it.
             type P3 = (f64, f64, f64);
@@ -190,8 +170,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                     Item::Segment(a, b, c, w) => chart
                         .draw_series([PathElement::new(vec![*a, *b], c.stroke_width(*w))])
                         .map(|_| ()),
-                }
-                .map_err(e)?;
+                }?;
             }
         }
         Ok(())

@@ -34,7 +34,6 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
     );
     let n = species.len().max(1) as u32;
     render("work-precision", (470 * n, 470), |root| {
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
         for (area, sp) in root
             .split_evenly((1, species.len().max(1)))
             .iter()
@@ -45,8 +44,7 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 .margin(12)
                 .x_label_area_size(42)
                 .y_label_area_size(62)
-                .build_cartesian_2d((xlo..xhi).log_scale(), (floor..1.0).log_scale())
-                .map_err(e)?;
+                .build_cartesian_2d((xlo..xhi).log_scale(), (floor..1.0).log_scale())?;
             chart
                 .configure_mesh()
                 .x_desc(if by_time {
@@ -60,8 +58,7 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 14))
                 .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(e)?;
+                .draw()?;
             for m in Method::ALL {
                 let mut pts: Vec<(f64, f64)> = data
                     .rows
@@ -80,12 +77,9 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                     chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 4, style))
                 } else {
                     chart.draw_series(LineSeries::new(pts.clone(), style))
-                }
-                .map_err(e)?;
+                }?;
                 series.label(m.name()).legend(legend_mark(colour));
-                chart
-                    .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))
-                    .map_err(e)?;
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
             }
             draw_legend(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
         }
@@ -115,7 +109,6 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
         "stability",
         (900, ph * species.len().max(1) as u32),
         |root| {
-            let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
             for (area, sp) in root
                 .split_evenly((species.len().max(1), 1))
                 .iter()
@@ -129,8 +122,7 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                 .margin(8)
                 .x_label_area_size(36)
                 .y_label_area_size(0)
-                .build_cartesian_2d(label_x..data.width, 0.0..rows)
-                .map_err(e)?;
+                .build_cartesian_2d(label_x..data.width, 0.0..rows)?;
                 chart
                     .configure_mesh()
                     .disable_mesh()
@@ -144,8 +136,7 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                         }
                     })
                     .label_style(("sans-serif", 12))
-                    .draw()
-                    .map_err(e)?;
+                    .draw()?;
                 for (k, (m, tol)) in configs.iter().enumerate() {
                     let y = rows - k as f64 - 0.5;
                     let label = if m.is_fixed_step() {
@@ -153,20 +144,16 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                     } else {
                         format!("{} {tol:.0e}", m.name())
                     };
-                    chart
-                        .draw_series([Text::new(
-                            label,
-                            (label_x * 0.99, y + 0.35),
-                            ("sans-serif", 9).into_font(),
-                        )])
-                        .map_err(e)?;
+                    chart.draw_series([Text::new(
+                        label,
+                        (label_x * 0.99, y + 0.35),
+                        ("sans-serif", 9).into_font(),
+                    )])?;
                     if k % 2 == 0 {
-                        chart
-                            .draw_series([Rectangle::new(
-                                [(0.0, y - 0.5), (data.width, y + 0.5)],
-                                RGBColor(245, 245, 245).filled(),
-                            )])
-                            .map_err(e)?;
+                        chart.draw_series([Rectangle::new(
+                            [(0.0, y - 0.5), (data.width, y + 0.5)],
+                            RGBColor(245, 245, 245).filled(),
+                        )])?;
                     }
                     let Some(row) = data
                         .rows
@@ -176,38 +163,32 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                         continue;
                     };
                     let dy = data.width / (2.0 * row.points.len().max(1) as f64);
-                    chart
-                        .draw_series(row.points.iter().filter(|p| p.failed).map(|p| {
-                            let colour = if p.status != Status::Ok {
-                                RGBColor(210, 20, 20)
-                            } else {
-                                RGBColor(245, 150, 0)
-                            };
-                            Rectangle::new(
-                                [(p.y0 - dy, y - 0.45), (p.y0 + dy, y + 0.45)],
-                                colour.filled(),
-                            )
-                        }))
-                        .map_err(e)?;
+                    chart.draw_series(row.points.iter().filter(|p| p.failed).map(|p| {
+                        let colour = if p.status != Status::Ok {
+                            RGBColor(210, 20, 20)
+                        } else {
+                            RGBColor(245, 150, 0)
+                        };
+                        Rectangle::new(
+                            [(p.y0 - dy, y - 0.45), (p.y0 + dy, y + 0.45)],
+                            colour.filled(),
+                        )
+                    }))?;
                 }
                 if let Some((_, pts)) = data.singular_points.iter().find(|(s, _)| s == sp) {
                     for &x in pts {
-                        chart
-                            .draw_series(DashedLineSeries::new(
-                                [(x, 0.0), (x, rows)],
-                                4,
-                                4,
-                                GUIDE.stroke_width(1),
-                            ))
-                            .map_err(e)?;
+                        chart.draw_series(DashedLineSeries::new(
+                            [(x, 0.0), (x, rows)],
+                            4,
+                            4,
+                            GUIDE.stroke_width(1),
+                        ))?;
                     }
                 }
-                chart
-                    .draw_series(LineSeries::new(
-                        [(0.0, 0.0), (0.0, rows)],
-                        BLACK.stroke_width(1),
-                    ))
-                    .map_err(e)?;
+                chart.draw_series(LineSeries::new(
+                    [(0.0, 0.0), (0.0, rows)],
+                    BLACK.stroke_width(1),
+                ))?;
             }
             Ok(())
         },
@@ -230,7 +211,6 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
         * 1.5;
     let n = species.len().max(1) as u32;
     render("cost", (470 * n, 420), |root| {
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
         for (area, sp) in root
             .split_evenly((1, species.len().max(1)))
             .iter()
@@ -244,8 +224,7 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                 .margin(12)
                 .x_label_area_size(40)
                 .y_label_area_size(58)
-                .build_cartesian_2d(0.0..data.width, (50.0..hi).log_scale())
-                .map_err(e)?;
+                .build_cartesian_2d(0.0..data.width, (50.0..hi).log_scale())?;
             chart
                 .configure_mesh()
                 .x_desc("ỹ (start on z̃ = 1/2)")
@@ -254,8 +233,7 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 14))
                 .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(e)?;
+                .draw()?;
             for r in rows.iter().filter(|r| r.species == *sp) {
                 let (colour, dashed) = method_style(r.method);
                 let pts: Vec<(f64, f64)> = r
@@ -269,8 +247,7 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                     chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))
                 } else {
                     chart.draw_series(LineSeries::new(pts, style))
-                }
-                .map_err(e)?;
+                }?;
                 series.label(r.method.name()).legend(legend_mark(colour));
             }
             draw_legend(&mut chart, 12, SeriesLabelPosition::UpperMiddle)?;
@@ -306,7 +283,6 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
     let floor = 1e-17;
     let n = species.len().max(1) as u32;
     render("approach", (470 * n, 470), |root| {
-        let e = |x: DrawingAreaErrorKind<std::io::Error>| x.to_string();
         for (area, sp) in root
             .split_evenly((1, species.len().max(1)))
             .iter()
@@ -320,8 +296,7 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                 .margin(12)
                 .x_label_area_size(42)
                 .y_label_area_size(62)
-                .build_cartesian_2d((1e-12..0.2).log_scale(), (floor..10.0).log_scale())
-                .map_err(e)?;
+                .build_cartesian_2d((1e-12..0.2).log_scale(), (floor..10.0).log_scale())?;
             chart
                 .configure_mesh()
                 .x_desc("distance of the start from its point")
@@ -331,8 +306,7 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                 .label_style(("sans-serif", 12))
                 .axis_desc_style(("sans-serif", 14))
                 .light_line_style(RGBColor(235, 235, 235))
-                .draw()
-                .map_err(e)?;
+                .draw()?;
             for &(m, tol) in &chosen {
                 let (colour, _) = method_style(m);
                 let pts: Vec<_> = data
@@ -351,15 +325,14 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                         pts.iter()
                             .filter(|(p, _)| !p.silently_wrong)
                             .map(|(p, r)| Circle::new((p.start.distance, *r), 3, colour.filled())),
-                    )
-                    .map_err(e)?
+                    )?
                     .label(label)
                     .legend(legend_mark(colour));
-                chart
-                    .draw_series(pts.iter().filter(|(p, _)| p.silently_wrong).map(|(p, r)| {
+                chart.draw_series(
+                    pts.iter().filter(|(p, _)| p.silently_wrong).map(|(p, r)| {
                         Cross::new((p.start.distance, *r), 5, colour.stroke_width(2))
-                    }))
-                    .map_err(e)?;
+                    }),
+                )?;
             }
             draw_legend(&mut chart, 12, SeriesLabelPosition::UpperLeft)?;
         }
