@@ -6,12 +6,11 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use stripes::export::folder::{OutputRoot, Synced};
-use stripes::flow::Cell;
 use stripes::integrate::Settings;
-use stripes::loops::{LoopMethod, Measure, Solver, sweep};
+use stripes::loops::{LoopMethod, Measure, Starts, Sweep, SweepError, sweep};
 use stripes::observe::Observer;
-use stripes::scenario::{LAMBDA_RANGE, Scene, WIDTH_RANGE, parse_mix, within};
-use stripes::tracer::{Species, Tracer};
+use stripes::scenario::{FlowSpec, IntegrationSpec, LoopsSpec, Scene, SceneError};
+use stripes::tracer::Species;
 use stripes::wave::Wave;
 
 #[derive(Parser)]
@@ -124,6 +123,31 @@ struct FlowArgs {
     /// LARGE:SMALL, e.g. 30:70.
     #[arg(long, allow_hyphen_values = true)]
     mix: String,
+}
+
+impl FlowArgs {
+    /// The flow as a scene gives it.
+    fn spec(self) -> FlowSpec {
+        FlowSpec {
+            lambda: self.lambda,
+            width: self.width,
+            mix: self.mix,
+        }
+    }
+}
+
+/// A scene value's error under the flag that set it: `loops.t_max` is `--t-max`.
+fn flag(e: SceneError) -> anyhow::Error {
+    let name = e
+        .path
+        .rsplit('.')
+        .next()
+        .unwrap_or(&e.path)
+        .replace('_', "-");
+    anyhow::Error::new(SceneError {
+        path: format!("--{name}"),
+        ..e
+    })
 }
 
 /// Progress on stderr, shown only for stages that last over a second.
@@ -267,13 +291,9 @@ fn real_main() -> Result<()> {
         out: PathBuf::from("output"),
     }) {
         Command::Run { scenes, out } => run(scenes, &out),
-        Command::Wave {
-            flow: FlowArgs { lambda, width, mix },
-        } => {
-            let fraction = parse_mix("--mix", &mix)?;
-            within("--width", width, WIDTH_RANGE.0, WIDTH_RANGE.1)?;
-            within("--lambda", lambda, LAMBDA_RANGE.0, LAMBDA_RANGE.1)?;
-            let wave = Wave::solve(lambda, width, fraction)?;
+        Command::Wave { flow } => {
+            let flow = flow.spec().resolve().map_err(flag)?;
+            let wave = Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
             println!("{}", serde_json::to_string_pretty(&wave_json(&wave)?)?);
             Ok(())
         }
@@ -283,59 +303,57 @@ fn real_main() -> Result<()> {
             starts,
             y0_file,
             format,
-            flow: FlowArgs { lambda, width, mix },
+            flow,
             method,
             rtol,
             atol,
             step,
             t_max,
         } => {
-            let settings = Settings {
-                method: match method {
-                    LoopMethod::Integrator(m) => m,
-                    LoopMethod::Exact => Settings::default().method,
-                },
-                rtol,
-                atol,
-                step,
-                t_max,
-                ..Settings::default()
-            };
-            settings
-                .validate()
-                .map_err(|e| anyhow::anyhow!("--{}", e.to_string().replace('_', "-")))?;
-            let solver = match method {
-                LoopMethod::Integrator(_) => Solver::Integrate(settings),
-                LoopMethod::Exact => Solver::Exact,
-            };
-            let fraction = parse_mix("--mix", &mix)?;
-            within("--width", width, WIDTH_RANGE.0, WIDTH_RANGE.1)?;
-            within("--lambda", lambda, LAMBDA_RANGE.0, LAMBDA_RANGE.1)?;
-            // Bulk tracers need no wave.
-            let wave = match species {
-                Species::Bulk => None,
-                _ => Some(Wave::solve(lambda, width, fraction)?),
-            };
-            let tracer = Tracer::new(species, wave, Cell::new(width));
-            let y0 = match (starts, y0_file) {
+            // The specs of a scene's `flow` and `loops` blocks, checked by their rules; a
+            // period run prints and draws nothing, so it takes more evenly spaced starts.
+            let flow = flow.spec().resolve().map_err(flag)?;
+            let starts = match (starts, y0_file) {
                 (Some(n), _) => {
                     if !(1..=10_000_000).contains(&n) {
                         bail!("--starts = {n}: must be 1 to 10000000");
                     }
-                    tracer.even_starts(n)
+                    Starts::Even(n)
                 }
-                (None, Some(path)) => read_starts(&path)?,
-                (None, None) => y0,
+                (None, Some(path)) => Starts::Given(read_starts(&path)?),
+                (None, None) => Starts::Given(y0),
             };
-            for &y in &y0 {
-                tracer
-                    .check_start(y)
-                    .map_err(|e| anyhow::anyhow!("--{e}"))?;
-            }
+            let spec = LoopsSpec {
+                species: vec![species],
+                starts: None,
+                y0: match &starts {
+                    Starts::Given(y) => Some(y.clone()),
+                    Starts::Even(_) => None,
+                },
+                integration: IntegrationSpec {
+                    method: Some(method),
+                    rtol: Some(rtol),
+                    atol: Some(atol),
+                    step: Some(step),
+                },
+                t_max: Some(t_max),
+                period_axis_max: None,
+                drift: false,
+            };
+            spec.validate().map_err(flag)?;
+            let loops = Sweep {
+                starts,
+                ..spec.sweep()
+            };
+            let (_, jobs) = loops.prepare(&flow).map_err(|e| match e {
+                SweepError::Start { start, .. } => anyhow::anyhow!("--{start}"),
+                e => e.into(),
+            })?;
+            let (tracer, y0) = &jobs[0];
             let results = sweep(
-                &tracer,
-                &y0,
-                &solver,
+                tracer,
+                y0,
+                &loops.solver,
                 Measure::Period,
                 &stripes::observe::Silent,
             );
