@@ -281,7 +281,7 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
     assert_eq!(summary.metadata_indexes.len(), 1);
     let meta = mcap::read::metadata(&bytes, &summary.metadata_indexes[0]).unwrap();
     assert_eq!(meta.name, "stripes.wave");
-    assert_eq!(meta.metadata["y_a"].parse::<f64>().unwrap(), wave.xi_a);
+    assert_eq!(meta.metadata["xi_a"].parse::<f64>().unwrap(), wave.xi_a);
     assert_eq!(
         meta.metadata["phi_eye"].parse::<f64>().unwrap(),
         wave.phi_eye

@@ -15,10 +15,10 @@ pub fn metadata(data: &PathsData, mix: &str) -> BTreeMap<String, String> {
     put("mix", mix.to_string());
     put("small_fraction", data.small_fraction.to_string());
     if let Some(w) = &data.wave {
-        put("y_a", w.xi_a.to_string());
-        put("y_b", w.xi_b.to_string());
-        put("y_c", w.xi_c.to_string());
-        put("y_d", w.xi_d.to_string());
+        put("xi_a", w.xi_a.to_string());
+        put("xi_b", w.xi_b.to_string());
+        put("xi_c", w.xi_c.to_string());
+        put("xi_d", w.xi_d.to_string());
         put("psi_a", w.psi_a.to_string());
         put("psi_c", w.psi_c.to_string());
         put("phi_eye", w.phi_eye.to_string());
