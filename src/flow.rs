@@ -188,6 +188,12 @@ pub fn bagnold(z: f64) -> f64 {
     1.0 - d * d.sqrt()
 }
 
+/// `∫_{z1}^{z2} u dz` of the Bagnold profile (7.4), `(z2 - z1) - (2/5)((1-z1)^{5/2} - (1-z2)^{5/2})`.
+pub fn bagnold_column(z1: f64, z2: f64) -> f64 {
+    let r = |z: f64| (1.0 - z).max(0.0).powf(2.5);
+    (z2 - z1) - 0.4 * (r(z1) - r(z2))
+}
+
 #[cfg(test)]
 mod tests {
     use super::*;

@@ -34,6 +34,7 @@ pub mod tracer;
 pub mod integrate;
 
 pub mod loops;
+pub mod mixing;
 pub mod paths;
 pub mod reference;
 pub mod study;

@@ -71,6 +71,29 @@ enum Command {
         #[arg(long, default_value_t = Settings::default().t_max, allow_hyphen_values = true)]
         t_max: f64,
     },
+    /// Measure how the vortex mixes (recirculation, residence by region, downslope separation,
+    /// segregation of the field), each from the field and from the loops, and print one JSON
+    /// object (or CSV rows, one per species).
+    Mixing {
+        #[command(flatten)]
+        flow: FlowArgs,
+        /// Species to follow, comma-separated (default all).
+        #[arg(long, value_delimiter = ',')]
+        species: Vec<Species>,
+        /// How each loop is measured: `exact` (closed form, with residence by region) or an
+        /// integrator.
+        #[arg(long, default_value = "exact")]
+        method: LoopMethod,
+        /// Relative tolerance of an integrator.
+        #[arg(long, allow_hyphen_values = true)]
+        rtol: Option<f64>,
+        /// Relative error bar asked of the integrals over the starts, in [1e-13, 1e-3].
+        #[arg(long, default_value_t = stripes::mixing::Params::default().tolerance, allow_hyphen_values = true)]
+        tolerance: f64,
+        /// Output format.
+        #[arg(long, value_enum, default_value = "json")]
+        format: Format,
+    },
 }
 
 #[derive(Clone, Copy, clap::ValueEnum)]
@@ -363,6 +386,50 @@ fn real_main() -> Result<()> {
             };
             print!("{}", text.trim_end());
             println!();
+            Ok(())
+        }
+        Command::Mixing {
+            flow,
+            species,
+            method,
+            rtol,
+            tolerance,
+            format,
+        } => {
+            // The same spec and checks as a scene's `mixing` block.
+            let spec = stripes::scenario::MixingSpec {
+                species: if species.is_empty() {
+                    Species::all()
+                } else {
+                    species
+                },
+                method: Some(method),
+                rtol,
+                atol: None,
+                step: None,
+                tolerance: Some(tolerance),
+                residence_starts: None,
+                rtd_samples: None,
+                rtd_bins: None,
+                lambdas: None,
+                mixes: None,
+            };
+            let flow = flow.spec().resolve().map_err(flag)?;
+            spec.validate().map_err(flag)?;
+            let m = stripes::mixing::analyse(&flow, Some(flow.lambda), &spec.plan().params, false)?;
+            let text = match format {
+                Format::Json => serde_json::to_string_pretty(&m)?,
+                Format::Csv => {
+                    let rows = stripes::export::csv::mixing_rows("flow", &m);
+                    let mut t = stripes::export::csv::mixing_header().join(",");
+                    for r in rows {
+                        t.push('\n');
+                        t.push_str(&r.join(","));
+                    }
+                    t
+                }
+            };
+            println!("{}", text.trim_end());
             Ok(())
         }
     }

@@ -313,8 +313,109 @@ fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     }
 }
 
+/// The bulk loop through `(y0, 1/2)`, the streamline `ψ = ψ_m(y0)` (A3), cut where it crosses
+/// the boundaries of `wave`'s regions, each piece with the region it runs through. The crossings
+/// are closed-form: a streamline is `ψ = ψ0` in `(ξ, ψ)`, the lead characteristics (6.22),
+/// (6.28) and the eye chord (6.33) are straight lines, and the shocks (6.25), (6.31) read
+/// `ψ = -(√(Λ|ξ - ξ_0|) - √(-ψ_0))²` about A and C. The time of a piece is the streamline's time
+/// from its left turning point to each end, so the pieces add up to the period of
+/// [`exact_loop`] to rounding.
+pub fn streamline_by_region(
+    wave: &Wave,
+    y0: f64,
+) -> Result<Vec<(Option<crate::wave::Region>, Piece)>, ReferenceError> {
+    let cell = wave.cell;
+    let w = cell.width;
+    if !(y0 > 0.0 && y0 < w) || (y0 - 0.5 * w).abs() <= 1e-12 * w {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let (left, right) = if y0 < 0.5 * w {
+        (y0, w - y0)
+    } else {
+        (w - y0, y0)
+    };
+    let psi0 = cell.psi_mid(y0);
+    let l = wave.lambda;
+    let (a, c) = (-wave.psi_a, -wave.psi_c);
+    let root = |x: f64| (-psi0).max(0.0).sqrt() + x.sqrt();
+    let chord_slope = (2.0 * wave.phi_eye - 1.0) * l;
+    let mut out = Vec::new();
+    for sheet in [Sheet::Upper, Sheet::Lower] {
+        let mut cuts = vec![left, right, wave.xi_a, wave.xi_c];
+        if chord_slope != 0.0 {
+            cuts.push(wave.xi_a + (psi0 - wave.psi_a) / chord_slope);
+        }
+        match sheet {
+            Sheet::Upper => cuts.extend([
+                // (6.22) and (6.25).
+                wave.xi_a + (psi0 - wave.psi_a) / l,
+                wave.xi_a + root(a).powi(2) / l,
+            ]),
+            Sheet::Lower => cuts.extend([
+                // (6.28) and (6.31).
+                wave.xi_c - (psi0 - wave.psi_c) / l,
+                wave.xi_c - root(c).powi(2) / l,
+            ]),
+        }
+        cuts.retain(|x| x.is_finite() && *x >= left && *x <= right);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut pieces: Vec<(Option<crate::wave::Region>, Piece)> = Vec::new();
+        let from_left: Vec<Span> = cuts
+            .iter()
+            .map(|&x| pure_span(&cell, Frame::Cell, sheet, left, x))
+            .collect();
+        for (k, p) in cuts.windows(2).enumerate() {
+            let (x1, x2) = (p[0], p[1]);
+            let region = wave.region_at(0.5 * (x1 + x2), psi0, sheet);
+            let span = from_left[k + 1].less(from_left[k]);
+            let (xi_start, xi_end) = match sheet {
+                Sheet::Upper => (x1, x2),
+                Sheet::Lower => (x2, x1),
+            };
+            pieces.push((
+                Some(region),
+                piece(
+                    region_name(region),
+                    sheet,
+                    (xi_start, xi_end),
+                    (psi0, psi0),
+                    span,
+                ),
+            ));
+        }
+        if sheet == Sheet::Lower {
+            pieces.reverse();
+        }
+        out.extend(pieces);
+    }
+    Ok(out)
+}
+
+fn region_name(r: crate::wave::Region) -> &'static str {
+    use crate::wave::Region::*;
+    match r {
+        PureSmall => "pure-small",
+        PureLarge => "pure-large",
+        UpperFan => "upper-fan",
+        LowerFan => "lower-fan",
+        UpperEye => "upper-eye",
+        LowerEye => "lower-eye",
+    }
+}
+
 /// The exact loop through `(y0, 1/2)`.
 pub fn exact_loop(tracer: &Tracer, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    exact_loop_within(tracer, y0, QUADRATURE_SHARE)
+}
+
+/// [`exact_loop`], accepting a quadrature error estimate up to `share` of the period (the
+/// estimate stays in each piece's `time_error`, for a caller that carries it on).
+pub fn exact_loop_within(
+    tracer: &Tracer,
+    y0: f64,
+    share: f64,
+) -> Result<ExactLoop, ReferenceError> {
     tracer.check_start(y0)?;
     let cell = tracer.cell();
     let species = tracer.species();
@@ -343,7 +444,7 @@ pub fn exact_loop(tracer: &Tracer, y0: f64) -> Result<ExactLoop, ReferenceError>
     }?;
     // The quadrature of each piece's time must have converged to the last digits it can.
     let error: f64 = e.pieces.iter().map(|p| p.time_error).sum();
-    if error.is_nan() || error > QUADRATURE_SHARE * e.period {
+    if error.is_nan() || error > share * e.period {
         return Err(ReferenceError::OutOfReach(
             y0,
             "the quadrature of the time along the path did not converge",

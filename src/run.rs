@@ -17,6 +17,8 @@ pub enum RunError {
     #[error(transparent)]
     Paths(#[from] crate::paths::ReleaseError),
     #[error(transparent)]
+    Mixing(#[from] crate::mixing::MixingError),
+    #[error(transparent)]
     Export(#[from] ExportError),
     #[error("serialising")]
     Json(#[from] serde_json::Error),
@@ -61,6 +63,9 @@ pub fn preflight(
     }
     if scene.study.is_some() {
         crate::wave::Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
+    }
+    if let Some(spec) = &scene.mixing {
+        spec.plan().check(&flow)?;
     }
     if let Some(spec) = &scene.paths {
         let release = spec.release();
@@ -129,6 +134,9 @@ pub fn run_scene(
             &flow,
             observer,
         )?))?;
+    }
+    if let Some(spec) = &scene.mixing {
+        emit(Block::Mixing(spec.plan().run(&flow, observer)?))?;
     }
     if let Some(spec) = &scene.paths {
         let (data, rec) = record_paths(scene, &flow, spec, memory_available, observer, stream_dir)?;

@@ -3,6 +3,7 @@
 
 use super::{Artefact, Block, Context, ExportError, Exported, Exporter};
 use crate::loops::LoopResult;
+use crate::mixing::{FlowMixing, MixingData, RegionKey};
 use crate::study::StudyData;
 
 /// A CSV table from a header and rows of cells.
@@ -54,6 +55,115 @@ pub fn loops(results: &[LoopResult]) -> String {
             ]
         }),
     )
+}
+
+/// The header of [`mixing_rows`].
+pub fn mixing_header() -> Vec<String> {
+    let mut h: Vec<String> = [
+        "family",
+        "lambda",
+        "width",
+        "small_fraction",
+        "species",
+        "area",
+        "flux",
+        "mean_recirculation_time",
+        "flux_weighted_mean_period",
+        "mean_downslope_speed",
+        "flux_weighted_mean_speed",
+        "longitudinal_segregation_rate",
+        "intensity_of_segregation",
+        "surface_small_fraction",
+        "base_small_fraction",
+    ]
+    .map(String::from)
+    .to_vec();
+    for k in RegionKey::ALL {
+        h.push(format!("mass_{}", k.name()));
+    }
+    for k in RegionKey::ALL {
+        h.push(format!("loop_mass_{}", k.name()));
+    }
+    h.extend(
+        [
+            "unresolved_flux",
+            "mass_error",
+            "kac_difference",
+            "loops",
+            "converged",
+        ]
+        .map(String::from),
+    );
+    h
+}
+
+/// One row per species of a flow (one row with no species for `Λ = ∞`), tagged `family`.
+pub fn mixing_rows(family: &str, m: &FlowMixing) -> Vec<Vec<String>> {
+    let lead = |species: &str| {
+        vec![
+            family.to_string(),
+            if m.flow.lambda.is_finite() {
+                e(m.flow.lambda)
+            } else {
+                "inf".into()
+            },
+            e(m.flow.width),
+            e(m.flow.small_fraction),
+            species.to_string(),
+        ]
+    };
+    let field = [
+        e(m.longitudinal_segregation_rate),
+        e(m.field.intensity_of_segregation),
+        e(m.field.surface_small_fraction),
+        e(m.field.base_small_fraction),
+    ];
+    if m.species.is_empty() {
+        let mut r = lead("");
+        r.extend(std::iter::repeat_n(String::new(), 6));
+        r.extend(field);
+        r.extend(std::iter::repeat_n(String::new(), 2 * RegionKey::COUNT + 5));
+        return vec![r];
+    }
+    m.species
+        .iter()
+        .map(|s| {
+            let mut r = lead(s.species.name());
+            r.extend([
+                e(s.area),
+                e(s.flux),
+                e(s.mean_recirculation_time),
+                e(s.flux_weighted_mean_period),
+                e(s.mean_downslope_speed),
+                e(s.flux_weighted_mean_speed),
+            ]);
+            r.extend(field.iter().cloned());
+            r.extend(RegionKey::ALL.map(|k| e(s.region_mass.get(k))));
+            r.extend(RegionKey::ALL.map(|k| opt(s.loop_region_mass.map(|l| l.get(k)))));
+            r.extend([
+                e(s.lagrangian.unresolved_flux),
+                e(s.lagrangian.mass_error),
+                e(s.kac_difference),
+                s.lagrangian.loops.to_string(),
+                s.lagrangian.converged.to_string(),
+            ]);
+            r
+        })
+        .collect()
+}
+
+/// `mixing.csv`: the flow, then each member of the families.
+pub fn mixing(d: &MixingData) -> String {
+    let header = mixing_header();
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
+    let mut rows = mixing_rows("flow", &d.flow);
+    for m in &d.lambda_family {
+        rows.extend(mixing_rows("lambda", m));
+    }
+    for m in &d.mix_family {
+        rows.extend(mixing_rows("mix", &m.mixing));
+    }
+    table(&header, rows.into_iter())
 }
 
 /// One row per configuration and species.
@@ -183,6 +293,7 @@ impl Exporter for Csv {
                 }
                 v
             }
+            Block::Mixing(d) => vec![Artefact::text("mixing.csv", mixing(d))],
             Block::Field(_) | Block::Paths(..) => vec![],
         }
         .into())

@@ -17,6 +17,7 @@ impl Exporter for Json {
                 None => vec![],
             },
             Block::Paths(data, rec) => vec![paths_summary(data, rec)?],
+            Block::Mixing(d) => vec![Artefact::json("mixing.json", d)?],
         }
         .into())
     }

@@ -13,6 +13,7 @@ pub mod svg;
 use crate::field::FieldData;
 use crate::flow::Flow;
 use crate::loops::LoopsData;
+use crate::mixing::MixingData;
 use crate::paths::PathsData;
 use crate::study::StudyData;
 use serde::Serialize;
@@ -25,6 +26,7 @@ pub enum Block {
     Study(StudyData),
     /// Paths, and what their recording holds.
     Paths(PathsData, mcap::Recording),
+    Mixing(MixingData),
 }
 
 /// What the exporters need of the scene a block belongs to: the flow and its mix for titles

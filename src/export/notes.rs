@@ -117,6 +117,35 @@ fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
         .collect()
 }
 
+/// A line per species and one for the field: the recirculation time, its Kac check, the speed.
+pub fn mixing_notes(m: &crate::mixing::FlowMixing) -> Vec<String> {
+    let mut out: Vec<String> = m
+        .species
+        .iter()
+        .map(|s| {
+            format!(
+                "{}: mean recirculation time {:.6} (flux-weighted mean period {:.6}), mean downslope speed {:.8}, Kac difference {:.1e}, {} ({} loops, unresolved flux {:.1e})",
+                s.species.name(),
+                s.mean_recirculation_time,
+                s.flux_weighted_mean_period,
+                s.mean_downslope_speed,
+                s.kac_difference,
+                if s.lagrangian.converged { "converged" } else { "NOT converged" },
+                s.lagrangian.loops,
+                s.lagrangian.unresolved_flux
+            )
+        })
+        .collect();
+    out.push(format!(
+        "field: intensity of segregation {:.6}, small grains cover {:.4} of the surface and {:.4} of the base; longitudinal segregation rate u_l - u_s = {:.3e}",
+        m.field.intensity_of_segregation,
+        m.field.surface_small_fraction,
+        m.field.base_small_fraction,
+        m.longitudinal_segregation_rate
+    ));
+    out
+}
+
 pub struct Notes;
 
 impl Exporter for Notes {
@@ -185,6 +214,7 @@ impl Exporter for Notes {
                 }
             }
             Block::Paths(data, rec) => notes.extend(paths_summary(data, rec)),
+            Block::Mixing(d) => notes.extend(mixing_notes(&d.flow)),
             Block::Field(_) => {}
         }
         Ok(Exported {

@@ -34,6 +34,21 @@ pub const HIGHLIGHT: [RGBColor; 5] = [
     RGBColor(0, 200, 30),
 ];
 
+/// One colour per region of the wave in the mixing charts: the pure phases as in `φ^s`'s map
+/// (yellow small, dark large), the eye grey, the fans orange (upper, at A) and red (lower, at C).
+pub fn region_colour(k: crate::mixing::RegionKey) -> RGBColor {
+    use crate::mixing::RegionKey::*;
+    match k {
+        PureSmall => RGBColor(225, 200, 0),
+        PureLarge => RGBColor(60, 20, 90),
+        Eye => RGBColor(120, 120, 120),
+        FanUpper => RGBColor(240, 120, 0),
+        FanLower => RGBColor(200, 30, 60),
+        Upper => RGBColor(31, 90, 220),
+        Lower => RGBColor(20, 150, 40),
+    }
+}
+
 /// Colours of figure 15: bulk blue, small black, large green.
 pub fn species_colour(s: Species) -> RGBColor {
     match s {

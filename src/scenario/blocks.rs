@@ -148,7 +148,7 @@ impl<M> IntegrationSpec<M> {
 }
 
 /// Refuses an empty species list or one that names a species twice.
-fn check_species(block: &str, species: &[Species]) -> Result<(), SceneError> {
+pub(super) fn check_species(block: &str, species: &[Species]) -> Result<(), SceneError> {
     if species.is_empty() {
         return Err(SceneError::new(
             format!("{block}.species"),

@@ -4,8 +4,10 @@
 //! downstream reads a spec.
 
 pub mod blocks;
+pub mod mixing;
 
 pub use blocks::{FieldSpec, IntegrationSpec, LambdaSpec, LoopsSpec, PathsSpec, StudySpec};
+pub use mixing::MixingSpec;
 
 use crate::flow::Flow;
 use serde::{Deserialize, Serialize};
@@ -26,6 +28,8 @@ pub struct Scene {
     pub study: Option<StudySpec>,
     #[serde(default, skip_serializing_if = "Option::is_none")]
     pub paths: Option<PathsSpec>,
+    #[serde(default, skip_serializing_if = "Option::is_none")]
+    pub mixing: Option<MixingSpec>,
 }
 
 /// The vortex and the mixture.
@@ -164,7 +168,7 @@ impl Scene {
             }
         };
         object("scene", &value)?;
-        for block in ["flow", "field", "loops", "study", "paths"] {
+        for block in ["flow", "field", "loops", "study", "paths", "mixing"] {
             if let Some(v) = value.get(block) {
                 object(block, v)?;
             }
@@ -248,6 +252,9 @@ impl Scene {
         }
         if let Some(paths) = &self.paths {
             paths.validate()?;
+        }
+        if let Some(mixing) = &self.mixing {
+            mixing.validate()?;
         }
         Ok(())
     }

@@ -2,11 +2,13 @@
 
 pub mod field;
 pub mod loops;
+pub mod mixing;
 pub mod paths;
 pub mod study;
 
 pub use field::field_svg;
 pub use loops::{LoopQuantity, loops_svg};
+pub use mixing::{FamilyAxis, family_svg, recirculation_svg, residence_svg};
 pub use paths::{paths_3d_svg, paths_axis_svg};
 pub use study::{approach_svg, cost_along_y_svg, stability_svg, work_precision_svg};
 
@@ -100,6 +102,39 @@ impl Exporter for Svg {
                 out.push(svg("cost-along-y.svg", cost_along_y_svg(d, 1e-10)?));
                 if !d.approach.is_empty() {
                     out.push(svg("approach.svg", approach_svg(d)?));
+                }
+            }
+            Block::Mixing(d) => {
+                let what = format!("{mix} mix, {lambda}, W̃ = {}", ctx.flow.width);
+                out.push(svg(
+                    "recirculation.svg",
+                    recirculation_svg(d, &format!("Recirculation-time distribution ({what})"))?,
+                ));
+                out.push(svg(
+                    "residence.svg",
+                    residence_svg(d, &format!("Residence by region along each loop ({what})"))?,
+                ));
+                if !d.lambda_family.is_empty() {
+                    let mut title = format!("Mixing against Λ, {mix} mix, W̃ = {}", ctx.flow.width);
+                    if let Some(flat) = d.lambda_family.iter().find(|m| m.wave.is_none()) {
+                        title.push_str(&format!(
+                            " (Λ = ∞, flat: I = 1, ΔU = {:.4})",
+                            flat.longitudinal_segregation_rate
+                        ));
+                    }
+                    let members: Vec<_> = d.lambda_family.iter().collect();
+                    out.push(svg(
+                        "mixing-vs-lambda.svg",
+                        family_svg(&members, FamilyAxis::Lambda, &title)?,
+                    ));
+                }
+                if !d.mix_family.is_empty() {
+                    let title = format!("Mixing against the mix, {lambda}, W̃ = {}", ctx.flow.width);
+                    let members: Vec<_> = d.mix_family.iter().map(|m| &m.mixing).collect();
+                    out.push(svg(
+                        "mixing-vs-mix.svg",
+                        family_svg(&members, FamilyAxis::Mix, &title)?,
+                    ));
                 }
             }
             Block::Paths(d, _) => {

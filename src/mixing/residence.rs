@@ -1,0 +1,87 @@
+//! Residence by region along one loop: the time (and the downslope advance `∫ u dt`) a loop
+//! spends in each region of the wave and in each half of the cell, from the closed-form
+//! pieces of appendices A and B (`reference`).
+
+use super::{RegionKey, Regional};
+use crate::reference::{ExactLoop, Piece, ReferenceError};
+use crate::tracer::{Species, Tracer};
+use crate::wave::Region;
+
+/// The region a piece of an exact loop runs through. Small and large loops are built from
+/// pieces of one region each; a streamline piece belongs to the species' own pure phase (a
+/// core loop that never meets the wave), and for bulk loops the streamline is split at the
+/// wave's boundaries first ([`crate::reference::streamline_by_region`]).
+pub fn piece_region(species: Species, piece: &Piece) -> Option<Region> {
+    Some(match piece.name {
+        "pure-small-upper" | "pure-small-lower" => Region::PureSmall,
+        "pure-large-upper" | "pure-large-lower" => Region::PureLarge,
+        "upper-fan" => Region::UpperFan,
+        "lower-fan" => Region::LowerFan,
+        "upper-eye" => Region::UpperEye,
+        "lower-eye" => Region::LowerEye,
+        "streamline-upper" | "streamline-lower" => match species {
+            Species::Small => Region::PureSmall,
+            Species::Large => Region::PureLarge,
+            Species::Bulk => return None,
+        },
+        _ => return None,
+    })
+}
+
+/// Time and downslope advance by region along one loop, with the period and the loop's own
+/// quadrature error estimate.
+#[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
+pub struct LoopResidence {
+    pub period: f64,
+    /// `∫ u dt` over the loop (7.4).
+    pub advance: f64,
+    pub time: Regional<f64>,
+    pub time_error: f64,
+}
+
+/// The residence of the exact loop from `(y0, 1/2)`. For bulk tracers the wave's regions are
+/// those of `wave` (the vortex does not see them, but a researcher asks how long the bulk
+/// spends in each).
+pub fn loop_residence(
+    tracer: &Tracer,
+    wave: Option<&crate::wave::Wave>,
+    y0: f64,
+    quadrature_share: f64,
+) -> Result<LoopResidence, ReferenceError> {
+    let species = tracer.species();
+    let pieces = match (species, wave) {
+        (Species::Bulk, Some(w)) => crate::reference::streamline_by_region(w, y0)?,
+        _ => {
+            let e: ExactLoop = crate::reference::exact_loop_within(tracer, y0, quadrature_share)?;
+            e.pieces
+                .iter()
+                .map(|p| (piece_region(species, p), *p))
+                .collect()
+        }
+    };
+    let mut time = Regional::default();
+    let mut advance = 0.0;
+    let mut period = 0.0;
+    let mut time_error = 0.0;
+    for (region, p) in &pieces {
+        if let Some(r) = region {
+            *time.get_mut(RegionKey::of_region(*r)) += p.time;
+        }
+        *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
+        period += p.time;
+        advance += p.x;
+        time_error += p.time_error;
+    }
+    if time_error.is_nan() || time_error > quadrature_share * period {
+        return Err(ReferenceError::OutOfReach(
+            y0,
+            "the quadrature of the time along the path did not converge",
+        ));
+    }
+    Ok(LoopResidence {
+        period,
+        advance,
+        time,
+        time_error,
+    })
+}
