@@ -28,6 +28,7 @@ pub mod scenario;
 pub mod flow;
 pub mod roots;
 pub mod wave;
+pub mod zone;
 
 pub mod tracer;
 

@@ -6,6 +6,7 @@ use crate::integrate::{Method, Settings, Stats, Status, run_loop};
 use crate::observe::Observer;
 use crate::tracer::{Species, StartError, Tracer};
 use crate::wave::{Wave, WaveError};
+use crate::zone::{RegionKey, Regional};
 use rayon::prelude::*;
 use serde::{Deserialize, Serialize};
 
@@ -97,6 +98,11 @@ pub struct LoopResult {
     pub rejected: u64,
     pub events: u64,
     pub status: Status,
+    /// The time the loop spends in each region of the wave and each half of the cell, where
+    /// the method can tell: the exact loops in full (bulk loops, which carry no wave, by half
+    /// only), the region methods by region (their pieces end at located boundaries), the plain
+    /// methods not at all. `None` unless `status` is ok.
+    pub time_in: Regional<Option<f64>>,
 }
 
 impl LoopResult {
@@ -112,6 +118,7 @@ impl LoopResult {
             rejected: stats.rejected,
             events: stats.events,
             status,
+            time_in: Regional::default(),
         }
     }
 }
@@ -133,6 +140,18 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
         r.period = Some(e.period);
         r.closure_error = Some(0.0);
         r.drift = (what == Measure::PeriodAndDrift).then_some(e.drift);
+        let species = tracer.species();
+        let by_region = species != Species::Bulk;
+        let mut time = Regional::<f64>::default();
+        for p in &e.pieces {
+            if let Some(region) = crate::reference::piece_region(species, p) {
+                *time.get_mut(RegionKey::of_region(region)) += p.time;
+            }
+            *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
+        }
+        r.time_in = Regional::from_fn(|k| {
+            (by_region || matches!(k, RegionKey::Upper | RegionKey::Lower)).then(|| time.get(k))
+        });
     }
     r
 }
@@ -143,8 +162,8 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         Solver::Exact => return exact(tracer, y0, what),
         Solver::Integrate(s) => s,
     };
-    // (status, end time, y at the end, statistics, Δx, seen in the wave, extent)
-    let (status, t, y_end, stats, dx, seen) = match what {
+    // (status, end time, y at the end, statistics, Δx, seen in the wave, extent, residence)
+    let (status, t, y_end, stats, dx, seen, residence) = match what {
         Measure::PeriodAndDrift => {
             let r = run_loop::<3, 4>(tracer, y0, settings);
             let dx = Some(r.state[2]);
@@ -155,6 +174,7 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
                 r.stats,
                 dx,
                 (r.met_wave, r.extent),
+                r.residence,
             )
         }
         Measure::Period => {
@@ -166,6 +186,7 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
                 r.stats,
                 None,
                 (r.met_wave, r.extent),
+                r.residence,
             )
         }
     };
@@ -175,6 +196,15 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         r.period = Some(t);
         r.drift = dx.map(|dx| dx / t);
         r.closure_error = Some((y_end - y0).abs());
+        if !residence.is_empty() {
+            let mut time = Regional::<f64>::default();
+            for (region, dt) in residence {
+                *time.get_mut(RegionKey::of_region(region)) += dt;
+            }
+            r.time_in = Regional::from_fn(|k| {
+                (!matches!(k, RegionKey::Upper | RegionKey::Lower)).then(|| time.get(k))
+            });
+        }
     }
     r
 }

@@ -403,10 +403,11 @@ fn real_main() -> Result<()> {
                 } else {
                     species
                 },
-                method: Some(method),
-                rtol,
-                atol: None,
-                step: None,
+                integration: IntegrationSpec {
+                    method: Some(method),
+                    rtol,
+                    ..Default::default()
+                },
                 tolerance: Some(tolerance),
                 residence_starts: None,
                 rtd_samples: None,

@@ -392,6 +392,28 @@ pub fn streamline_by_region(
     Ok(out)
 }
 
+/// The region a piece of an exact loop runs through. Small and large loops are built from
+/// pieces of one region each; a streamline piece belongs to the species' own pure phase (a
+/// core loop that never meets the wave), and for bulk loops the streamline is split at the
+/// wave's boundaries first ([`streamline_by_region`]).
+pub fn piece_region(species: Species, piece: &Piece) -> Option<crate::wave::Region> {
+    use crate::wave::Region;
+    Some(match piece.name {
+        "pure-small-upper" | "pure-small-lower" => Region::PureSmall,
+        "pure-large-upper" | "pure-large-lower" => Region::PureLarge,
+        "upper-fan" => Region::UpperFan,
+        "lower-fan" => Region::LowerFan,
+        "upper-eye" => Region::UpperEye,
+        "lower-eye" => Region::LowerEye,
+        "streamline-upper" | "streamline-lower" => match species {
+            Species::Small => Region::PureSmall,
+            Species::Large => Region::PureLarge,
+            Species::Bulk => return None,
+        },
+        _ => return None,
+    })
+}
+
 fn region_name(r: crate::wave::Region) -> &'static str {
     use crate::wave::Region::*;
     match r {

@@ -10,6 +10,7 @@ use stripes::scenario::Scene;
 use stripes::study::{Point, Row, StudyData};
 use stripes::tracer::Species;
 use stripes::wave::Wave;
+use stripes::zone::Regional;
 
 fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> LoopResult {
     LoopResult {
@@ -23,6 +24,11 @@ fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> Loo
         rejected: 1,
         events: 3,
         status,
+        time_in: Regional {
+            upper_half: period.map(|t| 0.5 * t),
+            lower_half: period.map(|t| 0.5 * t),
+            ..Regional::default()
+        },
     }
 }
 
@@ -34,9 +40,10 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     ];
     assert_eq!(
         csv::loops(&rs),
-        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status\n\
-         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok\n\
-         small,1e0,,,,496,40,1,3,no-return\n"
+        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,\
+         t_pure_small,t_pure_large,t_eye,t_fan_upper,t_fan_lower,t_upper_half,t_lower_half\n\
+         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,2.75e0,2.75e0\n\
+         small,1e0,,,,496,40,1,3,no-return,,,,,,,\n"
     );
     let data = LoopsData {
         lambda: 1.5,
@@ -49,7 +56,7 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     };
     assert_eq!(
         serde_json::to_string(&data).unwrap(),
-        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok"}]}"#
+        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
     );
     let s = serde_json::to_value(Solver::Integrate(Settings::default())).unwrap();
     assert_eq!(s["method"], "dop853-regions");
@@ -221,7 +228,7 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
             "loops.csv" => {
                 let text = std::str::from_utf8(bytes).unwrap();
                 assert_eq!(text.lines().count(), 1 + 3 * 12);
-                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 10));
+                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 17));
             }
             _ => {}
         }
@@ -289,4 +296,67 @@ fn study_and_path_figures_parse_and_draw_their_series() {
     let summary = &out.iter().find(|f| f.0 == "paths-summary.json").unwrap().1;
     let v: serde_json::Value = serde_json::from_slice(summary).unwrap();
     assert_eq!(v["samples_per_tracer"], 21);
+}
+
+#[test]
+fn mixing_charts_parse_and_draw_every_species_region_and_family_member() {
+    let out = files(
+        r#"{"name":"m","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "mixing":{"residence_starts":24,"rtd_samples":8,"rtd_bins":10,
+                      "lambdas":["inf",1.5,3],"mixes":["40:60","30:70"]}}"#,
+    );
+    let get = |n: &str| {
+        &out.iter()
+            .find(|f| f.0 == n)
+            .unwrap_or_else(|| panic!("{n} missing"))
+            .1
+    };
+    let hex = |c: plotters::style::RGBColor| format!("#{:02X}{:02X}{:02X}", c.0, c.1, c.2);
+    let species: Vec<String> = Species::ALL
+        .iter()
+        .map(|&s| hex(stripes::export::palette::species_colour(s)))
+        .collect();
+    let rtd = parse("recirculation.svg", get("recirculation.svg"));
+    for c in &species {
+        assert!(has(&rtd.strokes, c), "recirculation.svg: no series in {c}");
+    }
+    // Density and cumulative for each species, τ_c dashed in each panel.
+    assert!(rtd.polylines >= 6, "{}", rtd.polylines);
+    assert!(rtd.texts.iter().any(|t| t.starts_with("large (τ = ")));
+    let res = parse("residence.svg", get("residence.svg"));
+    for k in stripes::zone::RegionKey::REGIONS {
+        let c = hex(stripes::export::palette::region_colour(k));
+        assert!(has(&res.strokes, &c), "residence.svg: no {k:?}");
+    }
+    for name in ["mixing-vs-lambda.svg", "mixing-vs-mix.svg"] {
+        let s = parse(name, get(name));
+        assert!(s.texts.iter().any(|t| t == "ΔU"), "{name}");
+        assert!(s.texts.iter().any(|t| t == "intensity I"), "{name}");
+        for c in &species {
+            assert!(has(&s.strokes, c), "{name}: no series in {c}");
+        }
+        let text = std::str::from_utf8(get(name)).unwrap();
+        assert!(!text.contains("NaN") && !text.contains("inf"), "{name}");
+    }
+    // The flat state is named in the Λ family's title, not plotted.
+    let lam = parse("mixing-vs-lambda.svg", get("mixing-vs-lambda.svg"));
+    assert!(lam.texts.iter().any(|t| t.contains("Λ = ∞, flat")));
+    let csv = String::from_utf8(get("mixing.csv").clone()).unwrap();
+    let rows: Vec<&str> = csv.lines().skip(1).collect();
+    // flow, Λ = 1.5 and 3 and the two mixes: three species each; Λ = ∞: one row.
+    assert_eq!(rows.len(), 5 * 3 + 1, "{csv}");
+    let width = csv.lines().next().unwrap().split(',').count();
+    assert!(rows.iter().all(|r| r.split(',').count() == width));
+    assert!(rows.iter().any(|r| r.starts_with("lambda,inf,")));
+    let v: serde_json::Value = serde_json::from_slice(get("mixing.json")).unwrap();
+    assert_eq!(v["lambda_family"].as_array().unwrap().len(), 3);
+    assert_eq!(v["mix_family"][0]["mix"], "40:60");
+    assert_eq!(v["residence"][1]["loops"].as_array().unwrap().len(), 24);
+    assert!(
+        v["species"]["small"]["rtd"]["density"]
+            .as_array()
+            .unwrap()
+            .len()
+            == 10
+    );
 }

@@ -151,6 +151,16 @@ fn regions_tile_the_cell_and_species_masses_add_up() {
     }
 }
 
+/// Every region of the wave, the eye's halves apart.
+const ALL_REGIONS: [Region; 6] = [
+    Region::PureSmall,
+    Region::PureLarge,
+    Region::UpperFan,
+    Region::LowerFan,
+    Region::UpperEye,
+    Region::LowerEye,
+];
+
 /// `∫ [1, φ, φ u, φ²] dA` over each region by adaptive Gauss-Legendre in `z` between the heights
 /// where the region label changes (scanned at points clustered towards the midline and the
 /// surface and base, where the bands grow thin, then found by bisection on `Wave::region`), and
@@ -199,14 +209,7 @@ fn independent(wave: &Wave) -> std::collections::HashMap<Region, [f64; 4]> {
             }
         }
         let mut m = memo.borrow_mut();
-        for r in [
-            Region::PureSmall,
-            Region::PureLarge,
-            Region::UpperFan,
-            Region::LowerFan,
-            Region::UpperEye,
-            Region::LowerEye,
-        ] {
+        for r in ALL_REGIONS {
             let e = out.get(&r).copied().unwrap_or([0.0; 4]);
             for (j, v) in e.iter().enumerate() {
                 m.insert((y.to_bits(), r, j), *v);
@@ -216,14 +219,7 @@ fn independent(wave: &Wave) -> std::collections::HashMap<Region, [f64; 4]> {
     };
     let pts = [0.0, wave.xi_a, wave.xi_b, wave.xi_d, wave.xi_c, wave.width];
     let mut out = std::collections::HashMap::new();
-    for r in [
-        Region::PureSmall,
-        Region::PureLarge,
-        Region::UpperFan,
-        Region::LowerFan,
-        Region::UpperEye,
-        Region::LowerEye,
-    ] {
+    for r in ALL_REGIONS {
         let mut v = [0.0; 4];
         for (k, x) in v.iter_mut().enumerate() {
             *x = pts
@@ -615,4 +611,37 @@ fn sci(x: f64) -> String {
         None => ("+", e),
     };
     format!("{m}e{sign}{digits:0>2}")
+}
+
+#[test]
+fn region_methods_time_each_region_as_the_closed_form_does() {
+    // The region-aware integrators stop at every located boundary, so their pieces time each
+    // region; at rtol 1e-12 they agree with the closed-form pieces of appendices A and B.
+    let tight = stripes::integrate::Settings {
+        rtol: 1e-12,
+        atol: 1e-14,
+        ..Default::default()
+    };
+    for f in [0.7, 0.5] {
+        let wave = Wave::solve(1.5, 1.85, f).unwrap();
+        for sp in [Species::Small, Species::Large] {
+            let tracer = Tracer::new(sp, Some(wave), wave.cell);
+            for y0 in tracer.even_starts(9) {
+                let exact = stripes::loops::exact(&tracer, y0, stripes::loops::Measure::Period);
+                let run = stripes::loops::measure(&tracer, y0, &tight);
+                let t = exact.period.unwrap();
+                for k in RegionKey::REGIONS {
+                    let (a, b) = (exact.time_in.get(k).unwrap(), run.time_in.get(k).unwrap());
+                    assert!(
+                        (a - b).abs() < 1e-8 * t,
+                        "{f} {sp:?} {y0} {}: {a} vs {b}",
+                        k.name()
+                    );
+                }
+                assert!(run.time_in.upper_half.is_none());
+                let halves = exact.time_in.upper_half.unwrap() + exact.time_in.lower_half.unwrap();
+                assert!((halves - t).abs() < 1e-12 * t);
+            }
+        }
+    }
 }

@@ -25,23 +25,28 @@ fn opt(v: Option<f64>) -> String {
     v.map(e).unwrap_or_default()
 }
 
-/// One row per loop.
+/// One row per loop, with the time it spends in each region and half where measured.
 pub fn loops(results: &[LoopResult]) -> String {
+    let mut header: Vec<String> = [
+        "species",
+        "y0",
+        "period",
+        "drift",
+        "closure_error",
+        "rhs_evals",
+        "steps",
+        "rejected",
+        "events",
+        "status",
+    ]
+    .map(String::from)
+    .to_vec();
+    header.extend(RegionKey::ALL.map(|k| format!("t_{}", k.name())));
+    let header: Vec<&str> = header.iter().map(String::as_str).collect();
     table(
-        &[
-            "species",
-            "y0",
-            "period",
-            "drift",
-            "closure_error",
-            "rhs_evals",
-            "steps",
-            "rejected",
-            "events",
-            "status",
-        ],
+        &header,
         results.iter().map(|r| {
-            vec![
+            let mut row = vec![
                 r.species.name().into(),
                 e(r.y0),
                 opt(r.period),
@@ -52,7 +57,9 @@ pub fn loops(results: &[LoopResult]) -> String {
                 r.rejected.to_string(),
                 r.events.to_string(),
                 r.status.name().into(),
-            ]
+            ];
+            row.extend(RegionKey::ALL.map(|k| opt(r.time_in.get(k))));
+            row
         }),
     )
 }

@@ -61,6 +61,10 @@ pub struct Run<const N: usize> {
     pub met_wave: bool,
     /// How far across the cell the run reached, `max y - min y` over its step ends.
     pub extent: f64,
+    /// For a region method, the time of each piece with the region whose formula it was frozen
+    /// in (pieces end at located boundaries, so this is the time spent in each); empty for a
+    /// plain method.
+    pub residence: Vec<(Region, f64)>,
 }
 
 /// Where a piece of a run starts: from here to the next piece's start the run used one frozen

@@ -420,6 +420,13 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         state[0] += at;
         state[1] += 0.5;
         let (met_wave, span) = self.watch.seen();
+        let ends = self.pieces.iter().skip(1).map(|p| p.t).chain([self.t]);
+        let residence = self
+            .pieces
+            .iter()
+            .zip(ends)
+            .filter_map(|(p, end)| p.frozen.map(|r| (r, end - p.t)))
+            .collect();
         Traced {
             run: Run {
                 status,
@@ -429,6 +436,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 samples: Vec::new(),
                 met_wave,
                 extent: span.1 - span.0,
+                residence,
             },
             frame: self.frame,
             pieces: self.pieces,

@@ -3,30 +3,8 @@
 //! pieces of appendices A and B (`reference`).
 
 use super::{RegionKey, Regional};
-use crate::reference::{ExactLoop, Piece, ReferenceError};
+use crate::reference::{ExactLoop, ReferenceError};
 use crate::tracer::{Species, Tracer};
-use crate::wave::Region;
-
-/// The region a piece of an exact loop runs through. Small and large loops are built from
-/// pieces of one region each; a streamline piece belongs to the species' own pure phase (a
-/// core loop that never meets the wave), and for bulk loops the streamline is split at the
-/// wave's boundaries first ([`crate::reference::streamline_by_region`]).
-pub fn piece_region(species: Species, piece: &Piece) -> Option<Region> {
-    Some(match piece.name {
-        "pure-small-upper" | "pure-small-lower" => Region::PureSmall,
-        "pure-large-upper" | "pure-large-lower" => Region::PureLarge,
-        "upper-fan" => Region::UpperFan,
-        "lower-fan" => Region::LowerFan,
-        "upper-eye" => Region::UpperEye,
-        "lower-eye" => Region::LowerEye,
-        "streamline-upper" | "streamline-lower" => match species {
-            Species::Small => Region::PureSmall,
-            Species::Large => Region::PureLarge,
-            Species::Bulk => return None,
-        },
-        _ => return None,
-    })
-}
 
 /// Time and downslope advance by region along one loop, with the period and the loop's own
 /// quadrature error estimate.
@@ -55,7 +33,7 @@ pub fn loop_residence(
             let e: ExactLoop = crate::reference::exact_loop_within(tracer, y0, quadrature_share)?;
             e.pieces
                 .iter()
-                .map(|p| (piece_region(species, p), *p))
+                .map(|p| (crate::reference::piece_region(species, p), *p))
                 .collect()
         }
     };

@@ -1,9 +1,8 @@
 //! The `mixing` block of a scene: recirculation, residence, downslope separation and the
 //! segregation of the field, for the flow and over a family of `Λ` and of mixes.
 
-use super::blocks::LambdaSpec;
+use super::blocks::{IntegrationSpec, LambdaSpec};
 use super::{SceneError, parse_mix};
-use crate::integrate::{Method, Settings};
 use crate::loops::{LoopMethod, Solver};
 use crate::mixing::{Params, Plan};
 use crate::tracer::Species;
@@ -18,16 +17,10 @@ pub struct MixingSpec {
     /// Default all three.
     #[serde(default = "Species::all")]
     pub species: Vec<Species>,
-    /// How each loop is measured: `exact` (default; the only one with residence by region) or
-    /// an integrator, with `rtol`, `atol`, `step` as for `loops`.
-    #[serde(default)]
-    pub method: Option<LoopMethod>,
-    #[serde(default)]
-    pub rtol: Option<f64>,
-    #[serde(default)]
-    pub atol: Option<f64>,
-    #[serde(default)]
-    pub step: Option<f64>,
+    /// How each loop is measured: `method` `exact` (default; the only one with residence by
+    /// region) or an integrator, with `rtol`, `atol`, `step` as for `loops`.
+    #[serde(flatten)]
+    pub integration: IntegrationSpec<LoopMethod>,
     /// The relative error bar asked of the integrals over starts, in [1e-13, 1e-3]. Default 1e-10.
     #[serde(default)]
     pub tolerance: Option<f64>,
@@ -50,20 +43,9 @@ pub struct MixingSpec {
 
 impl MixingSpec {
     fn solver(&self) -> Solver {
-        match self.method.unwrap_or(LoopMethod::Exact) {
+        match self.integration.method.unwrap_or(LoopMethod::Exact) {
             LoopMethod::Exact => Solver::Exact,
-            LoopMethod::Integrator(m) => Solver::Integrate(self.settings(m)),
-        }
-    }
-
-    fn settings(&self, method: Method) -> Settings {
-        let d = Settings::default();
-        Settings {
-            method,
-            rtol: self.rtol.unwrap_or(d.rtol),
-            atol: self.atol.unwrap_or(d.atol),
-            step: self.step.unwrap_or(d.step),
-            ..d
+            LoopMethod::Integrator(m) => Solver::Integrate(self.integration.settings(m, None)),
         }
     }
 

@@ -200,6 +200,7 @@ impl Scene {
         }
         integration::<crate::loops::LoopMethod>("loops", &value)?;
         integration::<crate::integrate::Method>("paths", &value)?;
+        integration::<crate::loops::LoopMethod>("mixing", &value)?;
         let mut de = serde_json::Deserializer::from_str(text);
         serde_path_to_error::deserialize(&mut de).map_err(|e| {
             let path = e.path().to_string();
