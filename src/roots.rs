@@ -56,6 +56,11 @@ pub fn first_root<F: Fn(f64) -> f64>(
         return None;
     }
     let span = b - a;
+    // An empty, reversed or NaN interval has no root in it (and would make the clamp below
+    // panic).
+    if span.is_nan() || span <= 0.0 || first.is_nan() {
+        return None;
+    }
     let first = first.clamp(span * 1e-14, span);
     let ratio = (span / first).powf(1.0 / samples as f64);
     let mut lo = a;
@@ -87,6 +92,15 @@ mod tests {
         let r = bisect(|x| x * x - 2.0, 0.0, 2.0).unwrap();
         assert!((r - std::f64::consts::SQRT_2).abs() <= 2.0 * f64::EPSILON);
         assert!(bisect(|x| x * x + 1.0, 0.0, 2.0).is_none());
+    }
+
+    #[test]
+    fn first_root_of_an_empty_or_reversed_interval_is_none() {
+        // A reversed span once made the clamp of the first step panic (the large-grain exact
+        // loop at Λ = 100, W = 1, 10:90, from inside `stripes mixing`).
+        assert!(first_root(|x: f64| x - 0.5, 1.0, 0.0, 1e-3, 10).is_none());
+        assert!(first_root(|x: f64| x - 0.5, 1.0, 1.0, 1e-3, 10).is_none());
+        assert!(first_root(|x: f64| x - 0.5, 0.0, f64::NAN, 1e-3, 10).is_none());
     }
 
     #[test]

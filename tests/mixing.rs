@@ -645,3 +645,37 @@ fn region_methods_time_each_region_as_the_closed_form_does() {
         }
     }
 }
+
+#[test]
+fn converged_is_a_promise_in_narrow_wide_and_extreme_cells() {
+    // Flows where the eye spans the midline, loops stay inside the eye, the wave is a thin
+    // sliver (Λ = 100) or the cell is narrow: wherever a species says `converged`, the field
+    // and the loops agree to its tolerance; where they do not, it says so.
+    let tol = Params::default().tolerance;
+    for (l, w, f) in [
+        (0.2, 0.3, 0.1),
+        (0.2, 1.0, 0.5),
+        (0.5, 1.0, 0.1),
+        (3.0, 0.3, 0.5),
+        (100.0, 1.0, 0.9),
+        (100.0, 4.0, 0.5),
+        (0.2, 10.0, 0.9),
+    ] {
+        let m = analyse(&flow(l, w, f), Some(l), &Params::default(), false).unwrap();
+        for s in &m.species {
+            let tag = format!("Λ={l} W={w} f={f} {:?}", s.species);
+            assert!(s.kac_difference.is_finite(), "{tag}");
+            if s.lagrangian.converged {
+                assert!(s.kac_difference < 10.0 * tol, "{tag}: {}", s.kac_difference);
+            } else {
+                assert!(
+                    s.lagrangian.mass_error > tol * s.lagrangian.mass
+                        || s.lagrangian.unresolved_flux > tol * s.lagrangian.flux,
+                    "{tag}"
+                );
+                // Even unconverged, the halving of stretches keeps them close.
+                assert!(s.kac_difference < 1e-7, "{tag}: {}", s.kac_difference);
+            }
+        }
+    }
+}

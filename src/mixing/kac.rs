@@ -130,6 +130,42 @@ fn node(
     }
 }
 
+/// How often a stretch may be halved where its integrals have not converged.
+const MAX_HALVINGS: u32 = 12;
+
+/// Every integrand over `[a, b]` by tanh-sinh to the absolute `target`, and their error
+/// estimates. Where the estimate of the period's integral stays above the target (a kink inside
+/// the stretch that no cut foresaw: a change in the loop's crossings), the stretch is halved,
+/// each half with half the target, up to `halvings` times, so that the kink ends up in a
+/// stretch short enough for its error not to matter.
+fn bisected(
+    eval: &dyn Fn(f64) -> [f64; N_INTEGRANDS],
+    (a, b): (f64, f64),
+    target: f64,
+    halvings: u32,
+    width: f64,
+) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
+    let mut sums = [0.0; N_INTEGRANDS];
+    let mut errors = [0.0; N_INTEGRANDS];
+    for k in 0..N_INTEGRANDS {
+        let o = quadrature::double_exponential::integrate(|y| eval(y)[k], a, b, target);
+        sums[k] = o.integral;
+        errors[k] = o.error_estimate;
+    }
+    let converged = errors.iter().take(N_INTEGRANDS - 2).all(|e| *e <= target);
+    if converged || halvings == 0 || b - a <= 1e-9 * width {
+        return (sums, errors);
+    }
+    let m = 0.5 * (a + b);
+    let (l, le) = bisected(eval, (a, m), 0.5 * target, halvings - 1, width);
+    let (r, re) = bisected(eval, (m, b), 0.5 * target, halvings - 1, width);
+    for k in 0..N_INTEGRANDS {
+        sums[k] = l[k] + r[k];
+        errors[k] = le[k] + re[k];
+    }
+    (sums, errors)
+}
+
 /// Kac's integrals for `tracer`'s species, each stretch to about `tol` of the species' area,
 /// with each loop measured by `solver`.
 pub fn lagrangian(
@@ -166,13 +202,7 @@ pub fn lagrangian(
                 memo.borrow_mut().insert(y.to_bits(), v);
                 v
             };
-            let mut sums = [0.0; N_INTEGRANDS];
-            let mut errors = [0.0; N_INTEGRANDS];
-            for k in 0..N_INTEGRANDS {
-                let o = quadrature::double_exponential::integrate(|y| eval(y)[k], a, b, target);
-                sums[k] = o.integral;
-                errors[k] = o.error_estimate;
-            }
+            let (sums, errors) = bisected(&eval, (a, b), target, MAX_HALVINGS, cell.width);
             let n = memo.borrow().len();
             (sums, errors, n)
         })
