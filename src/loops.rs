@@ -60,14 +60,18 @@ impl From<LoopMethod> for String {
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub enum Solver {
     Integrate(Settings),
-    Exact,
+    /// The closed form, with the loops that take longer than `t_max` given up on as the
+    /// integrators give them up (`no-return`).
+    Exact {
+        t_max: f64,
+    },
 }
 
 impl Serialize for Solver {
     fn serialize<S: serde::Serializer>(&self, s: S) -> Result<S::Ok, S::Error> {
         match self {
             Solver::Integrate(settings) => settings.serialize(s),
-            Solver::Exact => s.serialize_str("exact"),
+            Solver::Exact { .. } => s.serialize_str("exact"),
         }
     }
 }
@@ -156,10 +160,20 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     r
 }
 
+/// [`exact`], with a loop longer than `t_max` reported as `no-return`, as an integrator
+/// stopped at `t_max` would report it.
+pub fn exact_until(tracer: &Tracer, y0: f64, what: Measure, t_max: f64) -> LoopResult {
+    let r = exact(tracer, y0, what);
+    match r.period {
+        Some(t) if t > t_max => LoopResult::new(tracer, y0, Status::NoReturn, Stats::default()),
+        _ => r,
+    }
+}
+
 /// Measures one loop by `solver`.
 pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let settings = match solver {
-        Solver::Exact => return exact(tracer, y0, what),
+        Solver::Exact { t_max } => return exact_until(tracer, y0, what, *t_max),
         Solver::Integrate(s) => s,
     };
     // (status, end time, y at the end, statistics, Δx, seen in the wave, extent, residence)

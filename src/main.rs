@@ -102,38 +102,128 @@ enum Format {
     Csv,
 }
 
-/// Starts read from a file or standard input: a JSON array, or one number a line (blank lines
-/// and `#` comments skipped). Errors name the source and the line.
+/// The most starts `stripes period` takes, by count or from a file: a million loops take about
+/// 25 s on two cores and print about 400 MB of JSON.
+const MAX_PERIOD_STARTS: usize = 1_000_000;
+
+/// The longest line of a starts file: a number in full is under 30 characters.
+const MAX_START_LINE: usize = 200;
+
+/// Starts read from a file or standard input as a stream: a JSON array, or one number a line
+/// (blank lines and `#` comments skipped). Nothing is read past [`MAX_PERIOD_STARTS`] starts or
+/// past a line longer than [`MAX_START_LINE`] (`/dev/zero` is refused at its first line), and
+/// errors name the source and the line.
 fn read_starts(path: &Path) -> Result<Vec<f64>> {
-    let (name, text) = if path == Path::new("-") {
-        let mut t = String::new();
-        std::io::Read::read_to_string(&mut std::io::stdin(), &mut t)
-            .context("reading starts from standard input")?;
-        ("standard input".to_string(), t)
+    use std::io::{BufRead, Read};
+    let (name, source): (String, Box<dyn Read>) = if path == Path::new("-") {
+        ("standard input".to_string(), Box::new(std::io::stdin()))
     } else {
-        let t = std::fs::read_to_string(path)
+        let f = std::fs::File::open(path)
             .with_context(|| format!("reading starts from {}", path.display()))?;
-        (path.display().to_string(), t)
+        (path.display().to_string(), Box::new(f))
     };
-    if text.trim_start().starts_with('[') {
-        return serde_json::from_str(&text)
-            .with_context(|| format!("--y0-file {name}: not a JSON array of numbers"));
+    let mut reader = std::io::BufReader::new(source);
+    let read_err = |e: std::io::Error| anyhow::anyhow!("--y0-file {name}: {e}");
+    // Skip leading white space to see which form the file takes.
+    let first = loop {
+        let buf = reader.fill_buf().map_err(read_err)?;
+        match buf.iter().position(|b| !b.is_ascii_whitespace()) {
+            Some(i) => {
+                let b = buf[i];
+                reader.consume(i);
+                break Some(b);
+            }
+            None if buf.is_empty() => break None,
+            None => {
+                let n = buf.len();
+                reader.consume(n);
+            }
+        }
+    };
+    let too_many = || {
+        anyhow::anyhow!(
+            "--y0-file {name}: more than {MAX_PERIOD_STARTS} starts (the most a period run takes)"
+        )
+    };
+    if first == Some(b'[') {
+        // Each start takes at least two bytes ("0,"), so a longer array holds too many.
+        let cap = 40 * MAX_PERIOD_STARTS as u64;
+        let mut bytes = Vec::new();
+        reader
+            .take(cap + 1)
+            .read_to_end(&mut bytes)
+            .map_err(read_err)?;
+        if bytes.len() as u64 > cap {
+            return Err(too_many());
+        }
+        let v: Vec<f64> = serde_json::from_slice(&bytes)
+            .with_context(|| format!("--y0-file {name}: not a JSON array of numbers"))?;
+        if v.len() > MAX_PERIOD_STARTS {
+            return Err(too_many());
+        }
+        return Ok(v);
     }
     let mut out = Vec::new();
-    for (i, line) in text.lines().enumerate() {
-        let t = line.trim();
+    let mut buf = Vec::new();
+    for line_no in 1.. {
+        buf.clear();
+        let n = (&mut reader)
+            .take(MAX_START_LINE as u64 + 1)
+            .read_until(b'\n', &mut buf)
+            .map_err(read_err)?;
+        if n == 0 {
+            break;
+        }
+        if buf.len() > MAX_START_LINE && buf.last() != Some(&b'\n') {
+            bail!(
+                "--y0-file {name}, line {line_no}: longer than {MAX_START_LINE} characters, not a start"
+            );
+        }
+        let text = std::str::from_utf8(&buf)
+            .map_err(|_| anyhow::anyhow!("--y0-file {name}, line {line_no}: not text (UTF-8)"))?;
+        let t = text.trim();
         if t.is_empty() || t.starts_with('#') {
             continue;
         }
+        let shown: String = t.chars().take(40).collect();
         let v: f64 = t.parse().map_err(|_| {
-            anyhow::anyhow!("--y0-file {name}, line {}: {t:?} is not a number", i + 1)
+            anyhow::anyhow!("--y0-file {name}, line {line_no}: {shown:?} is not a number")
         })?;
         out.push(v);
+        if out.len() > MAX_PERIOD_STARTS {
+            return Err(too_many());
+        }
     }
     if out.is_empty() {
         bail!("--y0-file {name}: no starts");
     }
     Ok(out)
+}
+
+/// Writes a line for a person to standard error. A closed or full stderr is no reason to stop
+/// (nor to panic, as `eprintln!` would): the line is dropped.
+macro_rules! note {
+    ($($arg:tt)*) => {{
+        use std::io::Write as _;
+        let _ = writeln!(std::io::stderr(), $($arg)*);
+    }};
+}
+
+/// Writes `text` and a newline to standard output, as a Unix tool does: a reader that has gone
+/// (a closed pipe, `| head`) ends the command quietly; any other failure (a full device) is an
+/// error that says so, never a panic as `println!` would.
+fn print_out(text: &str) -> Result<()> {
+    use std::io::Write;
+    let mut o = std::io::stdout().lock();
+    match o
+        .write_all(text.as_bytes())
+        .and_then(|()| o.write_all(b"\n"))
+        .and_then(|()| o.flush())
+    {
+        Ok(()) => Ok(()),
+        Err(e) if e.kind() == std::io::ErrorKind::BrokenPipe => Ok(()),
+        Err(e) => Err(e).context("writing to standard output"),
+    }
 }
 
 /// The flow: `Λ`, the cell width and the mix.
@@ -248,13 +338,17 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
     }
     let (root, cleared) = OutputRoot::open(out)?;
     for line in cleared {
-        eprintln!("{line}");
+        note!("{line}");
+    }
+    for (path, s) in &loaded {
+        root.check_target(&s.name)
+            .with_context(|| format!("checking scene {}", path.display()))?;
     }
     // SIGINT or SIGTERM: nothing new is left behind, the old outputs stay as they were.
     let dir = root.dir().to_path_buf();
     ctrlc::set_handler(move || {
         stripes::export::folder::remove_own_staging(&dir);
-        eprintln!("interrupted: outputs left as they were");
+        note!("interrupted: outputs left as they were");
         std::process::exit(130);
     })
     .context("installing the interrupt handler")?;
@@ -274,7 +368,7 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             .write(&output.artefacts, &mut Synced)
             .and_then(|w| staging.commit().map(|()| w))
             .with_context(|| format!("writing scene {}", scene.name))?;
-        eprintln!(
+        note!(
             "{:<28} {:>7.2} s  {} files in {}",
             scene.name,
             start.elapsed().as_secs_f64(),
@@ -283,12 +377,12 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             root.dir().join(&scene.name).display()
         );
         for line in &output.summary {
-            eprintln!("    {line}");
+            note!("    {line}");
         }
         if scene.paths.is_some()
             && let Some(peak) = proc_bytes("/proc/self/status", "VmHWM:")
         {
-            eprintln!(
+            note!(
                 "    peak memory so far {}",
                 stripes::paths::human_bytes(peak)
             );
@@ -301,7 +395,7 @@ fn main() -> std::process::ExitCode {
     match real_main() {
         Ok(()) => std::process::ExitCode::SUCCESS,
         Err(e) => {
-            eprintln!("error: {e:#}");
+            note!("error: {e:#}");
             std::process::ExitCode::FAILURE
         }
     }
@@ -317,7 +411,7 @@ fn real_main() -> Result<()> {
         Command::Wave { flow } => {
             let flow = flow.spec().resolve().map_err(flag)?;
             let wave = Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;
-            println!("{}", serde_json::to_string_pretty(&wave_json(&wave)?)?);
+            print_out(&serde_json::to_string_pretty(&wave_json(&wave)?)?)?;
             Ok(())
         }
         Command::Period {
@@ -338,8 +432,8 @@ fn real_main() -> Result<()> {
             let flow = flow.spec().resolve().map_err(flag)?;
             let starts = match (starts, y0_file) {
                 (Some(n), _) => {
-                    if !(1..=10_000_000).contains(&n) {
-                        bail!("--starts = {n}: must be 1 to 10000000");
+                    if !(1..=MAX_PERIOD_STARTS).contains(&n) {
+                        bail!("--starts = {n}: must be 1 to {MAX_PERIOD_STARTS}");
                     }
                     Starts::Even(n)
                 }
@@ -384,8 +478,7 @@ fn real_main() -> Result<()> {
                 Format::Json => serde_json::to_string_pretty(&results)?,
                 Format::Csv => stripes::export::csv::loops(&results),
             };
-            print!("{}", text.trim_end());
-            println!();
+            print_out(text.trim_end())?;
             Ok(())
         }
         Command::Mixing {
@@ -430,7 +523,7 @@ fn real_main() -> Result<()> {
                     t
                 }
             };
-            println!("{}", text.trim_end());
+            print_out(text.trim_end())?;
             Ok(())
         }
     }

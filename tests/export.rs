@@ -50,7 +50,7 @@ fn loops_csv_and_json_have_their_columns_and_values() {
         width: 1.85,
         small_fraction: 0.7,
         wave: None,
-        solver: Solver::Exact,
+        solver: Solver::Exact { t_max: 500.0 },
         period_axis_max: 16.0,
         results: rs[..1].to_vec(),
     };

@@ -26,6 +26,22 @@ pub enum WriteError {
         .0.display()
     )]
     Busy(PathBuf),
+    #[error(
+        "{}: exists and is not a folder; a scene's outputs replace a folder of that name, so move it away or choose another --out",
+        .0.display()
+    )]
+    NotAFolder(PathBuf),
+}
+
+/// Removes what is at `path`, a folder with everything in it or a file (or link), whichever
+/// a crash or a user left there.
+fn remove_any(path: &Path) -> std::io::Result<()> {
+    match std::fs::symlink_metadata(path) {
+        Ok(m) if m.is_dir() => std::fs::remove_dir_all(path),
+        Ok(_) => std::fs::remove_file(path),
+        Err(e) if e.kind() == std::io::ErrorKind::NotFound => Ok(()),
+        Err(e) => Err(e),
+    }
 }
 
 fn io(path: &Path) -> impl FnOnce(std::io::Error) -> WriteError + '_ {
@@ -149,7 +165,7 @@ impl OutputRoot {
             let file = e.file_name().to_string_lossy().into_owned();
             let path = e.path();
             if file.starts_with('.') && file.contains(".staging-") {
-                std::fs::remove_dir_all(&path).map_err(io(&path))?;
+                remove_any(&path).map_err(io(&path))?;
                 notes.push(format!(
                     "removed {}, left by a run that did not finish",
                     path.display()
@@ -163,7 +179,7 @@ impl OutputRoot {
         for (name, path) in olds {
             let target = dir.join(&name);
             if target.exists() {
-                std::fs::remove_dir_all(&path).map_err(io(&path))?;
+                remove_any(&path).map_err(io(&path))?;
                 notes.push(format!(
                     "removed {}, left by an interrupted swap",
                     path.display()
@@ -189,6 +205,16 @@ impl OutputRoot {
         &self.dir
     }
 
+    /// Refuses a scene whose `DIR/name` is something other than a folder (a file, a link to
+    /// one): its outputs would replace it, and the user's file with them.
+    pub fn check_target(&self, name: &str) -> Result<(), WriteError> {
+        let target = self.dir.join(name);
+        match std::fs::metadata(&target) {
+            Ok(m) if !m.is_dir() => Err(WriteError::NotAFolder(target)),
+            _ => Ok(()),
+        }
+    }
+
     /// Replaces `DIR/name/` by exactly `artefacts`, whole, or leaves the old folder as it was.
     /// Returns the paths written.
     pub fn replace(
@@ -207,10 +233,9 @@ impl OutputRoot {
     /// streams them), and [`Staging::commit`] swaps it in. Dropped uncommitted, it is removed
     /// and the old folder stays as it was.
     pub fn stage(&self, name: &str) -> Result<Staging<'_>, WriteError> {
+        self.check_target(name)?;
         let dir = self.dir.join(staging_name(name, std::process::id()));
-        if dir.exists() {
-            std::fs::remove_dir_all(&dir).map_err(io(&dir))?;
-        }
+        remove_any(&dir).map_err(io(&dir))?;
         std::fs::create_dir(&dir).map_err(io(&dir))?;
         Ok(Staging {
             root: self,
@@ -259,9 +284,7 @@ impl Staging<'_> {
 
 impl Drop for Staging<'_> {
     fn drop(&mut self) {
-        if self.dir.exists() {
-            let _ = std::fs::remove_dir_all(&self.dir);
-        }
+        let _ = remove_any(&self.dir);
     }
 }
 
@@ -325,7 +348,7 @@ pub fn remove_own_staging(dir: &Path) {
     if let Ok(entries) = std::fs::read_dir(dir) {
         for e in entries.flatten() {
             if e.file_name().to_string_lossy().ends_with(&suffix) {
-                let _ = std::fs::remove_dir_all(e.path());
+                let _ = remove_any(&e.path());
             }
         }
     }

@@ -111,7 +111,7 @@ fn node(
     y0: f64,
 ) -> Option<(LoopResidence, bool)> {
     match solver {
-        Solver::Exact => loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE)
+        Solver::Exact { .. } => loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE)
             .ok()
             .map(|r| (r, true)),
         Solver::Integrate(settings) => {
@@ -227,7 +227,7 @@ pub fn lagrangian(
         flux_weighted_mean_period: mass / flux,
         downslope_flux: sums[2],
         flux_weighted_mean_speed: sums[2] / mass,
-        region_mass: (*solver == Solver::Exact)
+        region_mass: matches!(solver, Solver::Exact { .. })
             .then(|| Regional::from_fn(|k| sums[3 + k as usize])),
         unresolved_flux,
         mass_error,

@@ -42,7 +42,9 @@ impl Default for Params {
         Params {
             species: Species::all(),
             tolerance: 1e-10,
-            solver: Solver::Exact,
+            solver: Solver::Exact {
+                t_max: f64::INFINITY,
+            },
             rtd_samples: 48,
             rtd_bins: 40,
         }

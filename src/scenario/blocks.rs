@@ -74,7 +74,12 @@ impl FieldSpec {
             }
             for (i, l) in lambdas.iter().enumerate() {
                 if let LambdaSpec::Value(v) = l {
-                    positive(&format!("field.lambdas[{i}]"), *v)?;
+                    super::within(
+                        &format!("field.lambdas[{i}]"),
+                        *v,
+                        super::LAMBDA_RANGE.0,
+                        super::LAMBDA_RANGE.1,
+                    )?;
                 }
             }
         }
@@ -198,7 +203,9 @@ pub struct LoopsSpec {
 impl LoopsSpec {
     pub fn solver(&self) -> Solver {
         match self.integration.method.unwrap_or_default() {
-            LoopMethod::Exact => Solver::Exact,
+            LoopMethod::Exact => Solver::Exact {
+                t_max: self.t_max.unwrap_or(Settings::default().t_max),
+            },
             LoopMethod::Integrator(m) => {
                 Solver::Integrate(self.integration.settings(m, self.t_max))
             }
@@ -213,11 +220,11 @@ impl LoopsSpec {
             return Err(SceneError::new("loops.starts", n, "must be 1 to 100000"));
         }
         if let Some(y) = &self.y0 {
-            if y.is_empty() {
+            if y.is_empty() || y.len() > 100_000 {
                 return Err(SceneError::new(
                     "loops.y0",
-                    "[]",
-                    "must hold at least one start",
+                    format!("{} starts", y.len()),
+                    "must hold 1 to 100000 starts (as loops.starts)",
                 ));
             }
             if let Some(bad) = y.iter().find(|v| !v.is_finite()) {
@@ -229,7 +236,9 @@ impl LoopsSpec {
             }
         }
         if let Some(m) = self.period_axis_max {
-            positive("loops.period_axis_max", m)?;
+            // A figure's axis: periods run from about 1e-3 (next to a fan centre) to a few
+            // hundred, and its dashes are drawn in steps of a share of it.
+            super::within("loops.period_axis_max", m, 1e-3, 1e6)?;
         }
         let s = self.integration.settings(Method::Dop853Regions, self.t_max);
         s.validate().map_err(|e| SceneError::settings("loops", e))

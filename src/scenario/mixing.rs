@@ -44,7 +44,9 @@ pub struct MixingSpec {
 impl MixingSpec {
     fn solver(&self) -> Solver {
         match self.integration.method.unwrap_or(LoopMethod::Exact) {
-            LoopMethod::Exact => Solver::Exact,
+            LoopMethod::Exact => Solver::Exact {
+                t_max: f64::INFINITY,
+            },
             LoopMethod::Integrator(m) => Solver::Integrate(self.integration.settings(m, None)),
         }
     }

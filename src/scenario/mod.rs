@@ -84,6 +84,15 @@ pub fn parse_mix(field: &str, mix: &str) -> Result<f64, SceneError> {
     if !(l.is_finite() && s.is_finite() && l > 0.0 && s > 0.0) {
         return Err(bad());
     }
+    // The wave of a fraction closer to 0 or 1 than 1e-15 cannot be solved for (its mass
+    // equation is below rounding): say so here, with the field, not later.
+    if l / s > 1e15 || s / l > 1e15 {
+        return Err(SceneError::new(
+            field,
+            format!("{mix:?}"),
+            "has parts more than 1e15 apart: the parts must be within 1e15 of each other",
+        ));
+    }
     // s/(l + s) without overflow for parts near the largest doubles.
     let f = 1.0 / (1.0 + l / s);
     if !(f > 0.0 && f < 1.0) {
@@ -156,6 +165,13 @@ impl Scene {
                 allowed: format!("not read as JSON: {}", e.into_inner()),
             }
         })?;
+        // One scene a file: anything after its object but white space (a second scene, stray
+        // brackets or bytes) is refused with where it starts.
+        de.end().map_err(|e| SceneError {
+            path: "scene".into(),
+            value: String::new(),
+            allowed: format!("must be one JSON object and nothing after it: {e}"),
+        })?;
         let object = |path: &str, v: &serde_json::Value| {
             if v.is_object() {
                 Ok(())
@@ -215,8 +231,18 @@ impl Scene {
 
     pub fn load(path: &Path) -> anyhow::Result<Scene> {
         use anyhow::Context;
-        let text = std::fs::read_to_string(path)
-            .with_context(|| format!("reading scene {}", path.display()))?;
+        let bytes =
+            std::fs::read(path).with_context(|| format!("reading scene {}", path.display()))?;
+        let text = String::from_utf8(bytes).map_err(|e| {
+            let at = e.utf8_error().valid_up_to();
+            let before = &e.as_bytes()[..at];
+            let line = 1 + before.iter().filter(|b| **b == b'\n').count();
+            let column = 1 + before.iter().rev().take_while(|b| **b != b'\n').count();
+            anyhow::anyhow!(
+                "reading scene {}: not UTF-8 text at line {line}, column {column} (byte {at})",
+                path.display()
+            )
+        })?;
         let scene =
             Scene::from_json(&text).with_context(|| format!("reading scene {}", path.display()))?;
         scene

@@ -47,17 +47,19 @@ fn clipped_runs(points: &[(f64, Option<f64>)], top: f64) -> Vec<Vec<(f64, f64)>>
 
 /// A vertical dot-dashed line from `y0` to `y1` at `x`, as short segments.
 fn dot_dash(x: f64, y0: f64, y1: f64) -> Vec<Vec<(f64, f64)>> {
-    let len = y1 - y0;
-    let (dash, gap, dot) = (0.04 * len, 0.02 * len, 0.008 * len);
+    // Shares of the line: a dash, a gap, a dot, a gap. The pattern is counted, not stepped,
+    // so that the loop ends for any length (a share of a subnormal length rounds to 0).
+    let (dash, gap, dot): (f64, f64, f64) = (0.04, 0.02, 0.008);
+    let pattern = dash + gap + dot + gap;
+    let at = |share: f64| (y0 + share * (y1 - y0)).min(y1);
     let mut out = Vec::new();
-    let mut y = y0;
-    while y < y1 {
-        out.push(vec![(x, y), (x, (y + dash).min(y1))]);
-        y += dash + gap;
-        if y < y1 {
-            out.push(vec![(x, y), (x, (y + dot).min(y1))]);
+    for k in 0..(1.0 / pattern).ceil() as usize {
+        let start = k as f64 * pattern;
+        out.push(vec![(x, at(start)), (x, at(start + dash))]);
+        let dot_at = start + dash + gap;
+        if dot_at < 1.0 {
+            out.push(vec![(x, at(dot_at)), (x, at(dot_at + dot))]);
         }
-        y += dot + gap;
     }
     out
 }

@@ -1,0 +1,267 @@
+//! Holes an adversarial round found (issue 17), each reproduced first: a figure loop that never
+//! ended, an output name taken by a file, a closed or full stdout, bytes after a scene, an
+//! endless starts file, refusals without their field, and `exact` past `--t-max`.
+
+mod common;
+use common::{stripes, text};
+use std::process::{Command, Stdio};
+
+const FLOW: &str = r#""flow":{"lambda":1.5,"width":1.85,"mix":"30:70"}"#;
+
+fn scene(dir: &std::path::Path, body: &str) -> std::path::PathBuf {
+    let p = dir.join("s.json");
+    std::fs::write(&p, body).unwrap();
+    p
+}
+
+#[test]
+fn an_axis_a_figure_cannot_use_is_refused_and_the_smallest_allowed_one_draws() {
+    let d = tempfile::tempdir().unwrap();
+    let bad = format!(
+        r#"{{"name":"pam",{FLOW},"loops":{{"species":["bulk"],"starts":1,"period_axis_max":5e-324}}}}"#
+    );
+    let o = stripes(
+        &["run", scene(d.path(), &bad).to_str().unwrap(), "--out", "o"],
+        d.path(),
+    );
+    assert!(!o.status.success());
+    assert!(text(&o).contains("loops.period_axis_max"), "{}", text(&o));
+    let ok = format!(
+        r#"{{"name":"pam",{FLOW},"loops":{{"species":["bulk"],"starts":3,"period_axis_max":1e-3}}}}"#
+    );
+    let o = stripes(
+        &["run", scene(d.path(), &ok).to_str().unwrap(), "--out", "o"],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(d.path().join("o/pam/loops.svg").exists());
+}
+
+#[test]
+fn a_file_where_the_scene_folder_goes_is_refused_and_kept() {
+    let d = tempfile::tempdir().unwrap();
+    let out = d.path().join("o");
+    std::fs::create_dir(&out).unwrap();
+    std::fs::write(out.join("f"), b"mine").unwrap();
+    // What a crash left: a staging *file* (cleanup once assumed folders).
+    std::fs::write(out.join(".g.staging-99999"), b"left").unwrap();
+    let s = format!(r#"{{"name":"f",{FLOW},"field":{{"grid":[4,4]}}}}"#);
+    let o = stripes(
+        &["run", scene(d.path(), &s).to_str().unwrap(), "--out", "o"],
+        d.path(),
+    );
+    assert!(!o.status.success());
+    assert!(
+        text(&o).contains("exists and is not a folder"),
+        "{}",
+        text(&o)
+    );
+    assert_eq!(std::fs::read(out.join("f")).unwrap(), b"mine");
+    let left: Vec<_> = std::fs::read_dir(&out)
+        .unwrap()
+        .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
+        .collect();
+    assert_eq!(left, vec!["f".to_string()], "staging left behind: {left:?}");
+    // Another scene on the same --out still runs.
+    let s = format!(r#"{{"name":"g",{FLOW},"field":{{"grid":[4,4]}}}}"#);
+    let o = stripes(
+        &["run", scene(d.path(), &s).to_str().unwrap(), "--out", "o"],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+#[test]
+fn a_closed_pipe_ends_quietly_and_a_full_device_is_an_error() {
+    let d = tempfile::tempdir().unwrap();
+    let mut child = Command::new(env!("CARGO_BIN_EXE_stripes"))
+        .args([
+            "period",
+            "--lambda",
+            "1.5",
+            "--mix",
+            "30:70",
+            "--species",
+            "small",
+            "--starts",
+            "20000",
+        ])
+        .current_dir(d.path())
+        .stdout(Stdio::piped())
+        .stderr(Stdio::piped())
+        .spawn()
+        .unwrap();
+    // Read one line, then hang up, as `| head -1` does.
+    {
+        use std::io::BufRead;
+        let mut out = std::io::BufReader::new(child.stdout.take().unwrap());
+        let mut line = String::new();
+        out.read_line(&mut line).unwrap();
+        assert_eq!(line.trim(), "[");
+    }
+    let o = child.wait_with_output().unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(!text(&o).contains("panicked"), "{}", text(&o));
+    if std::path::Path::new("/dev/full").exists() {
+        let full = std::fs::OpenOptions::new()
+            .write(true)
+            .open("/dev/full")
+            .unwrap();
+        let o = Command::new(env!("CARGO_BIN_EXE_stripes"))
+            .args(["wave", "--lambda", "1.5", "--mix", "30:70"])
+            .stdout(full)
+            .output()
+            .unwrap();
+        assert_eq!(o.status.code(), Some(1));
+        assert!(
+            text(&o).contains("writing to standard output"),
+            "{}",
+            text(&o)
+        );
+    }
+}
+
+#[test]
+fn anything_after_the_scene_object_is_refused_with_its_place() {
+    let one = format!(r#"{{"name":"a",{FLOW},"field":{{"grid":[4,4]}}}}"#);
+    for tail in [" xyz", "]]]", &format!("\n{one}"), " \u{0}"] {
+        let e = stripes::scenario::Scene::from_json(&format!("{one}{tail}"))
+            .unwrap_err()
+            .to_string();
+        assert!(
+            e.contains("nothing after it") && e.contains("column"),
+            "{tail:?}: {e}"
+        );
+    }
+    assert!(stripes::scenario::Scene::from_json(&format!("{one}\n\n  ")).is_ok());
+}
+
+#[test]
+fn a_starts_file_is_read_as_a_bounded_stream() {
+    let d = tempfile::tempdir().unwrap();
+    let period = |file: &str| {
+        stripes(
+            &[
+                "period",
+                "--lambda",
+                "1.5",
+                "--mix",
+                "30:70",
+                "--species",
+                "small",
+                "--y0-file",
+                file,
+            ],
+            d.path(),
+        )
+    };
+    let o = period("/dev/zero");
+    assert!(!o.status.success());
+    assert!(text(&o).contains("line 1: longer than"), "{}", text(&o));
+    std::fs::write(d.path().join("bad.txt"), "0.3\n# note\n0.4\nzero\n").unwrap();
+    let o = period("bad.txt");
+    assert!(
+        text(&o).contains("line 4: \"zero\" is not a number"),
+        "{}",
+        text(&o)
+    );
+    let many: String = (0..1_000_001).map(|_| "0.3\n").collect();
+    std::fs::write(d.path().join("many.txt"), many).unwrap();
+    let o = period("many.txt");
+    assert!(
+        text(&o).contains("more than 1000000 starts"),
+        "{}",
+        text(&o)
+    );
+    std::fs::write(d.path().join("ok.json"), "  [0.3, 0.4]").unwrap();
+    let o = period("ok.json");
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+#[test]
+fn refusals_name_their_field_before_any_work() {
+    let check = |body: String, needle: &str| {
+        let e = stripes::scenario::Scene::from_json(&body)
+            .and_then(|s| s.validate().map(|()| s))
+            .unwrap_err()
+            .to_string();
+        assert!(e.contains(needle), "{needle}: {e}");
+        assert!(e.len() < 300, "{e}");
+    };
+    check(
+        format!(r#"{{"name":"a",{FLOW},"field":{{"lambdas":[1.5,1e308]}}}}"#),
+        "field.lambdas[1]",
+    );
+    for mix in ["1e16:1", "1:1e-300"] {
+        check(
+            format!(r#"{{"name":"a","flow":{{"lambda":1.5,"width":1.85,"mix":"{mix}"}}}}"#),
+            "flow.mix",
+        );
+    }
+    let many: Vec<String> = (0..100_001).map(|_| "0.3".to_string()).collect();
+    check(
+        format!(
+            r#"{{"name":"a",{FLOW},"loops":{{"y0":[{}]}}}}"#,
+            many.join(",")
+        ),
+        "loops.y0",
+    );
+    let d = tempfile::tempdir().unwrap();
+    let p = d.path().join("s.json");
+    std::fs::write(&p, b"{\"name\":\"a\",\n\"flow\":\xff}").unwrap();
+    let e = format!("{:#}", stripes::scenario::Scene::load(&p).unwrap_err());
+    assert!(e.contains("not UTF-8 text at line 2, column 8"), "{e}");
+}
+
+#[test]
+fn exact_gives_up_past_t_max_as_the_integrators_do() {
+    let d = tempfile::tempdir().unwrap();
+    let o = stripes(
+        &[
+            "period",
+            "--lambda",
+            "0.5",
+            "--width",
+            "2",
+            "--mix",
+            "70:30",
+            "--species",
+            "large",
+            "--starts",
+            "5",
+            "--method",
+            "exact",
+            "--t-max",
+            "1",
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    for r in v.as_array().unwrap() {
+        assert_eq!(r["status"], "no-return");
+        assert!(r["period"].is_null());
+    }
+    let o = stripes(
+        &[
+            "period",
+            "--lambda",
+            "0.5",
+            "--width",
+            "2",
+            "--mix",
+            "70:30",
+            "--species",
+            "large",
+            "--starts",
+            "5",
+            "--method",
+            "exact",
+            "--t-max",
+            "100",
+        ],
+        d.path(),
+    );
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    assert!(v.as_array().unwrap().iter().all(|r| r["status"] == "ok"));
+}
