@@ -265,3 +265,44 @@ fn exact_gives_up_past_t_max_as_the_integrators_do() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert!(v.as_array().unwrap().iter().all(|r| r["status"] == "ok"));
 }
+
+#[test]
+fn paths_work_over_its_budget_is_refused_with_the_estimate_and_the_field_that_raises_it() {
+    let validate = |paths: &str| {
+        stripes::scenario::Scene::from_json(&format!(r#"{{"name":"p",{FLOW},"paths":{paths}}}"#))
+            .and_then(|s| s.validate().map(|()| s))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    for (paths, field) in [
+        (
+            r#"{"tracers":1,"t_end":0.1,"dt":1e-9}"#,
+            "paths.max_samples",
+        ),
+        (r#"{"tracers":1,"t_end":4e9,"dt":40}"#, "paths.max_samples"),
+        (r#"{"tracers":100000}"#, "paths.max_samples"),
+        (
+            r#"{"tracers":1,"t_end":4e9,"dt":4e6}"#,
+            "paths.max_tracer_time",
+        ),
+    ] {
+        let e = validate(paths).unwrap_err();
+        assert!(e.contains(field) && e.contains("about"), "{paths}: {e}");
+    }
+    // Raised, the same work passes the budget (the memory and disk guards still apply).
+    assert!(validate(r#"{"tracers":100000,"max_samples":1e9,"max_tracer_time":1e7}"#).is_ok());
+    assert!(
+        validate(r#"{"tracers":100000,"max_samples":0.5}"#)
+            .unwrap_err()
+            .contains("paths.max_samples")
+    );
+    // The scenes of the default run are within it.
+    for f in std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios")).unwrap() {
+        let p = f.unwrap().path();
+        assert!(
+            stripes::scenario::Scene::load(&p).is_ok(),
+            "{}",
+            p.display()
+        );
+    }
+}

@@ -422,6 +422,14 @@ pub struct PathsSpec {
     /// Compression of the recording's chunks: `none` (default), `zstd` or `lz4`.
     #[serde(default)]
     pub compression: crate::export::mcap::Compression,
+    /// The most samples (species × tracers × samples per tracer) the block may make, in
+    /// [1, 1e12]. Default 5e7: about 5 GB of recording and 20 s of sampling.
+    #[serde(default)]
+    pub max_samples: Option<f64>,
+    /// The most tracer time (species × tracers × `t_end`) the block may integrate, in
+    /// [1, 1e12]. Default 1e6: about a minute of integration on two cores.
+    #[serde(default)]
+    pub max_tracer_time: Option<f64>,
 }
 
 fn default_tracers() -> usize {
@@ -436,6 +444,11 @@ fn default_dt() -> f64 {
 fn yes() -> bool {
     true
 }
+
+/// A `paths` block's default budget of samples (species × tracers × samples per tracer).
+pub const DEFAULT_MAX_SAMPLES: f64 = 5e7;
+/// A `paths` block's default budget of tracer time (species × tracers × `t_end`).
+pub const DEFAULT_MAX_TRACER_TIME: f64 = 1e6;
 
 impl PathsSpec {
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -488,10 +501,66 @@ impl PathsSpec {
                 ),
             ));
         }
+        self.check_budget()?;
         self.release()
             .settings
             .validate()
             .map_err(|e| SceneError::settings("paths", e))
+    }
+
+    /// Refuses a release whose work is over its budget, with the estimate and the field that
+    /// raises it: samples cost about 100 bytes of recording and 0.3 µs each (3 M/s measured),
+    /// integration about 1e-4 s a tracer and unit of `t̃` (about 100 RHS evaluations of 1 µs).
+    fn check_budget(&self) -> Result<(), SceneError> {
+        let budget = |field: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
+            match v {
+                None => Ok(default),
+                Some(v) => super::within(&format!("paths.{field}"), v, 1.0, 1e12),
+            }
+        };
+        let max_samples = budget("max_samples", self.max_samples, DEFAULT_MAX_SAMPLES)?;
+        let max_time = budget(
+            "max_tracer_time",
+            self.max_tracer_time,
+            DEFAULT_MAX_TRACER_TIME,
+        )?;
+        let species = self.species.len() as f64;
+        let samples = species * self.tracers as f64 * (self.t_end / self.dt + 1.0).floor();
+        if samples > max_samples {
+            return Err(SceneError::new(
+                "paths",
+                format!(
+                    "{} species × {} tracers × {:e} samples",
+                    self.species.len(),
+                    self.tracers,
+                    (self.t_end / self.dt + 1.0).floor()
+                ),
+                format!(
+                    "makes {samples:.3e} samples, about {:.1} GB of recording and {:.0} s of sampling; \
+                     the budget is {max_samples:e} (raise paths.max_samples to run it)",
+                    samples * 100.0 / 1e9,
+                    samples * 0.3e-6
+                ),
+            ));
+        }
+        let tracer_time = species * self.tracers as f64 * self.t_end;
+        if tracer_time > max_time {
+            return Err(SceneError::new(
+                "paths",
+                format!(
+                    "{} species × {} tracers × t_end {}",
+                    self.species.len(),
+                    self.tracers,
+                    self.t_end
+                ),
+                format!(
+                    "integrates {tracer_time:.3e} units of tracer time, about {:.0} s on two cores; \
+                     the budget is {max_time:e} (raise paths.max_tracer_time to run it)",
+                    tracer_time * 1e-4 / 2.0
+                ),
+            ));
+        }
+        Ok(())
     }
 
     pub fn release(&self) -> Release {
