@@ -501,10 +501,10 @@ fn real_main() -> Result<()> {
                     rtol,
                     ..Default::default()
                 },
-                tolerance: Some(tolerance),
-                residence_starts: None,
-                rtd_samples: None,
-                rtd_bins: None,
+                tolerance,
+                residence_starts: stripes::scenario::mixing::DEFAULT_RESIDENCE_STARTS,
+                rtd_samples: stripes::mixing::Params::default().rtd_samples,
+                rtd_bins: stripes::mixing::Params::default().rtd_bins,
                 lambdas: None,
                 mixes: None,
             };

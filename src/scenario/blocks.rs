@@ -424,12 +424,12 @@ pub struct PathsSpec {
     pub compression: crate::export::mcap::Compression,
     /// The most samples (species × tracers × samples per tracer) the block may make, in
     /// [1, 1e12]. Default 5e7: about 5 GB of recording and 20 s of sampling.
-    #[serde(default)]
-    pub max_samples: Option<f64>,
+    #[serde(default = "default_max_samples")]
+    pub max_samples: f64,
     /// The most tracer time (species × tracers × `t_end`) the block may integrate, in
     /// [1, 1e12]. Default 1e6: about a minute of integration on two cores.
-    #[serde(default)]
-    pub max_tracer_time: Option<f64>,
+    #[serde(default = "default_max_tracer_time")]
+    pub max_tracer_time: f64,
 }
 
 fn default_tracers() -> usize {
@@ -449,6 +449,14 @@ fn yes() -> bool {
 pub const DEFAULT_MAX_SAMPLES: f64 = 5e7;
 /// A `paths` block's default budget of tracer time (species × tracers × `t_end`).
 pub const DEFAULT_MAX_TRACER_TIME: f64 = 1e6;
+
+fn default_max_samples() -> f64 {
+    DEFAULT_MAX_SAMPLES
+}
+
+fn default_max_tracer_time() -> f64 {
+    DEFAULT_MAX_TRACER_TIME
+}
 
 impl PathsSpec {
     pub fn validate(&self) -> Result<(), SceneError> {
@@ -512,18 +520,8 @@ impl PathsSpec {
     /// raises it: samples cost about 100 bytes of recording and 0.3 µs each (3 M/s measured),
     /// integration about 1e-4 s a tracer and unit of `t̃` (about 100 RHS evaluations of 1 µs).
     fn check_budget(&self) -> Result<(), SceneError> {
-        let budget = |field: &str, v: Option<f64>, default: f64| -> Result<f64, SceneError> {
-            match v {
-                None => Ok(default),
-                Some(v) => super::within(&format!("paths.{field}"), v, 1.0, 1e12),
-            }
-        };
-        let max_samples = budget("max_samples", self.max_samples, DEFAULT_MAX_SAMPLES)?;
-        let max_time = budget(
-            "max_tracer_time",
-            self.max_tracer_time,
-            DEFAULT_MAX_TRACER_TIME,
-        )?;
+        let max_samples = super::within("paths.max_samples", self.max_samples, 1.0, 1e12)?;
+        let max_time = super::within("paths.max_tracer_time", self.max_tracer_time, 1.0, 1e12)?;
         let species = self.species.len() as f64;
         let samples = species * self.tracers as f64 * (self.t_end / self.dt + 1.0).floor();
         if samples > max_samples {

@@ -22,23 +22,42 @@ pub struct MixingSpec {
     #[serde(flatten)]
     pub integration: IntegrationSpec<LoopMethod>,
     /// The relative error bar asked of the integrals over starts, in [1e-13, 1e-3]. Default 1e-10.
-    #[serde(default)]
-    pub tolerance: Option<f64>,
+    #[serde(default = "default_tolerance")]
+    pub tolerance: f64,
     /// Evenly spaced starts per species for `residence.svg`, 2 to 10,000. Default 200.
-    #[serde(default)]
-    pub residence_starts: Option<usize>,
+    #[serde(default = "default_residence_starts")]
+    pub residence_starts: usize,
     /// Starts per stretch of the midline for the RTD, 2 to 10,000. Default 48.
-    #[serde(default)]
-    pub rtd_samples: Option<usize>,
+    #[serde(default = "default_rtd_samples")]
+    pub rtd_samples: usize,
     /// Bins of the RTD density, 1 to 1000. Default 40.
-    #[serde(default)]
-    pub rtd_bins: Option<usize>,
+    #[serde(default = "default_rtd_bins")]
+    pub rtd_bins: usize,
     /// A family of `Λ` (`"inf"` for figure 11(a)'s flat state) at the flow's mix.
     #[serde(default)]
     pub lambdas: Option<Vec<LambdaSpec>>,
     /// A family of mixes `"LARGE:SMALL"` at the flow's `Λ`.
     #[serde(default)]
     pub mixes: Option<Vec<String>>,
+}
+
+fn default_tolerance() -> f64 {
+    Params::default().tolerance
+}
+
+/// Evenly spaced starts per species for `residence.svg` by default.
+pub const DEFAULT_RESIDENCE_STARTS: usize = 200;
+
+fn default_residence_starts() -> usize {
+    DEFAULT_RESIDENCE_STARTS
+}
+
+fn default_rtd_samples() -> usize {
+    Params::default().rtd_samples
+}
+
+fn default_rtd_bins() -> usize {
+    Params::default().rtd_bins
 }
 
 impl MixingSpec {
@@ -61,12 +80,10 @@ impl MixingSpec {
             .params
             .validate()
             .map_err(|e| SceneError::new(format!("mixing.{}", e.name), e.value, e.allowed))?;
-        if let Some(n) = self.residence_starts
-            && !(2..=10_000).contains(&n)
-        {
+        if !(2..=10_000).contains(&self.residence_starts) {
             return Err(SceneError::new(
                 "mixing.residence_starts",
-                n,
+                self.residence_starts,
                 "must be 2 to 10000",
             ));
         }
@@ -105,16 +122,15 @@ impl MixingSpec {
 
     /// The library's plan; call after [`MixingSpec::validate`].
     pub fn plan(&self) -> Plan {
-        let d = Params::default();
         Plan {
             params: Params {
                 species: self.species.clone(),
-                tolerance: self.tolerance.unwrap_or(d.tolerance),
+                tolerance: self.tolerance,
                 solver: self.solver(),
-                rtd_samples: self.rtd_samples.unwrap_or(d.rtd_samples),
-                rtd_bins: self.rtd_bins.unwrap_or(d.rtd_bins),
+                rtd_samples: self.rtd_samples,
+                rtd_bins: self.rtd_bins,
             },
-            residence_starts: self.residence_starts.unwrap_or(200),
+            residence_starts: self.residence_starts,
             lambdas: self
                 .lambdas
                 .iter()

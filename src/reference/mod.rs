@@ -1,0 +1,191 @@
+//! Exact reference loop periods from the closed-form projected paths of appendix A (small grains)
+//! and appendix B (large grains); bulk loops are streamlines (A3). Each path is a chain of pieces
+//! in streamfunction coordinates, and the time along a piece is `∫ dξ/|v|` with
+//! `|v| = √(s² + 4ψ(ξ)s)`, `s = sin(πξ/W)`. Nothing here integrates an ODE.
+//!
+//! At a midline turning point `ξ_t` the integrand has an inverse-square-root end. With
+//! `ξ = ξ_t + σd` and the piece's line `ψ = ψ_m(ξ_t) + m(ξ - ξ_t)`,
+//! `s + 4ψ = σd Q(d)`, `Q(d) = (s(ξ_t + σd) - s(ξ_t))/(σd) + 4m`, where the difference quotient is
+//! computed as a product of sines (no cancellation); `d = D u²` then makes the integrand smooth.
+
+mod large;
+mod small;
+mod spans;
+mod streamline;
+
+pub use streamline::{piece_region, streamline_by_region};
+
+use crate::flow::Sheet;
+use crate::integrate::Status;
+use crate::tracer::{Species, StartError, Tracer};
+use serde::Serialize;
+use spans::{Frame, Span};
+use streamline::bulk_loop;
+
+/// One piece of a projected path: its formula `ψ(ξ)` between two crossing points, in path order.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Piece {
+    pub name: &'static str,
+    pub sheet: Sheet,
+    pub xi_start: f64,
+    pub xi_end: f64,
+    /// `ψ` at each end, from this piece's own formula.
+    pub psi_start: f64,
+    pub psi_end: f64,
+    pub time: f64,
+    /// The quadrature's estimate of the error in `time`.
+    pub time_error: f64,
+    /// Downslope advance `∫ u dt` along the piece (7.4).
+    pub x: f64,
+}
+
+/// The crossing points of appendix A (small) or B (large) for a loop through a pure start.
+#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+pub struct Crossings {
+    /// Streamline value of the loop, `ψ_0 = ψ_m(y_0)` (A4).
+    pub psi0: f64,
+    /// Entry into the fan: (A5) or (B1).
+    pub xi1: f64,
+    /// Fan meets the eye: (A8) or (B3); (A13)/(B5) put the exit at the same `(ξ, ψ)`.
+    pub xi2: f64,
+    pub psi2: f64,
+    /// Eye path meets the midline: (A10) or its large-grain mirror.
+    pub xi3: f64,
+    /// Fan path meets the shock: (A20) or (B7), on `ψ = ψ_0`.
+    pub xi5: f64,
+}
+
+/// An exact loop.
+#[derive(Debug, Clone, PartialEq, Serialize)]
+pub struct ExactLoop {
+    pub species: Species,
+    pub y0: f64,
+    /// The pure start on the same loop as `y0` (itself unless `y0` is in the eye).
+    pub pure_start: f64,
+    pub period: f64,
+    /// Mean downslope speed over the loop, `Δx/T`.
+    pub drift: f64,
+    /// Present when the loop passes through the wave.
+    pub crossings: Option<Crossings>,
+    pub pieces: Vec<Piece>,
+}
+
+fn piece(
+    name: &'static str,
+    sheet: Sheet,
+    (xi_start, xi_end): (f64, f64),
+    (psi_start, psi_end): (f64, f64),
+    span: Span,
+) -> Piece {
+    Piece {
+        name,
+        sheet,
+        xi_start,
+        xi_end,
+        psi_start,
+        psi_end,
+        time: span.time,
+        time_error: span.time_error,
+        x: span.x,
+    }
+}
+
+/// Why no exact loop could be given.
+#[derive(Debug, Clone, PartialEq, thiserror::Error)]
+pub enum ReferenceError {
+    #[error(transparent)]
+    Start(#[from] StartError),
+    /// A stagnation point, or a degenerate start on a point of the wave.
+    #[error("y0 = {0}: no loop starts here")]
+    NoLoop(f64),
+    /// A start on a fan centre, A or C, where the loop degenerates (its period goes to zero or
+    /// jumps there).
+    #[error("y0 = {0}: a fan centre ({1}), where no loop has a period")]
+    Singular(f64, &'static str),
+    /// A start the closed-form paths of appendices A and B do not cover.
+    #[error("y0 = {0}: outside the reach of the closed-form paths: {1}")]
+    OutOfReach(f64, &'static str),
+}
+
+impl ReferenceError {
+    pub fn status(&self) -> Status {
+        match self {
+            ReferenceError::OutOfReach(..) => Status::OutOfReach,
+            _ => Status::NoReturn,
+        }
+    }
+}
+
+/// The exact loop through `(y0, 1/2)`.
+pub fn exact_loop(tracer: &Tracer, y0: f64) -> Result<ExactLoop, ReferenceError> {
+    exact_loop_within(tracer, y0, QUADRATURE_SHARE)
+}
+
+/// [`exact_loop`], accepting a quadrature error estimate up to `share` of the period (the
+/// estimate stays in each piece's `time_error`, for a caller that carries it on).
+pub fn exact_loop_within(
+    tracer: &Tracer,
+    y0: f64,
+    share: f64,
+) -> Result<ExactLoop, ReferenceError> {
+    tracer.check_start(y0)?;
+    let cell = tracer.cell();
+    let species = tracer.species();
+    let centre = (y0 - 0.5 * cell.width).abs() <= 1e-12 * cell.width;
+    let Some(wave) = tracer.wave() else {
+        if centre {
+            return Err(ReferenceError::NoLoop(y0));
+        }
+        return Ok(bulk_loop(&cell, species, y0));
+    };
+    if y0 == wave.xi_a {
+        return Err(ReferenceError::Singular(y0, "A"));
+    }
+    if y0 == wave.xi_c {
+        return Err(ReferenceError::Singular(y0, "C"));
+    }
+    // The centre is a stagnation point where the tracer moves with the bulk there: everywhere
+    // for bulk tracers, in a pure region for the others (in the eye it sinks or rises).
+    if centre && tracer.place(y0, 0.5).region.is_pure() {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let e = match species {
+        Species::Bulk => Ok(bulk_loop(&cell, species, y0)),
+        Species::Small => small::small_loop(wave, y0, Frame::Cell),
+        Species::Large => large::large_loop(wave, y0),
+    }?;
+    // The quadrature of each piece's time must have converged to the last digits it can.
+    let error: f64 = e.pieces.iter().map(|p| p.time_error).sum();
+    if error.is_nan() || error > share * e.period {
+        return Err(ReferenceError::OutOfReach(
+            y0,
+            "the quadrature of the time along the path did not converge",
+        ));
+    }
+    Ok(e)
+}
+
+/// The largest quadrature error estimate accepted, relative to the period.
+const QUADRATURE_SHARE: f64 = 1e-12;
+
+fn finish(
+    species: Species,
+    y0: f64,
+    pure: f64,
+    crossings: Crossings,
+    pieces: Vec<Piece>,
+) -> Result<ExactLoop, ReferenceError> {
+    let period: f64 = pieces.iter().map(|p| p.time).sum();
+    if !(period.is_finite() && period > 0.0) {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    Ok(ExactLoop {
+        species,
+        y0,
+        pure_start: pure,
+        period,
+        drift: pieces.iter().map(|p| p.x).sum::<f64>() / period,
+        crossings: Some(crossings),
+        pieces,
+    })
+}

@@ -1,0 +1,159 @@
+//! Bulk loops: the streamlines (A3), whole or cut at the boundaries of the wave's regions.
+
+use super::spans::{Frame, Span, pure_span, turning_pair};
+use super::{ExactLoop, Piece, ReferenceError, piece};
+use crate::flow::{Cell, Sheet};
+use crate::tracer::Species;
+use crate::wave::Wave;
+
+pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
+    let w = cell.width;
+    let half = (0.5 * w - y0).abs();
+    let (left, right) = if y0 < 0.5 * w {
+        (y0, w - y0)
+    } else {
+        (w - y0, y0)
+    };
+    let psi0 = cell.psi_mid(y0);
+    // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
+    let half_span =
+        |sheet| turning_pair(cell, Frame::Cell, sheet, 0.0, (left, half), (right, half));
+    let pieces = vec![
+        piece(
+            "streamline-upper",
+            Sheet::Upper,
+            (left, right),
+            (psi0, psi0),
+            half_span(Sheet::Upper),
+        ),
+        piece(
+            "streamline-lower",
+            Sheet::Lower,
+            (right, left),
+            (psi0, psi0),
+            half_span(Sheet::Lower),
+        ),
+    ];
+    ExactLoop {
+        species,
+        y0,
+        pure_start: y0,
+        period: pieces.iter().map(|p| p.time).sum(),
+        drift: pieces.iter().map(|p| p.x).sum::<f64>() / pieces.iter().map(|p| p.time).sum::<f64>(),
+        crossings: None,
+        pieces,
+    }
+}
+
+/// The bulk loop through `(y0, 1/2)`, the streamline `ψ = ψ_m(y0)` (A3), cut where it crosses
+/// the boundaries of `wave`'s regions, each piece with the region it runs through. The crossings
+/// are closed-form: a streamline is `ψ = ψ0` in `(ξ, ψ)`, the lead characteristics (6.22),
+/// (6.28) and the eye chord (6.33) are straight lines, and the shocks (6.25), (6.31) read
+/// `ψ = -(√(Λ|ξ - ξ_0|) - √(-ψ_0))²` about A and C. The time of a piece is the streamline's time
+/// from its left turning point to each end, so the pieces add up to the period of
+/// [`exact_loop`] to rounding.
+pub fn streamline_by_region(
+    wave: &Wave,
+    y0: f64,
+) -> Result<Vec<(Option<crate::wave::Region>, Piece)>, ReferenceError> {
+    let cell = wave.cell;
+    let w = cell.width;
+    if !(y0 > 0.0 && y0 < w) || (y0 - 0.5 * w).abs() <= 1e-12 * w {
+        return Err(ReferenceError::NoLoop(y0));
+    }
+    let (left, right) = if y0 < 0.5 * w {
+        (y0, w - y0)
+    } else {
+        (w - y0, y0)
+    };
+    let psi0 = cell.psi_mid(y0);
+    let l = wave.lambda;
+    let (a, c) = (-wave.psi_a, -wave.psi_c);
+    let root = |x: f64| (-psi0).max(0.0).sqrt() + x.sqrt();
+    let chord_slope = (2.0 * wave.phi_eye - 1.0) * l;
+    let mut out = Vec::new();
+    for sheet in [Sheet::Upper, Sheet::Lower] {
+        let mut cuts = vec![left, right, wave.xi_a, wave.xi_c];
+        if chord_slope != 0.0 {
+            cuts.push(wave.xi_a + (psi0 - wave.psi_a) / chord_slope);
+        }
+        match sheet {
+            Sheet::Upper => cuts.extend([
+                // (6.22) and (6.25).
+                wave.xi_a + (psi0 - wave.psi_a) / l,
+                wave.xi_a + root(a).powi(2) / l,
+            ]),
+            Sheet::Lower => cuts.extend([
+                // (6.28) and (6.31).
+                wave.xi_c - (psi0 - wave.psi_c) / l,
+                wave.xi_c - root(c).powi(2) / l,
+            ]),
+        }
+        cuts.retain(|x| x.is_finite() && *x >= left && *x <= right);
+        cuts.sort_by(f64::total_cmp);
+        cuts.dedup();
+        let mut pieces: Vec<(Option<crate::wave::Region>, Piece)> = Vec::new();
+        let from_left: Vec<Span> = cuts
+            .iter()
+            .map(|&x| pure_span(&cell, Frame::Cell, sheet, left, x))
+            .collect();
+        for (k, p) in cuts.windows(2).enumerate() {
+            let (x1, x2) = (p[0], p[1]);
+            let region = wave.region_at(0.5 * (x1 + x2), psi0, sheet);
+            let span = from_left[k + 1].less(from_left[k]);
+            let (xi_start, xi_end) = match sheet {
+                Sheet::Upper => (x1, x2),
+                Sheet::Lower => (x2, x1),
+            };
+            pieces.push((
+                Some(region),
+                piece(
+                    region_name(region),
+                    sheet,
+                    (xi_start, xi_end),
+                    (psi0, psi0),
+                    span,
+                ),
+            ));
+        }
+        if sheet == Sheet::Lower {
+            pieces.reverse();
+        }
+        out.extend(pieces);
+    }
+    Ok(out)
+}
+
+/// The region a piece of an exact loop runs through. Small and large loops are built from
+/// pieces of one region each; a streamline piece belongs to the species' own pure phase (a
+/// core loop that never meets the wave), and for bulk loops the streamline is split at the
+/// wave's boundaries first ([`streamline_by_region`]).
+pub fn piece_region(species: Species, piece: &Piece) -> Option<crate::wave::Region> {
+    use crate::wave::Region;
+    Some(match piece.name {
+        "pure-small-upper" | "pure-small-lower" => Region::PureSmall,
+        "pure-large-upper" | "pure-large-lower" => Region::PureLarge,
+        "upper-fan" => Region::UpperFan,
+        "lower-fan" => Region::LowerFan,
+        "upper-eye" => Region::UpperEye,
+        "lower-eye" => Region::LowerEye,
+        "streamline-upper" | "streamline-lower" => match species {
+            Species::Small => Region::PureSmall,
+            Species::Large => Region::PureLarge,
+            Species::Bulk => return None,
+        },
+        _ => return None,
+    })
+}
+
+fn region_name(r: crate::wave::Region) -> &'static str {
+    use crate::wave::Region::*;
+    match r {
+        PureSmall => "pure-small",
+        PureLarge => "pure-large",
+        UpperFan => "upper-fan",
+        LowerFan => "lower-fan",
+        UpperEye => "upper-eye",
+        LowerEye => "lower-eye",
+    }
+}
