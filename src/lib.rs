@@ -26,6 +26,7 @@
 pub mod scenario;
 
 pub mod flow;
+pub mod number;
 pub mod roots;
 pub mod wave;
 pub mod zone;

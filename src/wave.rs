@@ -75,7 +75,7 @@ impl Boundary {
 /// Why no wave could be built.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 pub enum WaveError {
-    #[error("{field} = {value}: {allowed}")]
+    #[error("{field} = {}: {allowed}", crate::number::shown(*.value))]
     Input {
         field: &'static str,
         value: f64,

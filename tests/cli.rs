@@ -267,7 +267,7 @@ fn the_whole_mix_range_works_and_flags_name_themselves() {
     for (args, needle) in [
         (
             vec!["wave", "--lambda", "1e16", "--mix", "30:70"],
-            "--lambda = 10000000000000000: is too large",
+            "--lambda = 1e16: is too large",
         ),
         (vec!["wave", "--lambda", "1.5", "--mix", "-1:2"], "--mix"),
     ] {

@@ -49,6 +49,12 @@ fn kac_holds_per_species_and_per_region_to_1e_8() {
             let tag = format!("Λ={l} W={w} f={f} {:?}", s.species);
             let lag = &s.lagrangian;
             assert!(lag.converged, "{tag}: not converged {lag:?}");
+            // The promise checks the identity too: converged only within the tolerance.
+            assert_eq!(
+                s.converged,
+                lag.converged && s.kac_difference <= Params::default().tolerance,
+                "{tag}"
+            );
             let rel = |a: f64, b: f64| (a - b).abs() / s.area;
             // Kac's lemma: the flux-weighted loop time is the species' area.
             assert!(
@@ -58,7 +64,7 @@ fn kac_holds_per_species_and_per_region_to_1e_8() {
                 s.area
             );
             assert!(
-                ((s.flux_weighted_mean_period - s.mean_recirculation_time)
+                ((s.flux_weighted_mean_period.unwrap() - s.mean_recirculation_time)
                     / s.mean_recirculation_time)
                     .abs()
                     < 1e-8,
@@ -77,8 +83,8 @@ fn kac_holds_per_species_and_per_region_to_1e_8() {
             }
             // ... and with ∫u dt in place of T.
             assert!(
-                (s.flux_weighted_mean_speed - s.mean_downslope_speed).abs() < 1e-8,
-                "{tag}: {} vs {}",
+                (s.flux_weighted_mean_speed.unwrap() - s.mean_downslope_speed).abs() < 1e-8,
+                "{tag}: {:?} vs {}",
                 s.flux_weighted_mean_speed,
                 s.mean_downslope_speed
             );
@@ -101,9 +107,9 @@ fn bulk_recirculates_in_4w_at_mean_speed_three_fifths() {
         assert!((b.flux - 0.25).abs() < 1e-15);
         assert!((b.area - w).abs() < 1e-12 * w);
         assert!((b.mean_recirculation_time - 4.0 * w).abs() < 1e-12 * w);
-        assert!((b.flux_weighted_mean_period - 4.0 * w).abs() < 1e-8 * w);
+        assert!((b.flux_weighted_mean_period.unwrap() - 4.0 * w).abs() < 1e-8 * w);
         assert!((b.mean_downslope_speed - 0.6).abs() < 1e-13);
-        assert!((b.flux_weighted_mean_speed - 0.6).abs() < 1e-9);
+        assert!((b.flux_weighted_mean_speed.unwrap() - 0.6).abs() < 1e-9);
     }
 }
 
@@ -292,7 +298,10 @@ fn half_turn_exchanges_the_species_between_mixes_f_and_1_minus_f() {
         assert!((sa.flux - lb.flux).abs() < 1e-12);
         assert!((sa.area - lb.area).abs() < 1e-10);
         assert!((sa.mean_recirculation_time - lb.mean_recirculation_time).abs() < 1e-9);
-        assert!((sa.flux_weighted_mean_period - lb.flux_weighted_mean_period).abs() < 1e-8);
+        assert!(
+            (sa.flux_weighted_mean_period.unwrap() - lb.flux_weighted_mean_period.unwrap()).abs()
+                < 1e-8
+        );
         let (ra, rb) = (&a.field.regions, &b.field.regions);
         assert!((ra.pure_small.area - rb.pure_large.area).abs() < 1e-10);
         assert!((ra.fan_upper.area - rb.fan_lower.area).abs() < 1e-10);
@@ -323,7 +332,7 @@ fn the_species_part_downslope_in_opposite_senses_for_30_70_and_50_50() {
     for m in [&a, &b] {
         let get = |sp| m.species.iter().find(|s| s.species == sp).unwrap();
         let (s, l) = (get(Species::Small), get(Species::Large));
-        let lagrangian = l.flux_weighted_mean_speed - s.flux_weighted_mean_speed;
+        let lagrangian = l.flux_weighted_mean_speed.unwrap() - s.flux_weighted_mean_speed.unwrap();
         assert!(
             (lagrangian - m.longitudinal_segregation_rate).abs()
                 < 1e-3 * m.longitudinal_segregation_rate.abs()
@@ -665,11 +674,12 @@ fn converged_is_a_promise_in_narrow_wide_and_extreme_cells() {
         for s in &m.species {
             let tag = format!("Λ={l} W={w} f={f} {:?}", s.species);
             assert!(s.kac_difference.is_finite(), "{tag}");
-            if s.lagrangian.converged {
-                assert!(s.kac_difference < 10.0 * tol, "{tag}: {}", s.kac_difference);
+            if s.converged {
+                assert!(s.kac_difference <= tol, "{tag}: {}", s.kac_difference);
             } else {
                 assert!(
-                    s.lagrangian.mass_error > tol * s.lagrangian.mass
+                    s.kac_difference > tol
+                        || s.lagrangian.mass_error > tol * s.lagrangian.mass
                         || s.lagrangian.unresolved_flux > tol * s.lagrangian.flux,
                     "{tag}"
                 );
@@ -678,4 +688,36 @@ fn converged_is_a_promise_in_narrow_wide_and_extreme_cells() {
             }
         }
     }
+}
+
+#[test]
+fn a_species_whose_loops_all_fail_reports_no_means_and_no_convergence() {
+    // Every large-grain loop of a nearly all-small cell is out of the closed form's reach
+    // (issue 18): the means are absent, not 0, and nothing says converged.
+    let params = Params {
+        species: vec![Species::Large],
+        ..Params::default()
+    };
+    let m = analyse(
+        &flow(1.5, 1.85, 1.0 / (1.0 + 1e-6)),
+        Some(1.5),
+        &params,
+        false,
+    )
+    .unwrap();
+    let s = &m.species[0];
+    if s.lagrangian.unresolved_flux >= 0.5 * s.flux {
+        assert!(!s.converged);
+        assert!(s.lagrangian.mass < 0.5 * s.area);
+    }
+    if s.lagrangian.mass == 0.0 {
+        assert_eq!(s.flux_weighted_mean_period, None);
+        assert_eq!(s.flux_weighted_mean_speed, None);
+    }
+    let json = serde_json::to_string(&m).unwrap();
+    assert!(!json.contains("null") || json.contains("\"flux_weighted_mean_period\":null"));
+    // Λ = ∞ is written as "inf", not as null.
+    let flat = analyse(&flow(1.5, 1.85, 0.7), None, &Params::default(), false).unwrap();
+    let v = serde_json::to_value(&flat).unwrap();
+    assert_eq!(v["flow"]["lambda"], "inf");
 }

@@ -140,9 +140,9 @@ pub fn mixing_rows(family: &str, m: &FlowMixing) -> Vec<Vec<String>> {
                 e(s.area),
                 e(s.flux),
                 e(s.mean_recirculation_time),
-                e(s.flux_weighted_mean_period),
+                opt(s.flux_weighted_mean_period),
                 e(s.mean_downslope_speed),
-                e(s.flux_weighted_mean_speed),
+                opt(s.flux_weighted_mean_speed),
             ]);
             r.extend(field.iter().cloned());
             r.extend(RegionKey::ALL.map(|k| e(s.region_mass.get(k))));
@@ -152,7 +152,7 @@ pub fn mixing_rows(family: &str, m: &FlowMixing) -> Vec<Vec<String>> {
                 e(s.lagrangian.mass_error),
                 e(s.kac_difference),
                 s.lagrangian.loops.to_string(),
-                s.lagrangian.converged.to_string(),
+                s.converged.to_string(),
             ]);
             r
         })

@@ -124,13 +124,14 @@ pub fn mixing_notes(m: &crate::mixing::FlowMixing) -> Vec<String> {
         .iter()
         .map(|s| {
             format!(
-                "{}: mean recirculation time {:.6} (flux-weighted mean period {:.6}), mean downslope speed {:.8}, Kac difference {:.1e}, {} ({} loops, unresolved flux {:.1e})",
+                "{}: mean recirculation time {:.6} (flux-weighted mean period {}), mean downslope speed {:.8}, Kac difference {:.1e}, {} ({} loops, unresolved flux {:.1e})",
                 s.species.name(),
                 s.mean_recirculation_time,
-                s.flux_weighted_mean_period,
+                s.flux_weighted_mean_period
+                    .map_or("none: no loop computed".into(), |t| format!("{t:.6}")),
                 s.mean_downslope_speed,
                 s.kac_difference,
-                if s.lagrangian.converged { "converged" } else { "NOT converged" },
+                if s.converged { "converged" } else { "NOT converged" },
                 s.lagrangian.loops,
                 s.lagrangian.unresolved_flux
             )

@@ -36,7 +36,7 @@ impl Default for Settings {
 
 /// A bad integration setting.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
-#[error("{name} = {value}: {allowed}")]
+#[error("{name} = {}: {allowed}", crate::number::shown(*.value))]
 pub struct SettingsError {
     pub name: &'static str,
     pub value: f64,

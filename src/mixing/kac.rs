@@ -19,6 +19,7 @@ use crate::wave::Wave;
 use serde::Serialize;
 use std::cell::RefCell;
 use std::collections::HashMap;
+use std::sync::atomic::{AtomicUsize, Ordering};
 
 /// The largest quadrature error estimate of a single loop's time accepted at a node, relative
 /// to its period; what it leaves is carried in the error bar.
@@ -31,13 +32,15 @@ pub struct Lagrangian {
     pub flux: f64,
     /// `½ ∫ T c|w_c| dy0`: the species area by Kac's lemma.
     pub mass: f64,
-    /// `½ ∫ T c|w_c| dy0 / Q_c`: the flux-weighted mean loop period.
-    pub flux_weighted_mean_period: f64,
+    /// `½ ∫ T c|w_c| dy0 / Q_c`: the flux-weighted mean loop period (absent when no loop
+    /// could be computed).
+    pub flux_weighted_mean_period: Option<f64>,
     /// `½ ∫ (∫ u dt) c|w_c| dy0`: the species' downslope flux `∫ c u dA` by Kac's lemma.
     pub downslope_flux: f64,
-    /// The flux-weighted mean advance over the flux-weighted mean period.
-    pub flux_weighted_mean_speed: f64,
+    /// The flux-weighted mean advance over the flux-weighted mean period (absent as above).
+    pub flux_weighted_mean_speed: Option<f64>,
     /// `½ ∫ t_R c|w_c| dy0` for every region and both halves (only from the closed form).
+    #[serde(skip_serializing_if = "Option::is_none")]
     pub region_mass: Option<Regional<f64>>,
     /// The flux through starts whose loop could not be computed (left out of every integral).
     pub unresolved_flux: f64,
@@ -46,8 +49,12 @@ pub struct Lagrangian {
     pub mass_error: f64,
     /// Loops computed.
     pub loops: usize,
-    /// `mass_error / mass` and `unresolved_flux / flux` both within the tolerance asked.
+    /// `mass_error / mass` and `unresolved_flux / flux` both within the tolerance asked: the
+    /// quadrature's own verdict, before the check against the field
+    /// ([`super::SpeciesMixing::converged`]).
     pub converged: bool,
+    /// Whether the halving of stretches stopped at [`MAX_LOOPS`] loops.
+    pub budget_reached: bool,
 }
 
 /// The integrands, in order: weight, period, advance, the region times, unresolved, error.
@@ -133,6 +140,16 @@ fn node(
 /// How often a stretch may be halved where its integrals have not converged.
 const MAX_HALVINGS: u32 = 12;
 
+/// The most loops one species' integrals may compute: the paper's flows take about 300, the
+/// hardest converging ones (narrow cells, thin waves) about 6,000; past this the stretches are
+/// halved no more and the result says it did not converge, rather than run for minutes
+/// (Λ = 1e8, mixes of 1:1e6, integrators whose loops by the walls fail).
+pub const MAX_LOOPS: usize = 12_000;
+
+/// The same for loops integrated rather than closed-form: each costs milliseconds where it
+/// fails by a wall (up to `max_steps`), and their flux is left out anyway.
+pub const MAX_INTEGRATED_LOOPS: usize = 1_500;
+
 /// Every integrand over `[a, b]` by tanh-sinh to the absolute `target`, and their error
 /// estimates. Where the estimate of the period's integral stays above the target (a kink inside
 /// the stretch that no cut foresaw: a change in the loop's crossings), the stretch is halved,
@@ -144,6 +161,7 @@ fn bisected(
     target: f64,
     halvings: u32,
     width: f64,
+    (loops, budget): (&AtomicUsize, usize),
 ) -> ([f64; N_INTEGRANDS], [f64; N_INTEGRANDS]) {
     let mut sums = [0.0; N_INTEGRANDS];
     let mut errors = [0.0; N_INTEGRANDS];
@@ -153,12 +171,27 @@ fn bisected(
         errors[k] = o.error_estimate;
     }
     let converged = errors.iter().take(N_INTEGRANDS - 2).all(|e| *e <= target);
-    if converged || halvings == 0 || b - a <= 1e-9 * width {
+    let spent = loops.load(Ordering::Relaxed) >= budget;
+    if converged || spent || halvings == 0 || b - a <= 1e-9 * width {
         return (sums, errors);
     }
     let m = 0.5 * (a + b);
-    let (l, le) = bisected(eval, (a, m), 0.5 * target, halvings - 1, width);
-    let (r, re) = bisected(eval, (m, b), 0.5 * target, halvings - 1, width);
+    let (l, le) = bisected(
+        eval,
+        (a, m),
+        0.5 * target,
+        halvings - 1,
+        width,
+        (loops, budget),
+    );
+    let (r, re) = bisected(
+        eval,
+        (m, b),
+        0.5 * target,
+        halvings - 1,
+        width,
+        (loops, budget),
+    );
     for k in 0..N_INTEGRANDS {
         sums[k] = l[k] + r[k];
         errors[k] = le[k] + re[k];
@@ -179,6 +212,11 @@ pub fn lagrangian(
     let species = tracer.species();
     let cell = tracer.cell();
     let cuts = stretches_cuts(tracer, wave);
+    let computed = AtomicUsize::new(0);
+    let budget = match solver {
+        Solver::Exact { .. } => MAX_LOOPS,
+        Solver::Integrate(_) => MAX_INTEGRATED_LOOPS,
+    };
     let stretches: Vec<(f64, f64)> = cuts.windows(2).map(|p| (p[0], p[1])).collect();
     let target = tol * area.max(f64::MIN_POSITIVE);
     let parts: Vec<([f64; N_INTEGRANDS], [f64; N_INTEGRANDS], usize)> = stretches
@@ -199,10 +237,18 @@ pub fn lagrangian(
                     Some(LoopResidence::default())
                 };
                 let v = integrands(weight, &r);
+                computed.fetch_add(1, Ordering::Relaxed);
                 memo.borrow_mut().insert(y.to_bits(), v);
                 v
             };
-            let (sums, errors) = bisected(&eval, (a, b), target, MAX_HALVINGS, cell.width);
+            let (sums, errors) = bisected(
+                &eval,
+                (a, b),
+                target,
+                MAX_HALVINGS,
+                cell.width,
+                (&computed, budget),
+            );
             let n = memo.borrow().len();
             (sums, errors, n)
         })
@@ -224,14 +270,15 @@ pub fn lagrangian(
     Lagrangian {
         flux,
         mass,
-        flux_weighted_mean_period: mass / flux,
+        flux_weighted_mean_period: (mass > 0.0 && mass.is_finite()).then(|| mass / flux),
         downslope_flux: sums[2],
-        flux_weighted_mean_speed: sums[2] / mass,
+        flux_weighted_mean_speed: (mass > 0.0 && sums[2].is_finite()).then(|| sums[2] / mass),
         region_mass: matches!(solver, Solver::Exact { .. })
             .then(|| Regional::from_fn(|k| sums[3 + k as usize])),
         unresolved_flux,
         mass_error,
         loops,
         converged: mass_error <= tol * mass.abs() && unresolved_flux <= tol * flux,
+        budget_reached: computed.load(Ordering::Relaxed) >= budget,
     }
 }

@@ -75,7 +75,7 @@ impl Params {
         if !(self.tolerance >= 1e-13 && self.tolerance <= 1e-3) {
             return bad(
                 "tolerance",
-                self.tolerance.to_string(),
+                crate::number::shown(self.tolerance),
                 "must lie in [1e-13, 1e-3]",
             );
         }
@@ -103,12 +103,13 @@ pub struct SpeciesMixing {
     pub flux: f64,
     /// `τ_c = A_c / Q_c`.
     pub mean_recirculation_time: f64,
-    /// `½ ∫ T c|w_c| dy0 / Q_c`: equal to `τ_c` by Kac's lemma.
-    pub flux_weighted_mean_period: f64,
+    /// `½ ∫ T c|w_c| dy0 / Q_c`: equal to `τ_c` by Kac's lemma (absent when no loop could
+    /// be computed).
+    pub flux_weighted_mean_period: Option<f64>,
     /// `ū_c = ∫ c u dA / A_c`.
     pub mean_downslope_speed: f64,
     /// `½ ∫ (∫u dt) c|w_c| dy0 / ½ ∫ T c|w_c| dy0`: equal to `ū_c` by Kac's lemma.
-    pub flux_weighted_mean_speed: f64,
+    pub flux_weighted_mean_speed: Option<f64>,
     /// `∫_R c dA` from the field.
     pub region_mass: Regional<f64>,
     /// `½ ∫ t_R c|w_c| dy0` from the loops (absent when the solver gives no regions).
@@ -117,6 +118,10 @@ pub struct SpeciesMixing {
     /// The largest relative difference between the Eulerian and the Lagrangian side over the
     /// area, the downslope flux and (where measured) every region's mass, relative to `A_c`.
     pub kac_difference: f64,
+    /// The promise: the loops' integrals are within `tolerance` by their own error bar and
+    /// flux left out, and they agree with the field to `tolerance` (`kac_difference`), the
+    /// identity checked rather than assumed.
+    pub converged: bool,
     pub lagrangian: Lagrangian,
     #[serde(skip_serializing_if = "Option::is_none")]
     pub rtd: Option<rtd::Rtd>,
@@ -125,6 +130,8 @@ pub struct SpeciesMixing {
 /// The mixing measures of one flow.
 #[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct FlowMixing {
+    /// `flow.lambda` is written `"inf"` for `Λ = ∞`.
+    #[serde(serialize_with = "flow_json")]
     pub flow: Flow,
     /// `None` for `Λ = ∞`: no vortex, the flat interface of figure 11(a).
     pub wave: Option<Wave>,
@@ -134,6 +141,19 @@ pub struct FlowMixing {
     pub species: Vec<SpeciesMixing>,
     /// `ΔU = ū_l - ū_s` from the field: the rate at which the species part downslope.
     pub longitudinal_segregation_rate: f64,
+}
+
+fn flow_json<S: serde::Serializer>(f: &Flow, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::SerializeStruct;
+    let mut m = s.serialize_struct("Flow", 3)?;
+    if f.lambda.is_finite() {
+        m.serialize_field("lambda", &f.lambda)?;
+    } else {
+        m.serialize_field("lambda", "inf")?;
+    }
+    m.serialize_field("width", &f.width)?;
+    m.serialize_field("small_fraction", &f.small_fraction)?;
+    m.end()
 }
 
 fn by_species<S: serde::Serializer>(v: &[SpeciesMixing], s: S) -> Result<S::Ok, S::Error> {
@@ -201,14 +221,21 @@ fn species_mixing(
         params.tolerance,
         ef.area,
     );
-    let mut diff = ((l.mass - ef.area) / ef.area)
-        .abs()
-        .max(((l.downslope_flux - ef.downslope_flux) / ef.area).abs());
+    // NaN (a side that could not be computed) counts as the largest difference.
+    let mut diffs = vec![
+        (l.mass - ef.area) / ef.area,
+        (l.downslope_flux - ef.downslope_flux) / ef.area,
+    ];
     if let Some(lr) = &l.region_mass {
-        for k in RegionKey::ALL {
-            diff = diff.max(((lr.get(k) - ef.region_mass.get(k)) / ef.area).abs());
-        }
+        diffs.extend(RegionKey::ALL.map(|k| (lr.get(k) - ef.region_mass.get(k)) / ef.area));
     }
+    let diff = diffs.iter().fold(0.0f64, |m, d| {
+        if d.is_nan() {
+            f64::INFINITY
+        } else {
+            m.max(d.abs())
+        }
+    });
     let rtd = with_rtd.then(|| {
         rtd::rtd(
             &tracer,
@@ -229,6 +256,7 @@ fn species_mixing(
         region_mass: ef.region_mass,
         loop_region_mass: l.region_mass,
         kac_difference: diff,
+        converged: l.converged && diff <= params.tolerance,
         lagrangian: l,
         rtd,
     }

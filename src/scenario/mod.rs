@@ -111,14 +111,14 @@ pub fn within(field: &str, value: f64, lo: f64, hi: f64) -> Result<f64, SceneErr
     if v < lo {
         return Err(SceneError::new(
             field,
-            v,
+            crate::number::shown(v),
             format!("is too small: must be at least {lo:e}"),
         ));
     }
     if v > hi {
         return Err(SceneError::new(
             field,
-            v,
+            crate::number::shown(v),
             format!("is too large: must be at most {hi:e}"),
         ));
     }
@@ -134,7 +134,11 @@ pub fn positive(field: &str, value: f64) -> Result<f64, SceneError> {
     if value.is_finite() && value > 0.0 {
         Ok(value)
     } else {
-        Err(SceneError::new(field, value, "must be a finite number > 0"))
+        Err(SceneError::new(
+            field,
+            crate::number::shown(value),
+            "must be a finite number > 0",
+        ))
     }
 }
 
