@@ -216,54 +216,46 @@ fn refusals_name_their_field_before_any_work() {
 #[test]
 fn exact_gives_up_past_t_max_as_the_integrators_do() {
     let d = tempfile::tempdir().unwrap();
-    let o = stripes(
-        &[
-            "period",
-            "--lambda",
-            "0.5",
-            "--width",
-            "2",
-            "--mix",
-            "70:30",
-            "--species",
-            "large",
-            "--starts",
-            "5",
-            "--method",
-            "exact",
-            "--t-max",
-            "1",
-        ],
-        d.path(),
+    let statuses = |t_max: &str| -> Vec<(String, bool)> {
+        let o = stripes(
+            &[
+                "period",
+                "--lambda",
+                "0.5",
+                "--width",
+                "2",
+                "--mix",
+                "70:30",
+                "--species",
+                "large",
+                "--starts",
+                "5",
+                "--method",
+                "exact",
+                "--t-max",
+                t_max,
+            ],
+            d.path(),
+        );
+        assert!(o.status.success(), "{}", text(&o));
+        let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+        v.as_array()
+            .unwrap()
+            .iter()
+            .map(|r| {
+                (
+                    r["status"].as_str().unwrap().to_string(),
+                    r["period"].is_null(),
+                )
+            })
+            .collect()
+    };
+    assert!(
+        statuses("1")
+            .iter()
+            .all(|(s, none)| s == "no-return" && *none)
     );
-    assert!(o.status.success(), "{}", text(&o));
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    for r in v.as_array().unwrap() {
-        assert_eq!(r["status"], "no-return");
-        assert!(r["period"].is_null());
-    }
-    let o = stripes(
-        &[
-            "period",
-            "--lambda",
-            "0.5",
-            "--width",
-            "2",
-            "--mix",
-            "70:30",
-            "--species",
-            "large",
-            "--starts",
-            "5",
-            "--method",
-            "exact",
-            "--t-max",
-            "100",
-        ],
-        d.path(),
-    );
-    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
-    assert!(v.as_array().unwrap().iter().all(|r| r["status"] == "ok"));
+    assert!(statuses("100").iter().all(|(s, none)| s == "ok" && !*none));
 }
 
 #[test]
