@@ -146,13 +146,11 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
         r.drift = (what == Measure::PeriodAndDrift).then_some(e.drift);
         let species = tracer.species();
         let by_region = species != Species::Bulk;
-        let mut time = Regional::<f64>::default();
-        for p in &e.pieces {
-            if let Some(region) = crate::reference::piece_region(species, p) {
-                *time.get_mut(RegionKey::of_region(region)) += p.time;
-            }
-            *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
-        }
+        let time = crate::reference::time_by_zone(
+            e.pieces
+                .iter()
+                .map(|p| (crate::reference::piece_region(species, p), p)),
+        );
         r.time_in = Regional::from_fn(|k| {
             (by_region || matches!(k, RegionKey::Upper | RegionKey::Lower)).then(|| time.get(k))
         });

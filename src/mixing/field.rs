@@ -166,17 +166,25 @@ fn cell_moments(wave: &Wave, tol: f64) -> CellMoments {
         (wave.xi_b, wave.xi_d),
         (wave.xi_d, wave.xi_c),
     ];
-    // One quadrature per region, moment and stretch: the column is closed-form and cheap.
+    // One quadrature per region, moment and stretch, sharing each column's moments (the
+    // quadratures of a stretch mostly ask for the same abscissae).
     for &(a, b) in &stretches {
+        let memo: std::cell::RefCell<std::collections::HashMap<u64, [Moments; RegionKey::COUNT]>> =
+            Default::default();
+        let moments = |xi: f64| {
+            if let Some(m) = memo.borrow().get(&xi.to_bits()) {
+                return *m;
+            }
+            let mut acc = [[0.0; 5]; RegionKey::COUNT];
+            for (region, sheet, m) in column(wave, xi) {
+                add(&mut acc, region, sheet, &m, 1.0);
+            }
+            memo.borrow_mut().insert(xi.to_bits(), acc);
+            acc
+        };
         for key in RegionKey::ALL {
             for k in 0..5 {
-                let f = |xi: f64| {
-                    let mut acc = [[0.0; 5]; RegionKey::COUNT];
-                    for (region, sheet, m) in column(wave, xi) {
-                        add(&mut acc, region, sheet, &m, 1.0);
-                    }
-                    acc[key as usize][k]
-                };
+                let f = |xi: f64| moments(xi)[key as usize][k];
                 let o = quadrature::double_exponential::integrate(f, a, b, tol * wave.width);
                 out.by_key[key as usize][k] += o.integral;
                 out.error += o.error_estimate;

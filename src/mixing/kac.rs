@@ -111,28 +111,18 @@ pub fn stretches_cuts(tracer: &Tracer, wave: Option<&Wave>) -> Vec<f64> {
 /// One loop for the integrals: by the closed form, with its residence by region and its own
 /// quadrature error, or by an integrator, with its period and advance alone and its tolerance
 /// as the error (unchecked: an integrator gives no error bar of its own).
-fn node(
-    tracer: &Tracer,
-    wave: Option<&Wave>,
-    solver: &Solver,
-    y0: f64,
-) -> Option<(LoopResidence, bool)> {
+fn node(tracer: &Tracer, wave: Option<&Wave>, solver: &Solver, y0: f64) -> Option<LoopResidence> {
     match solver {
-        Solver::Exact { .. } => loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE)
-            .ok()
-            .map(|r| (r, true)),
+        Solver::Exact { .. } => loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE).ok(),
         Solver::Integrate(settings) => {
             let r = crate::loops::measure_with(tracer, y0, solver, Measure::PeriodAndDrift);
             let (period, drift) = (r.period?, r.drift?);
-            Some((
-                LoopResidence {
-                    period,
-                    advance: drift * period,
-                    time: Regional::default(),
-                    time_error: settings.rtol * period,
-                },
-                false,
-            ))
+            Some(LoopResidence {
+                period,
+                advance: drift * period,
+                time: Regional::default(),
+                time_error: settings.rtol * period,
+            })
         }
     }
 }
@@ -151,7 +141,8 @@ pub const MAX_LOOPS: usize = 12_000;
 pub const MAX_INTEGRATED_LOOPS: usize = 1_500;
 
 /// Every integrand over `[a, b]` by tanh-sinh to the absolute `target`, and their error
-/// estimates. Where the estimate of the period's integral stays above the target (a kink inside
+/// estimates. Where the estimate of any integrand but the bookkeeping ones (unresolved flux,
+/// loop error) stays above the target (a kink inside
 /// the stretch that no cut foresaw: a change in the loop's crossings), the stretch is halved,
 /// each half with half the target, up to `halvings` times, so that the kink ends up in a
 /// stretch short enough for its error not to matter.
@@ -219,7 +210,7 @@ pub fn lagrangian(
     };
     let stretches: Vec<(f64, f64)> = cuts.windows(2).map(|p| (p[0], p[1])).collect();
     let target = tol * area.max(f64::MIN_POSITIVE);
-    let parts: Vec<([f64; N_INTEGRANDS], [f64; N_INTEGRANDS], usize)> = stretches
+    let parts: Vec<([f64; N_INTEGRANDS], [f64; N_INTEGRANDS])> = stretches
         .par_iter()
         .map(|&(a, b)| {
             let memo: RefCell<HashMap<u64, [f64; N_INTEGRANDS]>> = RefCell::new(HashMap::new());
@@ -231,7 +222,6 @@ pub fn lagrangian(
                 let weight = 0.5 * c * w.abs();
                 let r = if weight > 0.0 {
                     node(tracer, wave, solver, y)
-                        .map(|r| r.0)
                         .filter(|r| r.period.is_finite() && r.advance.is_finite())
                 } else {
                     Some(LoopResidence::default())
@@ -249,20 +239,18 @@ pub fn lagrangian(
                 cell.width,
                 (&computed, budget),
             );
-            let n = memo.borrow().len();
-            (sums, errors, n)
+            (sums, errors)
         })
         .collect();
     let mut sums = [0.0; N_INTEGRANDS];
     let mut errors = [0.0; N_INTEGRANDS];
-    let mut loops = 0;
-    for (s, e, n) in &parts {
+    for (s, e) in &parts {
         for k in 0..N_INTEGRANDS {
             sums[k] += s[k];
             errors[k] += e[k];
         }
-        loops += n;
     }
+    let loops = computed.load(Ordering::Relaxed);
     let flux = sums[0];
     let mass = sums[1];
     let mass_error = errors[1] + sums[N_INTEGRANDS - 1].abs();

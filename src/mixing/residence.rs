@@ -2,7 +2,7 @@
 //! spends in each region of the wave and in each half of the cell, from the closed-form
 //! pieces of appendices A and B (`reference`).
 
-use super::{RegionKey, Regional};
+use super::Regional;
 use crate::reference::{ExactLoop, ReferenceError};
 use crate::tracer::{Species, Tracer};
 
@@ -37,19 +37,10 @@ pub fn loop_residence(
                 .collect()
         }
     };
-    let mut time = Regional::default();
-    let mut advance = 0.0;
-    let mut period = 0.0;
-    let mut time_error = 0.0;
-    for (region, p) in &pieces {
-        if let Some(r) = region {
-            *time.get_mut(RegionKey::of_region(*r)) += p.time;
-        }
-        *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
-        period += p.time;
-        advance += p.x;
-        time_error += p.time_error;
-    }
+    let time = crate::reference::time_by_zone(pieces.iter().map(|(r, p)| (*r, p)));
+    let period: f64 = pieces.iter().map(|(_, p)| p.time).sum();
+    let advance: f64 = pieces.iter().map(|(_, p)| p.x).sum();
+    let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error).sum();
     if time_error.is_nan() || time_error > quadrature_share * period {
         return Err(ReferenceError::OutOfReach(
             y0,

@@ -146,6 +146,21 @@ pub fn piece_region(species: Species, piece: &Piece) -> Option<crate::wave::Regi
     })
 }
 
+/// The time of `pieces` in each region (where known) and each half of the cell.
+pub fn time_by_zone<'a>(
+    pieces: impl IntoIterator<Item = (Option<crate::wave::Region>, &'a Piece)>,
+) -> crate::zone::Regional<f64> {
+    use crate::zone::{RegionKey, Regional};
+    let mut time = Regional::<f64>::default();
+    for (region, p) in pieces {
+        if let Some(r) = region {
+            *time.get_mut(RegionKey::of_region(r)) += p.time;
+        }
+        *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
+    }
+    time
+}
+
 fn region_name(r: crate::wave::Region) -> &'static str {
     use crate::wave::Region::*;
     match r {
