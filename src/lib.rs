@@ -5,7 +5,7 @@
 //! [`wave`] (the exact field) → [`tracer`] (species, velocities, start domains) → [`integrate`]
 //! (methods, events, sampling) → [`loops`], [`reference`], [`study`], [`paths`] (measurements)
 //! → [`field`] (figure data) → [`export`] (CSV, JSON, MCAP, SVG) ; [`run`] ties a scene to its
-//! files.
+//! files, and [`cost`] counts its work before it starts.
 //!
 //! ```
 //! use stripes::integrate::Settings;
@@ -44,5 +44,6 @@ pub mod study;
 pub mod export;
 pub mod field;
 
+pub mod cost;
 pub mod observe;
 pub mod run;

@@ -356,25 +356,35 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
         bar: std::sync::Mutex::new(None),
     };
     for (path, scene) in &loaded {
+        let estimate = scene.cost();
+        announce(&scene.name, &estimate);
         let start = std::time::Instant::now();
         // The scene's files, the streamed recording too, go to a staging folder that replaces
         // the old one whole once everything is written; on any error it is removed.
         let staging = root
             .stage(&scene.name)
             .with_context(|| format!("writing scene {}", scene.name))?;
-        let output = stripes::run::run_scene(scene, memory, &bars, staging.dir())
-            .with_context(|| format!("running scene {}", path.display()))?;
+        // The disk as it is now, after the scenes before this one.
+        let output = stripes::run::run_scene(
+            scene,
+            memory,
+            disk_free(staging.dir()),
+            &bars,
+            staging.dir(),
+        )
+        .with_context(|| format!("running scene {}", path.display()))?;
         let written = staging
             .write(&output.artefacts, &mut Synced)
             .and_then(|w| staging.commit().map(|()| w))
             .with_context(|| format!("writing scene {}", scene.name))?;
         note!(
-            "{:<28} {:>7.2} s  {} files in {}",
+            "{:<28} {:>7.2} s  {} files in {}  (estimated {})",
             scene.name,
             start.elapsed().as_secs_f64(),
             // the recording, streamed, besides the files written after
             written.len() + usize::from(scene.paths.is_some()),
-            root.dir().join(&scene.name).display()
+            root.dir().join(&scene.name).display(),
+            seconds(estimate.seconds(rayon::current_num_threads()))
         );
         for line in &output.summary {
             note!("    {line}");
@@ -466,6 +476,7 @@ fn real_main() -> Result<()> {
                 SweepError::Start { start, .. } => anyhow::anyhow!("--{start}"),
                 e => e.into(),
             })?;
+            announce("period", &loops.cost());
             let (tracer, y0) = &jobs[0];
             let results = sweep(
                 tracer,
@@ -510,6 +521,7 @@ fn real_main() -> Result<()> {
             };
             let flow = flow.spec().resolve().map_err(flag)?;
             spec.validate().map_err(flag)?;
+            announce("mixing", &spec.plan().cost());
             let m = stripes::mixing::analyse(&flow, Some(flow.lambda), &spec.plan().params, false)?;
             let text = match format {
                 Format::Json => serde_json::to_string_pretty(&m)?,
@@ -557,4 +569,52 @@ fn wave_json(w: &Wave) -> Result<serde_json::Value> {
     let mut v = serde_json::to_value(w)?;
     v["mass"] = w.mass().into();
     Ok(v)
+}
+
+/// Runs estimated to take longer than this, seconds, are announced before they start.
+const ANNOUNCE_SECONDS: f64 = 5.0;
+
+/// Prints the work `what` will do before it starts, when it will take more than a few seconds.
+fn announce(what: &str, cost: &stripes::cost::Cost) {
+    let threads = rayon::current_num_threads();
+    let wall = cost.seconds(threads);
+    if wall < ANNOUNCE_SECONDS {
+        return;
+    }
+    let mut parts = Vec::new();
+    if cost.loops > 0 {
+        parts.push(format!("{} loops", cost.loops));
+    }
+    if cost.samples > 0 {
+        parts.push(format!(
+            "{:.3e} samples, a recording of at least {}",
+            cost.samples as f64,
+            stripes::paths::human_bytes(cost.bytes)
+        ));
+    }
+    if cost.tracer_time > 0.0 {
+        parts.push(format!("{:.3e} units of tracer time", cost.tracer_time));
+    }
+    let counts = if parts.is_empty() {
+        String::new()
+    } else {
+        format!(": {}", parts.join(", "))
+    };
+    note!(
+        "{what}: estimated {} on {threads} threads{counts}",
+        seconds(wall)
+    );
+}
+
+/// A duration for a person: `0.4 s`, `12 s`, `3.2 min`, `1.5 h`.
+fn seconds(s: f64) -> String {
+    if s < 1.0 {
+        format!("{s:.1} s")
+    } else if s < 100.0 {
+        format!("{s:.0} s")
+    } else if s < 6000.0 {
+        format!("{:.1} min", s / 60.0)
+    } else {
+        format!("{:.1} h", s / 3600.0)
+    }
 }

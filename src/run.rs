@@ -84,10 +84,12 @@ pub fn preflight(
 
 /// Computes every block of `scene`. A `paths` block's recording is written into `stream_dir`
 /// (the scene's staging folder) while it runs; every other file is returned, to be written
-/// after. `memory_available` bounds what a `paths` block may hold.
+/// after. `memory_available` bounds what a `paths` block may hold, and `disk_available` (when
+/// known) the recording it streams.
 pub fn run_scene(
     scene: &Scene,
     memory_available: u64,
+    disk_available: Option<u64>,
     observer: &dyn Observer,
     stream_dir: &std::path::Path,
 ) -> Result<SceneOutput, RunError> {
@@ -139,7 +141,14 @@ pub fn run_scene(
         emit(Block::Mixing(spec.plan().run(&flow, observer)?))?;
     }
     if let Some(spec) = &scene.paths {
-        let (data, rec) = record_paths(scene, &flow, spec, memory_available, observer, stream_dir)?;
+        let (data, rec) = record_paths(
+            scene,
+            &flow,
+            spec,
+            (memory_available, disk_available),
+            observer,
+            stream_dir,
+        )?;
         emit(Block::Paths(data, rec))?;
     }
     Ok(out)
@@ -150,7 +159,7 @@ fn record_paths(
     scene: &Scene,
     flow: &crate::flow::Flow,
     spec: &crate::scenario::blocks::PathsSpec,
-    memory_available: u64,
+    (memory_available, disk_available): (u64, Option<u64>),
     observer: &dyn Observer,
     dir: &std::path::Path,
 ) -> Result<(crate::paths::PathsData, crate::export::mcap::Recording), RunError> {
@@ -161,7 +170,9 @@ fn record_paths(
         error,
     };
     let out = crate::export::folder::SyncedStream::create(&path).map_err(io)?;
-    let mut recorder = Recorder::new(out, spec.compression).map_err(ExportError::from)?;
+    let mut recorder = Recorder::new(out, spec.compression)
+        .map_err(ExportError::from)?
+        .with_disk_free(disk_available);
     let record = |source: crate::paths::SinkError| RunError::Record {
         path: path.clone(),
         source,

@@ -121,7 +121,7 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
 fn files(scene: &str) -> Vec<(String, Vec<u8>)> {
     let scene = Scene::from_json(scene).unwrap();
     let dir = tempfile::tempdir().unwrap();
-    let out = stripes::run::run_scene(&scene, 1 << 34, &Silent, dir.path()).unwrap();
+    let out = stripes::run::run_scene(&scene, 1 << 34, None, &Silent, dir.path()).unwrap();
     // What a run streams (the recording) is in the folder; the rest comes back to be written.
     let mut files: Vec<(String, Vec<u8>)> = std::fs::read_dir(dir.path())
         .unwrap()

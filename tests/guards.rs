@@ -298,3 +298,95 @@ fn paths_work_over_its_budget_is_refused_with_the_estimate_and_the_field_that_ra
         );
     }
 }
+
+/// The refinement runs its added tracers to `t_end` too: it gets what the budget of tracer
+/// time leaves, so a long release of a few tracers (which once refined for hours) stops at
+/// that cap and says so, with the field that raises it.
+#[test]
+fn the_refinement_stays_within_the_budget_of_tracer_time() {
+    let scene = stripes::scenario::Scene::from_json(&format!(
+        r#"{{"name":"p",{FLOW},"paths":{{"species":["large"],"tracers":20,"t_end":1000,"dt":1,"figures":false,"max_tracer_time":25000}}}}"#
+    ))
+    .unwrap();
+    scene.validate().unwrap();
+    let spec = scene.paths.as_ref().unwrap();
+    let release = spec.release();
+    assert_eq!(release.refine_cap, 5);
+    let cost = release.cost();
+    assert!(cost.tracer_time <= spec.max_tracer_time, "{cost:?}");
+    let dir = tempfile::tempdir().unwrap();
+    let out = stripes::run::run_scene(&scene, 1 << 34, None, &stripes::observe::Silent, dir.path())
+        .unwrap();
+    let notes = out.summary.join("\n");
+    assert!(
+        notes.contains("cap of 5 added tracers") && notes.contains("paths.max_tracer_time"),
+        "{notes}"
+    );
+    // At the default budget the figure scenes are not cut: the recorded summary of the default
+    // run shows each species refined fully, within its cap.
+    for name in ["fig13-paths-30-70", "fig16-paths-50-50"] {
+        let summary: serde_json::Value = serde_json::from_str(
+            &std::fs::read_to_string(format!(
+                "{}/output/{name}/paths-summary.json",
+                env!("CARGO_MANIFEST_DIR")
+            ))
+            .unwrap(),
+        )
+        .unwrap();
+        let cap = summary["refine_cap"].as_u64().unwrap();
+        for sp in summary["species"].as_array().unwrap() {
+            let added = sp["surface_rows"].as_u64().unwrap() - sp["tracers"].as_u64().unwrap();
+            assert!(
+                added < cap && sp["end_line_capped"] == false,
+                "{name}: {sp}"
+            );
+            assert_eq!(sp["gaps_left"], 0, "{name}: {sp}");
+        }
+    }
+}
+
+/// The disk a release needs is counted before the run from the stream's own layout (the
+/// surface is counted once refined, see tests/record.rs): a small scene fits a small disk,
+/// and a disk smaller than its samples is refused before any work, with the estimate.
+#[test]
+fn a_small_release_fits_a_small_disk_and_a_too_small_one_is_refused_first() {
+    let scene = stripes::scenario::Scene::load(std::path::Path::new(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/tests/data/tiny-paths.json"
+    )))
+    .unwrap();
+    assert!(stripes::run::preflight(&scene, 1 << 34, Some(5_000_000)).is_ok());
+    let e = stripes::run::preflight(&scene, 1 << 34, Some(20_000)).unwrap_err();
+    let text = format!("{e}");
+    assert!(
+        text.contains("paths.dt") && text.contains("at least") && text.contains("free"),
+        "{text}"
+    );
+    // Counted, not guessed: the estimate before the run is the samples' and the fixed parts'
+    // bytes, the work's counts exact.
+    let release = scene.paths.as_ref().unwrap().release();
+    let cost = release.cost();
+    assert_eq!(cost.samples, 3 * 8 * 21);
+    assert_eq!(cost.bytes, release.file_needed().unwrap());
+    assert!(cost.bytes < 5_000_000 && cost.bytes > 3 * 8 * 21 * 100);
+}
+
+/// Every scene's work is counted before it runs, and the CLI shows the estimate beside the
+/// time it took.
+#[test]
+fn every_scene_line_shows_its_estimate() {
+    let dir = tempfile::tempdir().unwrap();
+    let f = scene(
+        dir.path(),
+        &format!(r#"{{"name":"e",{FLOW},"loops":{{"species":["bulk","small"],"starts":7}}}}"#),
+    );
+    let s = stripes::scenario::Scene::load(&f).unwrap();
+    assert_eq!(s.cost().loops, 14);
+    let out = dir.path().join("o");
+    let o = stripes(
+        &["run", f.to_str().unwrap(), "--out", out.to_str().unwrap()],
+        dir.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(text(&o).contains("(estimated 0.0 s)"), "{}", text(&o));
+}

@@ -355,3 +355,83 @@ fn hand_encoded_samples_decode_as_the_sdk_encoded_message() {
         }
     }
 }
+
+/// A release of `species` recorded with `compression`, and its size bound counted once its
+/// scene messages are encoded, as the recorder counts it before streaming.
+fn sized(
+    species: &[stripes::tracer::Species],
+    (tracers, t_end, dt): (usize, f64, f64),
+    compression: Compression,
+    disk_free: Option<u64>,
+) -> Result<(u64, u64), stripes::paths::ReleaseError> {
+    use foxglove::Encode;
+    let mut rec = Recorder::new(Cursor::new(Vec::new()), compression)
+        .unwrap()
+        .with_disk_free(disk_free);
+    let release = stripes::paths::Release {
+        species: species.to_vec(),
+        ..release(tracers, t_end, dt)
+    };
+    let data = release.run(&FLOW_30_70, 1 << 34, &Silent, &mut rec)?;
+    let scene: Vec<Vec<u8>> = stripes::export::mcap::scene_updates(&data)
+        .iter()
+        .map(|u| {
+            let mut b = Vec::new();
+            u.encode(&mut b).unwrap();
+            b
+        })
+        .collect();
+    let scene_bytes = scene.iter().map(|b| b.len() as u64).sum();
+    let bound = data.file_needed(scene_bytes, scene.len() as u64).unwrap();
+    let (out, r) = rec.finish(&data, "{\"name\":\"t\"}", "30:70").unwrap();
+    assert_eq!(r.bytes, out.into_inner().len() as u64);
+    Ok((bound, r.bytes))
+}
+
+/// The disk a recording is checked against is an upper bound on what it writes, and a close
+/// one: within 5 % uncompressed (the layouts are counted, not averaged), within 1.5× compressed,
+/// for one tracer with many samples (where the per-message costs dominate), a few tracers (where
+/// the fixed parts do), many tracers, and a bulk-only release without `φ^s`.
+#[test]
+fn the_recording_size_bound_holds_and_stays_within_one_and_a_half_times() {
+    use stripes::tracer::Species::{Bulk, Large, Small};
+    let all = [Bulk, Small, Large];
+    let cases: [(&[_], (usize, f64, f64), Compression); 6] = [
+        (&[Small], (1, 50.0, 0.01), Compression::None),
+        (&all, (8, 2.0, 0.1), Compression::None),
+        (&all, (150, 2.0, 0.01), Compression::None),
+        (&[Bulk], (40, 5.0, 0.01), Compression::None),
+        (&all, (150, 2.0, 0.01), Compression::Zstd),
+        (&[Small, Large], (300, 1.0, 0.01), Compression::Lz4),
+    ];
+    for (species, size, c) in cases {
+        let (bound, real) = sized(species, size, c, None).unwrap();
+        let ratio = bound as f64 / real as f64;
+        let most = if c == Compression::None { 1.05 } else { 1.5 };
+        assert!(
+            (1.0..=most).contains(&ratio),
+            "{species:?} {size:?} {c:?}: bound {bound} for {real} bytes ({ratio:.3}×)"
+        );
+    }
+}
+
+/// A disk too small for the refined surface and the stream is found before the stream starts,
+/// with the size and the surface's share; one just large enough takes the recording.
+#[test]
+fn a_recording_that_does_not_fit_is_refused_once_its_surface_is_known() {
+    use stripes::tracer::Species::Small;
+    let size = (20, 2.0, 0.1);
+    let (bound, real) = sized(&[Small], size, Compression::None, None).unwrap();
+    let e = sized(&[Small], size, Compression::None, Some(real / 2)).unwrap_err();
+    let text = format!("{e:#}");
+    let chain: Vec<String> =
+        std::iter::successors(Some(&e as &dyn std::error::Error), |e| e.source())
+            .map(|e| e.to_string())
+            .collect();
+    let all = chain.join(": ");
+    assert!(
+        all.contains("paths.dt") && all.contains("of it the surface") && all.contains("free"),
+        "{text} / {all}"
+    );
+    assert!(sized(&[Small], size, Compression::None, Some(bound)).is_ok());
+}

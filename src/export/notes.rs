@@ -97,8 +97,14 @@ fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
             let mut lines = Vec::new();
             if s.end_line_capped {
                 lines.push(format!(
-                    "{name}: the refinement stopped at its cap of {END_LINE_CAP} added tracers with {} gaps over {gap} W (end-time line) or {mesh} W (surface) left",
-                    s.gaps_left
+                    "{name}: the refinement stopped at its cap of {} added tracers with {} gaps over {gap} W (end-time line) or {mesh} W (surface) left{}",
+                    data.refine_cap,
+                    s.gaps_left,
+                    if data.refine_cap < END_LINE_CAP {
+                        " (the cap is what paths.max_tracer_time leaves after the tracers asked for; raise it to refine further)"
+                    } else {
+                        ""
+                    }
                 ));
             } else if s.gaps_left > 0 {
                 lines.push(format!(

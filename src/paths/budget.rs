@@ -1,6 +1,7 @@
 //! The memory a release holds while it runs, counted before any work so that a release too
 //! large for the machine is refused with its need; the disk its recording needs is counted by
-//! the recording (`export::mcap::limits`), which knows its own bytes.
+//! the recording (`export::mcap::limits`), which knows its own bytes: the sample stream before
+//! any work, the surface once it is refined and before the stream starts.
 
 use super::{END_LINE_CAP, MESH_COLUMNS, Release};
 
@@ -18,9 +19,9 @@ impl Release {
         let tracers = species.checked_mul(self.tracers as u64)?;
         // The refined surface at its cap: rows of (x, y, z) at every mesh time; and its mesh
         // message at most (2,000 rows, about 200 bytes a vertex while it is built).
+        let rows = (self.tracers + self.refine_cap.min(END_LINE_CAP)) as u64;
         let surface = species.checked_mul(
-            END_LINE_CAP as u64 * (MESH_COLUMNS as u64 + 1) * 24
-                + 2000 * (MESH_COLUMNS as u64 + 1) * 200,
+            rows * (MESH_COLUMNS as u64 + 1) * 24 + 2000 * (MESH_COLUMNS as u64 + 1) * 200,
         )?;
         tracers
             .checked_mul(BYTES_PER_TRACER)?
@@ -58,8 +59,9 @@ pub enum RoomError {
         available: u64,
     },
     #[error(
-        "paths.dt = {dt}: {species} species × {tracers} tracers × {samples} samples would make a recording of about {}; the output folder's disk has {} free",
+        "paths.dt = {dt}: {species} species × {tracers} tracers × {samples} samples would make a recording of {}{}; the output folder's disk has {} free",
         need.map_or("more than 16 EiB".into(), human_bytes),
+        surface.map_or(" at least, before its surface".into(), |s| format!(" at most, {} of it the surface and paths", human_bytes(s))),
         human_bytes(*available)
     )]
     Disk {
@@ -68,6 +70,8 @@ pub enum RoomError {
         tracers: usize,
         samples: usize,
         need: Option<u64>,
+        /// The scene messages' bytes, once they are encoded; `None` before the run.
+        surface: Option<u64>,
         available: u64,
     },
 }

@@ -42,6 +42,10 @@ pub struct Release {
     pub t_end: f64,
     pub dt: f64,
     pub settings: Settings,
+    /// The most tracers added to refine each species' surface, at most [`END_LINE_CAP`]: what
+    /// the block's budget of tracer time leaves once the tracers asked for are counted (each
+    /// added tracer runs to `t_end` too).
+    pub refine_cap: usize,
 }
 
 /// The most samples a tracer may take.
@@ -111,6 +115,8 @@ pub struct PathsData {
     pub dt: f64,
     pub t_end: f64,
     pub samples: usize,
+    /// The most tracers the refinement could add to each species (see [`Release::refine_cap`]).
+    pub refine_cap: usize,
     pub species: Vec<SpeciesPaths>,
     /// Wall time of the run, seconds: integration, samples and handing them to the sink.
     pub seconds: f64,

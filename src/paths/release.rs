@@ -107,6 +107,7 @@ impl Release {
             dt: self.dt,
             t_end: self.t_end,
             samples: self.samples(),
+            refine_cap: self.refine_cap.min(super::END_LINE_CAP),
             species,
             seconds: 0.0,
         };
@@ -148,10 +149,10 @@ impl Release {
         let refined = refine(
             tracer,
             &self.settings,
-            self.t_end,
-            self.dt,
+            times,
             (stride, last),
             rows,
+            self.refine_cap,
         );
         stats += refined.stats;
         let (s_starts, points): (Vec<f64>, Vec<Vec<[f64; 3]>>) = refined

@@ -141,15 +141,15 @@ pub(super) struct Refined {
 
 /// Refines `rows` (release point, surface row or `None` for a failed run) by adding a tracer
 /// midway between neighbours more than `END_LINE_GAP·W` apart at the end time (or
-/// `MESH_GAP·W` before it), until none are or [`END_LINE_CAP`] tracers were added. The added
-/// tracers are not sampled otherwise.
+/// `MESH_GAP·W` before it), until none are or `cap` (at most [`END_LINE_CAP`]) tracers were
+/// added. The added tracers are not sampled otherwise.
 pub(super) fn refine(
     tracer: &Tracer,
     settings: &Settings,
-    t_end: f64,
-    dt: f64,
+    (t_end, dt): (f64, f64),
     (stride, last): (usize, usize),
     mut rows: Vec<(f64, Option<Row>)>,
+    cap: usize,
 ) -> Refined {
     let limit = END_LINE_GAP * tracer.cell().width;
     // The end-time line within `END_LINE_GAP·W`, every earlier column within `MESH_GAP·W`.
@@ -190,7 +190,7 @@ pub(super) fn refine(
         if mids.is_empty() {
             return finish(rows, false, stats, failed);
         }
-        if added + mids.len() > END_LINE_CAP {
+        if added + mids.len() > cap.min(END_LINE_CAP) {
             return finish(rows, true, stats, failed);
         }
         added += mids.len();

@@ -569,6 +569,20 @@ impl PathsSpec {
             t_end: self.t_end,
             dt: self.dt,
             settings: self.integration.settings(method, Some(self.t_end)),
+            refine_cap: self.refine_cap(),
+        }
+    }
+
+    /// The refinement's share of the budget of tracer time: what is left once the tracers
+    /// asked for are counted, in added tracers per species (each runs to `t_end`).
+    fn refine_cap(&self) -> usize {
+        let species = self.species.len().max(1) as f64;
+        let asked = species * self.tracers as f64 * self.t_end;
+        let left = (self.max_tracer_time - asked).max(0.0) / (species * self.t_end);
+        if left.is_finite() {
+            (left.floor() as usize).min(crate::paths::END_LINE_CAP)
+        } else {
+            0
         }
     }
 }

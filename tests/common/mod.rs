@@ -133,5 +133,6 @@ pub fn release(tracers: usize, t_end: f64, dt: f64) -> stripes::paths::Release {
             t_max: t_end,
             ..Default::default()
         },
+        refine_cap: stripes::paths::END_LINE_CAP,
     }
 }

@@ -33,9 +33,7 @@ pub mod recorder;
 pub mod samples;
 pub mod scene;
 
-pub use limits::{
-    FILE_BYTES_PER_FRAME, FILE_BYTES_PER_SAMPLE, MAX_T_END, MIN_DT, NANOS_PER_TIME_UNIT, log_time,
-};
+pub use limits::{MAX_T_END, MIN_DT, NANOS_PER_TIME_UNIT, log_time};
 pub use metadata::metadata;
 pub use recorder::{Compression, Recorder, Recording};
 pub use samples::{TracerSample, TracerSamples, encode_samples, samples_message};
@@ -60,6 +58,8 @@ pub enum RecordError {
     WriterPanicked,
     #[error("the recording was not begun before its samples")]
     NotBegun,
+    #[error(transparent)]
+    Room(#[from] crate::paths::RoomError),
 }
 
 impl From<RecordError> for SinkError {

@@ -48,6 +48,15 @@ pub(super) fn cloud(
         let rgb = lut[(p[2].clamp(0.0, 1.0) * 255.0) as usize];
         chunk[12..16].copy_from_slice(&[rgb[0], rgb[1], rgb[2], *alpha]);
     }
+    PointCloud {
+        data: data.into(),
+        ..cloud_header(ns, s, width)
+    }
+}
+
+/// A point cloud of species `s` at log time `ns` without its points: what every cloud carries
+/// besides them (the recording's size is counted from it).
+pub(super) fn cloud_header(ns: u64, s: usize, width: f64) -> PointCloud {
     let field =
         |name: &str, offset: u32, t: packed_element_field::NumericType| PackedElementField {
             name: name.into(),
@@ -69,6 +78,6 @@ pub(super) fn cloud(
             field("blue", 14, Uint8),
             field("alpha", 15, Uint8),
         ],
-        data: data.into(),
+        data: Vec::new().into(),
     }
 }

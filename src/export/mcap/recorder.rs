@@ -33,7 +33,7 @@ pub enum Compression {
 const ZSTD_LEVEL: u32 = 1;
 
 /// Uncompressed bytes per chunk: large enough for zstd's two workers to share a chunk.
-const CHUNK_BYTES: u64 = 4 << 20;
+pub(super) const CHUNK_BYTES: u64 = 4 << 20;
 
 fn encode<T: Encode>(m: &T, size_hint: usize) -> Result<Vec<u8>, RecordError>
 where
@@ -135,6 +135,9 @@ pub struct Recorder<W: Write + Seek + Send + 'static> {
     channels: Option<Channels>,
     messages: u64,
     seconds: f64,
+    /// Free bytes on the recording's disk, when known: checked against the recording's size
+    /// once the scene messages are encoded, before the stream starts.
+    disk_free: Option<u64>,
 }
 
 impl<W: Write + Seek + Send + 'static> Recorder<W> {
@@ -158,7 +161,14 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             channels: None,
             messages: 0,
             seconds: 0.0,
+            disk_free: None,
         })
+    }
+
+    /// Refuses, once the surface is known, a recording that would not fit in `free` bytes.
+    pub fn with_disk_free(mut self, free: Option<u64>) -> Self {
+        self.disk_free = free;
+        self
     }
 
     fn writer(&mut self) -> Result<&mut mcap::Writer<W>, RecordError> {
@@ -201,6 +211,16 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
 
     fn start(&mut self, data: &PathsData) -> Result<(), RecordError> {
         let t0 = std::time::Instant::now();
+        // The surface is refined by now: the recording's size is known but for rounding, and
+        // is checked before anything is written.
+        let updates = scene_updates(data)
+            .iter()
+            .map(|u| encode(u, 1 << 20))
+            .collect::<Result<Vec<_>, _>>()?;
+        if let Some(free) = self.disk_free {
+            let scene_bytes = updates.iter().map(|u| u.len() as u64).sum();
+            data.check_disk(scene_bytes, updates.len() as u64, free)?;
+        }
         let no_meta = BTreeMap::new();
         let w = self.writer()?;
         let scene_schema = add_schema::<SceneUpdate, W>(w)?;
@@ -226,9 +246,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 &m,
             )?);
         }
-        let updates = scene_updates(data);
-        for (i, update) in updates.iter().enumerate() {
-            let bytes = encode(update, 1 << 20)?;
+        let n_updates = updates.len() as u64;
+        for (i, bytes) in updates.into_iter().enumerate() {
             put(
                 w,
                 &Encoded {
@@ -239,7 +258,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 },
             )?;
         }
-        self.messages += updates.len() as u64;
+        self.messages += n_updates;
         self.channels = Some(Channels {
             tracers,
             playback,
