@@ -4,7 +4,7 @@
 //! Modules in the order data flows: [`scenario`] (scene files) → [`flow`] (the vortex) →
 //! [`wave`] (the exact field) → [`tracer`] (species, velocities, start domains) → [`integrate`]
 //! (methods, events, sampling) → [`loops`], [`reference`], [`study`], [`paths`] (measurements)
-//! → [`field`] (figure data) → [`export`] (CSV, JSON, MCAP, SVG) ; [`run`] ties a scene to its
+//! → [`line`] (the released line over time) → [`field`] (figure data) → [`export`] (CSV, JSON, MCAP, SVG) ; [`run`] ties a scene to its
 //! files, and [`cost`] counts its work before it starts.
 //!
 //! ```
@@ -35,6 +35,7 @@ pub mod tracer;
 
 pub mod integrate;
 
+pub mod line;
 pub mod loops;
 pub mod mixing;
 pub mod paths;

@@ -24,13 +24,23 @@ def main(path, tracers, samples, width):
             "foxglove.SceneUpdate": "protobuf",
             "foxglove.PointCloud": "protobuf",
             "tracersamples.TracerSamples": "protobuf",
+            "linemeasures.LineMeasures": "protobuf",
         }, schemas
         topics = sorted(c.topic for c in summary.channels.values())
-        want = ["/playback/" + s for s in SPECIES] + ["/scene"] + ["/tracers/" + s for s in SPECIES]
+        want = sorted(
+            ["/line/" + s for s in SPECIES]
+            + ["/playback/" + s for s in SPECIES]
+            + ["/scene"]
+            + ["/tracers/" + s for s in SPECIES]
+        )
+        # The line's measures come at the surface's mesh times: every sample time of a
+        # recording of at most 101 samples.
+        assert samples <= 101, "this check counts the line messages of a small recording"
         assert topics == want, topics
         assert all(c.message_encoding == "protobuf" for c in summary.channels.values())
-        assert summary.statistics.message_count == 3 + 6 * samples, summary.statistics.message_count
+        assert summary.statistics.message_count == 3 + 9 * samples, summary.statistics.message_count
         count = 0
+        lines = 0
         frames = {}
         scene_ids = []
         for schema, channel, message, proto in reader.iter_decoded_messages(log_time_order=True):
@@ -57,12 +67,21 @@ def main(path, tracers, samples, width):
                 assert proto.point_stride == 16 and len(proto.data) % 16 == 0
                 first = struct.unpack_from("<fff", proto.data, 0)
                 frames.setdefault(channel.topic, []).append(first)
+            elif channel.topic.startswith("/line/"):
+                assert proto.species == channel.topic[len("/line/"):]
+                assert round(proto.t * 1e9) == message.log_time
+                assert proto.length_2d > 0 and proto.length_3d >= proto.length_2d
+                # the release line crosses its probe, the middle of the line, once
+                assert proto.t > 0 or proto.layers == 1
+                assert proto.ballistic_limit > 0
+                lines += 1
             else:
                 assert len(proto.tracers) == tracers
                 assert round(proto.t * 1e9) == message.log_time
                 for t in proto.tracers:
                     assert 0.0 <= t.y <= width and 0.0 <= t.z <= 1.0
-        assert count == 3 + 6 * samples
+        assert count == 3 + 9 * samples
+        assert lines == 3 * samples, lines
         want = sorted(f"paths/{s}{part}" for s in SPECIES for part in ["", "/end-line", "/surface"])
         assert sorted(scene_ids) == want, scene_ids
         for topic, pts in frames.items():

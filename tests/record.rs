@@ -89,6 +89,7 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
         "foxglove.SceneUpdate",
         "foxglove.PointCloud",
         "tracersamples.TracerSamples",
+        "linemeasures.LineMeasures",
     ] {
         assert_eq!(
             schemas.get(name).map(String::as_str),
@@ -101,6 +102,9 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
     assert_eq!(
         topics,
         [
+            "/line/bulk",
+            "/line/large",
+            "/line/small",
             "/playback/bulk",
             "/playback/large",
             "/playback/small",
@@ -119,7 +123,10 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
     let samples = data.samples;
     assert_eq!(samples, 61);
     let stats = summary.stats.expect("statistics");
-    assert_eq!(stats.message_count, 3 + 6 * samples as u64);
+    // one line message per species and mesh time
+    let line_times: Vec<usize> = data.line.iter().map(|l| l.times.len()).collect();
+    assert_eq!(line_times, [samples; 3], "61 samples are all mesh times");
+    assert_eq!(stats.message_count, 3 + 9 * samples as u64);
     for (id, count) in &stats.channel_message_counts {
         let topic = &summary.channels[id].topic;
         // one scene message per species
@@ -200,6 +207,24 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
             continue;
         }
         let species = topic.rsplit('/').next().unwrap().to_string();
+        if topic.starts_with("/line/") {
+            // The line's measures at this time, as the library computed them.
+            let s = data
+                .line
+                .iter()
+                .position(|l| l.species.name() == species)
+                .unwrap();
+            let l = &data.line[s];
+            let t = num(&v, "t");
+            assert_eq!(m.log_time, (t * 1e9).round() as u64);
+            let at = l.times.iter().find(|x| x.t == t).expect("a mesh time");
+            assert_eq!(num(&v, "length_2d"), at.length_2d);
+            assert_eq!(num(&v, "x_std"), at.x_std);
+            assert_eq!(num(&v, "layers") as usize, at.layers);
+            assert_eq!(num(&v, "unresolved") as usize, at.unresolved);
+            assert_eq!(num(&v, "ballistic_limit"), l.ballistic_limit.unwrap());
+            continue;
+        }
         if topic.starts_with("/playback/") {
             assert_eq!(num(&v, "point_stride"), 16.0);
             let names: Vec<String> = list(&v, "fields")

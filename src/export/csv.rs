@@ -283,7 +283,55 @@ pub fn approach(data: &StudyData) -> String {
     )
 }
 
-/// `loops.csv`, `study.csv`, `study-points.csv` and `approach.csv`.
+/// The released line: one row per species and mesh time.
+pub fn line(lines: &[crate::line::SpeciesLine]) -> String {
+    table(
+        &[
+            "t",
+            "species",
+            "x_mean",
+            "x_std",
+            "y_mean",
+            "y_std",
+            "z_mean",
+            "z_std",
+            "length_2d",
+            "length_3d",
+            "layers",
+            "resolution",
+            "unresolved",
+            "length_2d_error",
+            "length_3d_error",
+            "length_2d_core",
+            "length_3d_core",
+        ],
+        lines.iter().flat_map(|l| {
+            l.times.iter().map(|t| {
+                vec![
+                    e(t.t),
+                    l.species.name().to_string(),
+                    e(t.x_mean),
+                    e(t.x_std),
+                    e(t.y_mean),
+                    e(t.y_std),
+                    e(t.z_mean),
+                    e(t.z_std),
+                    e(t.length_2d),
+                    e(t.length_3d),
+                    t.layers.to_string(),
+                    e(t.resolution),
+                    t.unresolved.to_string(),
+                    e(t.length_2d_error),
+                    e(t.length_3d_error),
+                    e(t.length_2d_core),
+                    e(t.length_3d_core),
+                ]
+            })
+        }),
+    )
+}
+
+/// `loops.csv`, `study.csv`, `study-points.csv`, `approach.csv`, `mixing.csv` and `line.csv`.
 pub struct Csv;
 
 impl Exporter for Csv {
@@ -301,7 +349,8 @@ impl Exporter for Csv {
                 v
             }
             Block::Mixing(d) => vec![Artefact::text("mixing.csv", mixing(d))],
-            Block::Field(_) | Block::Paths(..) => vec![],
+            Block::Paths(d, _) => vec![Artefact::text("line.csv", line(&d.line))],
+            Block::Field(_) => vec![],
         }
         .into())
     }

@@ -16,7 +16,21 @@ impl Exporter for Json {
                 Some(bars) => vec![Artefact::json_pretty("bars.json", bars)?],
                 None => vec![],
             },
-            Block::Paths(data, rec) => vec![paths_summary(data, rec)?],
+            Block::Paths(data, rec) => vec![
+                paths_summary(data, rec)?,
+                Artefact::json_pretty(
+                    "line.json",
+                    &json!({
+                        "lambda": data.lambda,
+                        "width": data.width,
+                        "small_fraction": data.small_fraction,
+                        "dt": data.dt,
+                        "t_end": data.t_end,
+                        "resolution": data.resolution,
+                        "species": data.line,
+                    }),
+                )?,
+            ],
             Block::Mixing(d) => vec![Artefact::json("mixing.json", d)?],
         }
         .into())

@@ -46,6 +46,10 @@ pub struct Release {
     /// the block's budget of tracer time leaves once the tracers asked for are counted (each
     /// added tracer runs to `t_end` too).
     pub refine_cap: usize,
+    /// The largest gap left between neighbouring rows of the surface before the end time, as
+    /// a share of W (default [`MESH_GAP`]); the end-time line is refined to a quarter of it.
+    /// The released line's length and layers are resolved to it.
+    pub resolution: f64,
 }
 
 /// The most samples a tracer may take.
@@ -56,6 +60,11 @@ impl Release {
     /// `PathsSpec::validate`).
     pub fn samples(&self) -> usize {
         last_sample(self.t_end, self.dt).min(MAX_SAMPLES as usize) + 1
+    }
+
+    /// The gap the end-time line is refined to, share of W: a quarter of [`Release::resolution`].
+    pub fn end_gap(&self) -> f64 {
+        self.resolution * (END_LINE_GAP / MESH_GAP)
     }
 
     /// Samples of every tracer, or `None` when the count overflows.
@@ -117,7 +126,11 @@ pub struct PathsData {
     pub samples: usize,
     /// The most tracers the refinement could add to each species (see [`Release::refine_cap`]).
     pub refine_cap: usize,
+    /// The surface's resolution, share of W (see [`Release::resolution`]).
+    pub resolution: f64,
     pub species: Vec<SpeciesPaths>,
+    /// The released line of each species over time, in the order of `species`.
+    pub line: Vec<crate::line::SpeciesLine>,
     /// Wall time of the run, seconds: integration, samples and handing them to the sink.
     pub seconds: f64,
 }

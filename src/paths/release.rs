@@ -108,6 +108,20 @@ impl Release {
             t_end: self.t_end,
             samples: self.samples(),
             refine_cap: self.refine_cap.min(super::END_LINE_CAP),
+            resolution: self.resolution,
+            line: species
+                .iter()
+                .zip(&tracers)
+                .map(|(sp, tracer)| {
+                    crate::line::measure(
+                        sp,
+                        tracer,
+                        &self.settings,
+                        self.dt,
+                        (self.resolution, self.end_gap()),
+                    )
+                })
+                .collect(),
             species,
             seconds: 0.0,
         };
@@ -152,7 +166,7 @@ impl Release {
             times,
             (stride, last),
             rows,
-            self.refine_cap,
+            (self.refine_cap, self.resolution, self.end_gap()),
         );
         stats += refined.stats;
         let (s_starts, points): (Vec<f64>, Vec<Vec<[f64; 3]>>) = refined

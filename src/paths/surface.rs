@@ -10,11 +10,11 @@ use serde::Serialize;
 /// Columns (times) of the swept-surface mesh, at most, besides `t = 0`.
 pub const MESH_COLUMNS: usize = 100;
 
-/// The largest gap allowed between neighbouring rows of the surface at any mesh time (and so
-/// between points of the end-time line), as a share of W.
+/// The largest gap allowed between neighbouring rows of the surface at the end time (so between
+/// points of the end-time line), as a share of W, at the default resolution.
 pub const END_LINE_GAP: f64 = 0.01;
 /// The largest gap allowed between neighbouring rows of the surface before the end time, as a
-/// share of W: faces of the mesh are at most this wide.
+/// share of W, by default: faces of the mesh are at most this wide.
 pub const MESH_GAP: f64 = 0.04;
 /// The most tracers added to refine one species' surface.
 pub const END_LINE_CAP: usize = 20_000;
@@ -140,20 +140,20 @@ pub(super) struct Refined {
 }
 
 /// Refines `rows` (release point, surface row or `None` for a failed run) by adding a tracer
-/// midway between neighbours more than `END_LINE_GAP·W` apart at the end time (or
-/// `MESH_GAP·W` before it), until none are or `cap` (at most [`END_LINE_CAP`]) tracers were
-/// added. The added tracers are not sampled otherwise.
+/// midway between neighbours more than `end_gap·W` apart at the end time (or `gap·W` before
+/// it), until none are or `cap` (at most [`END_LINE_CAP`]) tracers were added. The added
+/// tracers are not sampled otherwise.
 pub(super) fn refine(
     tracer: &Tracer,
     settings: &Settings,
     (t_end, dt): (f64, f64),
     (stride, last): (usize, usize),
     mut rows: Vec<(f64, Option<Row>)>,
-    cap: usize,
+    (cap, mesh_gap, end_gap): (usize, f64, f64),
 ) -> Refined {
-    let limit = END_LINE_GAP * tracer.cell().width;
-    // The end-time line within `END_LINE_GAP·W`, every earlier column within `MESH_GAP·W`.
-    let mesh = MESH_GAP * tracer.cell().width;
+    let limit = end_gap * tracer.cell().width;
+    // The end-time line within `end_gap·W`, every earlier column within `gap·W`.
+    let mesh = mesh_gap * tracer.cell().width;
     let far = |a: &[[f64; 3]], b: &[[f64; 3]]| {
         let n = a.len().min(b.len());
         n > 0

@@ -430,6 +430,15 @@ pub struct PathsSpec {
     /// [1, 1e12]. Default 1e6: about a minute of integration on two cores.
     #[serde(default = "default_max_tracer_time")]
     pub max_tracer_time: f64,
+    /// The largest gap left between neighbouring tracers of the refined surface before the end
+    /// time, as a share of W, in [1e-3, 0.2]; the end-time line is refined to a quarter of it.
+    /// The released line's length and layers are resolved to it. Default 0.04.
+    #[serde(default = "default_resolution")]
+    pub resolution: f64,
+}
+
+fn default_resolution() -> f64 {
+    crate::paths::MESH_GAP
 }
 
 fn default_tracers() -> usize {
@@ -509,6 +518,7 @@ impl PathsSpec {
                 ),
             ));
         }
+        super::within("paths.resolution", self.resolution, 1e-3, 0.2)?;
         self.check_budget()?;
         self.release()
             .settings
@@ -570,6 +580,7 @@ impl PathsSpec {
             dt: self.dt,
             settings: self.integration.settings(method, Some(self.t_end)),
             refine_cap: self.refine_cap(),
+            resolution: self.resolution,
         }
     }
 

@@ -134,5 +134,6 @@ pub fn release(tracers: usize, t_end: f64, dt: f64) -> stripes::paths::Release {
             ..Default::default()
         },
         refine_cap: stripes::paths::END_LINE_CAP,
+        resolution: stripes::paths::MESH_GAP,
     }
 }

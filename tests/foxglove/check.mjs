@@ -263,10 +263,15 @@ async function main(argv) {
           .map((p) => `[${p.severity}] ${p.message}`)
           .join("\n  ")}`,
     );
-    expect(init.topics.length === 7, `McapIndexedIterableSource found ${init.topics.length} topics, expected 7`);
+    expect(init.topics.length === 10, `McapIndexedIterableSource found ${init.topics.length} topics, expected 10`);
 
     const schemaNames = [...reader.schemasById.values()].map((s) => `${s.name}:${s.encoding}`).sort();
-    const wantSchemas = ["foxglove.PointCloud", "foxglove.SceneUpdate", "tracersamples.TracerSamples"].map(
+    const wantSchemas = [
+      "foxglove.PointCloud",
+      "foxglove.SceneUpdate",
+      "linemeasures.LineMeasures",
+      "tracersamples.TracerSamples",
+    ].map(
       (n) => `${n}:protobuf`,
     );
     expect(
@@ -274,13 +279,21 @@ async function main(argv) {
       () => `schemas ${JSON.stringify(schemaNames)}, expected ${JSON.stringify(wantSchemas)}`,
     );
     const topics = [...reader.channelsById.values()].map((c) => c.topic).sort();
-    const wantTopics = [...SPECIES.map((s) => `/playback/${s}`), "/scene", ...SPECIES.map((s) => `/tracers/${s}`)];
+    const wantTopics = [
+      ...SPECIES.map((s) => `/line/${s}`),
+      ...SPECIES.map((s) => `/playback/${s}`),
+      "/scene",
+      ...SPECIES.map((s) => `/tracers/${s}`),
+    ].sort();
+    // The line's measures come at the surface's mesh times: every sample time of a recording of
+    // at most 101 samples, which is what this check reads.
+    expect(samples <= 101, `this check counts the line messages of a small recording, not ${samples} samples`);
     expect(
       JSON.stringify(topics) === JSON.stringify(wantTopics),
       () => `topics ${JSON.stringify(topics)}, expected ${JSON.stringify(wantTopics)}`,
     );
 
-    const wantTotal = SPECIES.length + 6 * samples;
+    const wantTotal = SPECIES.length + 9 * samples;
     const statsCount = reader.statistics?.messageCount;
     expect(statsCount === BigInt(wantTotal), `statistics say ${statsCount} messages, expected ${wantTotal}`);
 
@@ -302,6 +315,16 @@ async function main(argv) {
       counts.set(topic, counts.get(topic) + 1);
       if (topic === "/scene") {
         surfacePoints += checkScene(msg, message.logTime, width, sceneIds);
+      } else if (topic.startsWith("/line/")) {
+        const species = topic.slice("/line/".length);
+        expect(msg.species === species, `${topic}: species '${msg.species}'`);
+        expect(
+          BigInt(Math.round(msg.t * 1e9)) === message.logTime,
+          `${topic}: t = ${msg.t} at log time ${message.logTime}`,
+        );
+        expect(msg.length_2d > 0 && msg.length_3d >= msg.length_2d, `${topic}: lengths ${msg.length_2d}, ${msg.length_3d}`);
+        // the release line crosses its probe, the middle of the line, once
+        expect(msg.t > 0 || msg.layers === 1, `${topic}: ${msg.layers} layers at t = 0`);
       } else if (topic.startsWith("/playback/")) {
         if (!firstPoints.has(topic)) firstPoints.set(topic, []);
         firstPoints.get(topic).push(checkPlayback(topic, msg, message.logTime));

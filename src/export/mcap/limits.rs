@@ -35,14 +35,31 @@ const CHUNK_CHANNEL_BYTES: u64 = 25;
 /// measured on a small scene).
 const FIXED_BYTES: u64 = 16 << 10;
 
-/// The bytes of the three schemas' descriptor sets, written twice (records and summary).
+/// The bytes of the four schemas' descriptor sets, written twice (records and summary).
 fn schema_bytes() -> u64 {
     use foxglove::messages::{PointCloud, SceneUpdate};
     let len = |s: Option<foxglove::Schema>| s.map_or(0, |s| s.name.len() + s.data.len() + 64);
     let one = len(SceneUpdate::get_schema())
         + len(PointCloud::get_schema())
-        + len(super::TracerSamples::get_schema());
+        + len(super::TracerSamples::get_schema())
+        + len(super::LineMeasures::get_schema());
     2 * one as u64
+}
+
+/// Bytes of a `/line` message at most: the time and species (16), 17 doubles (153), two
+/// counts (12), with its record and index entry; one per species and mesh time.
+const LINE_BYTES: u64 = 16 + 153 + 12 + RECORD_BYTES;
+
+/// Bytes of the `/line` channels of `species` species over `samples` sample times (a message at
+/// each of the surface's mesh times, at most `MESH_COLUMNS + 1`).
+fn line_bytes(species: u64, samples: u64) -> u64 {
+    species * samples.min(crate::paths::MESH_COLUMNS as u64 + 1) * LINE_BYTES
+}
+
+/// Channels of a recording of `species` species: `/scene`, and per species `/playback`,
+/// `/tracers` and `/line`.
+fn channels(species: u64) -> u64 {
+    1 + 3 * species
 }
 
 /// Log time of `t̃`, nanoseconds from the Unix epoch.
@@ -134,7 +151,12 @@ impl Release {
             (self.tracers as u64, self.samples() as u64, self.t_end),
             true,
         )?;
-        file_bound(stream, 1 + 2 * self.species.len() as u64, 0, 0)
+        file_bound(
+            stream + line_bytes(self.species.len() as u64, self.samples() as u64),
+            channels(self.species.len() as u64),
+            0,
+            0,
+        )
     }
 
     /// Refuses a release whose sample stream alone would not fit in `available` bytes of disk.
@@ -171,7 +193,12 @@ impl PathsData {
             (tracers as u64, self.samples as u64, self.t_end),
             self.wave.is_some(),
         )?;
-        file_bound(stream, 1 + 2 * species.len() as u64, scene, scene_messages)
+        file_bound(
+            stream + line_bytes(species.len() as u64, self.samples as u64),
+            channels(species.len() as u64),
+            scene,
+            scene_messages,
+        )
     }
 
     /// Refuses a recording that would not fit in `available` bytes of disk, now that its scene

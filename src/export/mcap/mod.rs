@@ -10,6 +10,9 @@
 //!   is then, with a trail of its recent path, so that playback in the 3D panel moves.
 //! - `/tracers/<species>`: a `tracersamples.TracerSamples` message at every sample time, every
 //!   tracer's `x, y, z` (and `φ^s` with a wave), for plots.
+//! - `/line/<species>`: a `linemeasures.LineMeasures` message at every mesh time of the
+//!   surface (at most 101): the released line's spread, length, layers and resolution
+//!   ([`crate::line`]), for Foxglove's Plot panel (`/line/large.length_2d` against time).
 //!
 //! Every channel is protobuf with its descriptor set as the schema: the Foxglove messages are
 //! the SDK's own types (`foxglove::messages`), and the samples' schema is derived from
@@ -19,14 +22,17 @@
 //!
 //! Time base: log time is `t̃ × 10⁹` nanoseconds, `t̃ = 0` at the Unix epoch (1970-01-01
 //! 00:00:00 UTC): one unit of `t̃` (the rotation time `1/Ω`) plays as one second. Messages are
-//! written in time order, with the crate's defaults (zstd chunks, indexes, summary, CRCs), and
+//! written in time order, in 4 MiB chunks (uncompressed by default, zstd or lz4 when asked)
+//! with the crate's indexes, summary and CRCs.
 //!
-//! The pieces: [`limits`] (the time base and the bytes a recording takes), [`scene`] (the Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds),
+//! The pieces: [`limits`] (the time base and the bytes a recording takes), [`scene`] (the
+//! Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds), [`line`] (the line's measures),
 //! [`samples`] (the samples' schema and their hand-written encoder), [`metadata`] (the file's
 //! metadata record) and [`recorder`] (the [`SampleSink`](crate::paths::SampleSink) with its
 //! writer thread). What was recorded is summed up by the JSON and notes exporters.
 
 pub mod limits;
+pub mod line;
 pub mod metadata;
 pub mod playback;
 pub mod recorder;
@@ -34,6 +40,7 @@ pub mod samples;
 pub mod scene;
 
 pub use limits::{MAX_T_END, MIN_DT, NANOS_PER_TIME_UNIT, log_time};
+pub use line::{LineMeasures, line_message};
 pub use metadata::metadata;
 pub use recorder::{Compression, Recorder, Recording};
 pub use samples::{TracerSample, TracerSamples, encode_samples, samples_message};

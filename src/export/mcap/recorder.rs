@@ -2,6 +2,7 @@
 //! on the rayon pool and written by a thread of its own, the metadata and the scene file at
 //! the end.
 
+use super::line::{LineMeasures, line_message};
 use super::playback::{TRAIL_POINTS, TRAIL_SPAN, cloud};
 use super::samples::{TracerSamples, encode_samples};
 use super::{RecordError, log_time, metadata, scene_updates};
@@ -80,6 +81,8 @@ impl Recording {
 struct Channels {
     tracers: Vec<u16>,
     playback: Vec<u16>,
+    /// Per species, its `/line` channel and its measures' encoded messages by sample index.
+    line: Vec<(u16, BTreeMap<usize, Vec<u8>>)>,
     species: Vec<Species>,
     width: f64,
     wave: Option<crate::wave::Wave>,
@@ -226,10 +229,12 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         let scene_schema = add_schema::<SceneUpdate, W>(w)?;
         let cloud_schema = add_schema::<PointCloud, W>(w)?;
         let tracer_schema = add_schema::<TracerSamples, W>(w)?;
+        let line_schema = add_schema::<LineMeasures, W>(w)?;
         let scene = w.add_channel(scene_schema, "/scene", "protobuf", &no_meta)?;
         let mut tracers = Vec::new();
         let mut playback = Vec::new();
-        for sp in &data.species {
+        let mut line = Vec::new();
+        for (s, sp) in data.species.iter().enumerate() {
             let mut m = BTreeMap::new();
             m.insert("species".to_string(), sp.species.name().to_string());
             let name = sp.species.name();
@@ -245,6 +250,14 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 "protobuf",
                 &m,
             )?);
+            let channel = w.add_channel(line_schema, &format!("/line/{name}"), "protobuf", &m)?;
+            let mut by_k = BTreeMap::new();
+            if let Some(l) = data.line.get(s) {
+                for t in &l.times {
+                    by_k.insert(t.k, encode(&line_message(l, t), 256)?);
+                }
+            }
+            line.push((channel, by_k));
         }
         let n_updates = updates.len() as u64;
         for (i, bytes) in updates.into_iter().enumerate() {
@@ -262,6 +275,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         self.channels = Some(Channels {
             tracers,
             playback,
+            line,
             species: data.species.iter().map(|s| s.species).collect(),
             width: data.width,
             wave: data.wave,
@@ -375,6 +389,15 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                         log_time,
                         bytes: samples,
                     });
+                    let (channel_id, by_k) = &c.line[s];
+                    if let Some(bytes) = by_k.get(&k) {
+                        batch.push(Encoded {
+                            channel_id: *channel_id,
+                            sequence,
+                            log_time,
+                            bytes: bytes.clone(),
+                        });
+                    }
                 }
             }
             self.send(batch)?;

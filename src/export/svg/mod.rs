@@ -1,12 +1,14 @@
 //! SVG figures, drawn with plotters, one file per figure family with the shared palette.
 
 pub mod field;
+pub mod line;
 pub mod loops;
 pub mod mixing;
 pub mod paths;
 pub mod study;
 
 pub use field::field_svg;
+pub use line::{LineChart, line_svg};
 pub use loops::{LoopQuantity, loops_svg};
 pub use mixing::{FamilyAxis, family_svg, recirculation_svg, residence_svg};
 pub use paths::{paths_3d_svg, paths_axis_svg};
@@ -138,6 +140,29 @@ impl Exporter for Svg {
                 }
             }
             Block::Paths(d, _) => {
+                let what = format!("{mix} mix, {lambda}, t̃ = 0 to {}", d.t_end);
+                for (file, chart, title) in [
+                    (
+                        "dispersion.svg",
+                        LineChart::Dispersion,
+                        "Downslope spread of the released line against its ballistic limit",
+                    ),
+                    (
+                        "stretching.svg",
+                        LineChart::Stretching,
+                        "Length of the released line",
+                    ),
+                    (
+                        "layers.svg",
+                        LineChart::Layers,
+                        "Layers of the released line at its probe",
+                    ),
+                ] {
+                    out.push(svg(
+                        file,
+                        line_svg(&d.line, chart, &format!("{title} ({what})"))?,
+                    ));
+                }
                 if ctx.figures {
                     let what = format!("{mix} mix, {lambda}, t̃ = 0 to {}", d.t_end);
                     out.push(svg(
