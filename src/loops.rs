@@ -24,6 +24,13 @@ impl Default for LoopMethod {
     }
 }
 
+impl LoopMethod {
+    /// The name of the default method, as the command line takes it.
+    pub fn default_name() -> String {
+        LoopMethod::default().into()
+    }
+}
+
 impl std::str::FromStr for LoopMethod {
     type Err = String;
     fn from_str(s: &str) -> Result<Self, String> {

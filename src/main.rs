@@ -6,7 +6,7 @@ use indicatif::{ProgressBar, ProgressStyle};
 use std::path::{Path, PathBuf};
 use std::time::Duration;
 use stripes::export::folder::{OutputRoot, Synced};
-use stripes::integrate::Settings;
+use stripes::integrate::{Settings, settings};
 use stripes::loops::{LoopMethod, Measure, Starts, Sweep, SweepError, sweep};
 use stripes::observe::Observer;
 use stripes::scenario::{FlowSpec, IntegrationSpec, LoopsSpec, Scene, SceneError};
@@ -17,84 +17,230 @@ use stripes::wave::Wave;
 #[command(
     name = "stripes",
     version,
-    about = "Particle paths and loop periods through the exact breaking size-segregation wave of a granular avalanche with secondary vortices"
+    about = "Particle paths and loop periods through the exact breaking size-segregation wave of a granular avalanche with secondary vortices",
+    override_usage = "stripes [run] [SCENE.json ...] [--out DIR]\n       stripes <wave|period|mixing> [OPTIONS]",
+    // `stripes s.json --out o` is `stripes run s.json --out o`: the run's arguments stand
+    // at the top level too, unless a subcommand is named.
+    args_conflicts_with_subcommands = true,
+    subcommand_negates_reqs = true,
+    after_help = THREADS_HELP
 )]
 struct Cli {
+    #[command(flatten)]
+    run: RunArgs,
     #[command(subcommand)]
     command: Option<Command>,
 }
 
+/// What `run` (and a bare `stripes`) takes.
+#[derive(clap::Args)]
+struct RunArgs {
+    /// Scene files (JSON, see the README's Scenes); none means every *.json in scenarios/ of
+    /// the current folder.
+    #[arg(value_name = "SCENE.json")]
+    scenes: Vec<PathBuf>,
+    /// Output folder: each scene is written to DIR/<name>/.
+    #[arg(long, value_name = "DIR", default_value = "output")]
+    out: PathBuf,
+}
+
+/// Shown under every command's help: the thread count is the one setting outside the flags.
+const THREADS_HELP: &str = "Threads: loops, studies and paths run on rayon's pool, one thread per core by default; \
+set RAYON_NUM_THREADS=N to use N. Results are identical for every thread count.";
+
 #[derive(Subcommand)]
 enum Command {
-    /// Run scenes (default: every *.json in scenarios/), writing OUT/<name>/.
-    Run {
-        /// Scene files; none means every scene in scenarios/.
-        scenes: Vec<PathBuf>,
-        /// Output folder.
-        #[arg(long, default_value = "output")]
-        out: PathBuf,
-    },
+    /// Run scenes (default: every *.json in scenarios/), writing OUT/<name>/. `run` may be left
+    /// out: `stripes s.json --out o` is the same.
+    #[command(after_help = THREADS_HELP)]
+    Run(RunArgs),
     /// Print the exact steady wave (§6.4) as one JSON object.
     Wave {
         #[command(flatten)]
         flow: FlowArgs,
     },
-    /// Measure projected loop periods (figure 15) and print a JSON array, one object per start.
-    #[command(group(clap::ArgGroup::new("starts_from").required(true).args(["y0", "starts", "y0_file"])))]
+    /// Measure projected loop periods (figure 15), one result per start: a JSON array of
+    /// objects, or CSV rows with `--format csv`.
+    #[command(
+        group(clap::ArgGroup::new("starts_from").required(true).args(["y0", "starts", "y0_file"])),
+        after_help = THREADS_HELP
+    )]
     Period {
-        #[arg(long)]
+        /// Which grains: `bulk` (the flow itself), `small` or `large`.
+        #[arg(long, value_name = "bulk|small|large")]
         species: Species,
-        /// Starts on the midline z = 1/2, comma-separated.
-        #[arg(long, value_delimiter = ',', allow_hyphen_values = true)]
+        /// Starts on the midline z̃ = 1/2, as ỹ (in units of the depth H), comma-separated; each
+        /// inside the species' domain: bulk (0, W), small (0, ỹ_C), large (ỹ_A, W).
+        #[arg(
+            long,
+            value_name = "Y[,Y...]",
+            value_delimiter = ',',
+            allow_hyphen_values = true
+        )]
         y0: Vec<f64>,
-        /// N evenly spaced, cell-centred starts across the species' domain, as scenes take.
-        #[arg(long)]
+        #[arg(long, value_name = "N", help = starts_help())]
         starts: Option<usize>,
-        /// Starts from a file (or `-` for standard input): one number a line, or a JSON array.
-        #[arg(long)]
+        #[arg(long, value_name = "PATH|-", help = y0_file_help())]
         y0_file: Option<PathBuf>,
-        /// Output format.
+        /// Output format: `json` (an array, one object per start) or `csv` (the columns of
+        /// loops.csv, one row per start).
         #[arg(long, value_enum, default_value = "json")]
         format: Format,
         #[command(flatten)]
         flow: FlowArgs,
-        /// An integrator, or `exact` for the closed-form paths.
-        #[arg(long, default_value = "dop853-regions")]
+        #[arg(long, value_name = "M", default_value = "dop853-regions", hide_default_value = true,
+              help = method_help())]
         method: LoopMethod,
-        #[arg(long, default_value_t = Settings::default().rtol, allow_hyphen_values = true)]
+        #[arg(long, value_name = "R", default_value_t = Settings::default().rtol, hide_default_value = true,
+              allow_hyphen_values = true, help = rtol_help(Some(Settings::default().rtol)))]
         rtol: f64,
-        #[arg(long, default_value_t = Settings::default().atol, allow_hyphen_values = true)]
+        #[arg(long, value_name = "A", default_value_t = Settings::default().atol, hide_default_value = true,
+              allow_hyphen_values = true, help = atol_help())]
         atol: f64,
-        /// Fixed step of rk4.
-        #[arg(long, default_value_t = Settings::default().step, allow_hyphen_values = true)]
+        #[arg(long, value_name = "H", default_value_t = Settings::default().step, hide_default_value = true,
+              allow_hyphen_values = true, help = step_help())]
         step: f64,
-        #[arg(long, default_value_t = Settings::default().t_max, allow_hyphen_values = true)]
+        #[arg(long, value_name = "T", default_value_t = Settings::default().t_max, hide_default_value = true,
+              allow_hyphen_values = true, help = t_max_help())]
         t_max: f64,
     },
     /// Measure how the vortex mixes (recirculation, residence by region, downslope separation,
     /// segregation of the field), each from the field and from the loops, and print one JSON
     /// object (or CSV rows, one per species).
+    #[command(after_help = THREADS_HELP)]
     Mixing {
         #[command(flatten)]
         flow: FlowArgs,
-        /// Species to follow, comma-separated (default all).
-        #[arg(long, value_delimiter = ',')]
+        /// Species to follow, comma-separated: any of `bulk`, `small`, `large` [default: all
+        /// three].
+        #[arg(long, value_name = "S[,S...]", value_delimiter = ',')]
         species: Vec<Species>,
         /// How each loop is measured: `exact` (closed form, with residence by region) or an
-        /// integrator.
-        #[arg(long, default_value = "exact")]
+        /// integrator (rk4, dopri5, dop853, dopri5-regions, dop853-regions).
+        #[arg(long, value_name = "M", default_value = "exact")]
         method: LoopMethod,
-        /// Relative tolerance of an integrator.
-        #[arg(long, allow_hyphen_values = true)]
+        #[arg(long, value_name = "R", allow_hyphen_values = true, help = rtol_help(None))]
         rtol: Option<f64>,
-        /// Relative error bar asked of the integrals over the starts, in [1e-13, 1e-3].
-        #[arg(long, default_value_t = stripes::mixing::Params::default().tolerance, allow_hyphen_values = true)]
+        #[arg(long, value_name = "E", default_value_t = stripes::mixing::Params::default().tolerance,
+              hide_default_value = true, allow_hyphen_values = true, help = tolerance_help())]
         tolerance: f64,
-        /// Output format.
+        /// Output format: `json` (one object) or `csv` (one row per species).
         #[arg(long, value_enum, default_value = "json")]
         format: Format,
     },
 }
+
+/// `number` as a person writes it, the shorter of the plain and the exponent forms: `1e-10`,
+/// `1e9`, `500`, `1.85`.
+fn human(number: f64) -> String {
+    let (plain, exp) = (format!("{number}"), format!("{number:e}"));
+    if exp.len() < plain.len() { exp } else { plain }
+}
+
+fn starts_help() -> String {
+    format!(
+        "N evenly spaced starts across the species' domain, as scenes take them: the centres of N \
+         equal parts of the domain (so none sits on its ends); a start that would sit on the vortex \
+         centre, where the grain is at rest (bulk, and small grains of the core), is moved a quarter \
+         of the spacing right. 1 to {MAX_PERIOD_STARTS}"
+    )
+}
+
+fn y0_file_help() -> String {
+    format!(
+        "Starts from a file (or `-` for standard input): one number a line (blank lines, `#` \
+         comments and a trailing `# note` skipped), or a JSON array; at most {MAX_PERIOD_STARTS} \
+         starts, lines at most {MAX_START_LINE} characters"
+    )
+}
+
+fn method_help() -> String {
+    format!(
+        "Integrator: rk4 (fixed step), dopri5, dop853 (step blindly across the jumps), dopri5-regions, \
+         dop853-regions (stop at every boundary of the field); or exact (the closed-form paths of \
+         appendices A-B, no integration) [default: {}]",
+        LoopMethod::default_name()
+    )
+}
+
+fn rtol_help(default: Option<f64>) -> String {
+    let d = match default {
+        Some(r) => human(r),
+        None => format!(
+            "{} with an integrator; unused by exact",
+            human(Settings::default().rtol)
+        ),
+    };
+    format!(
+        "Relative tolerance of the adaptive methods (dimensionless): {} [default: {d}]",
+        settings::RTOL_ALLOWED
+    )
+}
+
+fn atol_help() -> String {
+    format!(
+        "Absolute tolerance of the adaptive methods, in units of the depth H: {} [default: {}]",
+        settings::ATOL_ALLOWED,
+        human(Settings::default().atol)
+    )
+}
+
+fn step_help() -> String {
+    format!(
+        "Fixed step of rk4, in rotation units 1/Ω: {} [default: {}]",
+        settings::STEP_ALLOWED,
+        human(Settings::default().step)
+    )
+}
+
+fn t_max_help() -> String {
+    format!(
+        "Give up on a loop not closed by this time (no-return), in rotation units 1/Ω; holds for \
+         exact too: {} [default: {}]",
+        settings::T_MAX_ALLOWED,
+        human(Settings::default().t_max)
+    )
+}
+
+fn tolerance_help() -> String {
+    let (lo, hi) = stripes::mixing::TOLERANCE_RANGE;
+    format!(
+        "Relative error bar asked of the integrals over the starts (dimensionless): in [{}, {}] [default: {}]",
+        human(lo),
+        human(hi),
+        human(stripes::mixing::Params::default().tolerance)
+    )
+}
+
+fn lambda_help() -> String {
+    let (lo, hi) = stripes::scenario::LAMBDA_RANGE;
+    format!(
+        "Λ = q/(HΩ) (4.15), segregation against rotation (dimensionless): in [{}, {}] [required]",
+        human(lo),
+        human(hi)
+    )
+}
+
+fn width_help() -> String {
+    let (lo, hi) = stripes::scenario::WIDTH_RANGE;
+    format!(
+        "Cell width W̃ (5.1), in units of the depth H: in [{}, {}] [default: {} (the paper's)]",
+        human(lo),
+        human(hi),
+        human(DEFAULT_WIDTH)
+    )
+}
+
+fn mix_help() -> String {
+    format!(
+        "LARGE:SMALL by volume, e.g. 30:70 (30 % large, small fraction 0.7): both parts finite \
+         and > 0, within {} of each other [required]",
+        human(stripes::scenario::MAX_MIX_RATIO)
+    )
+}
+
+/// The paper's cell width (figure 12).
+const DEFAULT_WIDTH: f64 = 1.85;
 
 #[derive(Clone, Copy, clap::ValueEnum)]
 enum Format {
@@ -181,8 +327,9 @@ fn read_starts(path: &Path) -> Result<Vec<f64>> {
         }
         let text = std::str::from_utf8(&buf)
             .map_err(|_| anyhow::anyhow!("--y0-file {name}, line {line_no}: not text (UTF-8)"))?;
-        let t = text.trim();
-        if t.is_empty() || t.starts_with('#') {
+        // A `#` starts a comment, on a line of its own or after the start (`0.3 # note`).
+        let t = text.split('#').next().unwrap_or_default().trim();
+        if t.is_empty() {
             continue;
         }
         let shown: String = t.chars().take(40).collect();
@@ -229,12 +376,12 @@ fn print_out(text: &str) -> Result<()> {
 /// The flow: `Λ`, the cell width and the mix.
 #[derive(clap::Args)]
 struct FlowArgs {
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_name = "L", allow_hyphen_values = true, help = lambda_help())]
     lambda: f64,
-    #[arg(long, default_value_t = 1.85, allow_hyphen_values = true)]
+    #[arg(long, value_name = "W", default_value_t = DEFAULT_WIDTH, hide_default_value = true,
+          allow_hyphen_values = true, help = width_help())]
     width: f64,
-    /// LARGE:SMALL, e.g. 30:70.
-    #[arg(long, allow_hyphen_values = true)]
+    #[arg(long, value_name = "LARGE:SMALL", allow_hyphen_values = true, help = mix_help())]
     mix: String,
 }
 
@@ -300,14 +447,27 @@ fn scene_files(scenes: Vec<PathBuf>) -> Result<Vec<PathBuf>> {
         return Ok(scenes);
     }
     let dir = Path::new("scenarios");
+    let here = std::env::current_dir()
+        .map(|d| d.display().to_string())
+        .unwrap_or_else(|_| "the current folder".into());
     let mut files: Vec<PathBuf> = std::fs::read_dir(dir)
-        .with_context(|| format!("listing {}", dir.display()))?
+        .with_context(|| {
+            format!(
+                "no scene files given, so listing the default scenes in {}/{}: run from the \
+                 stripes checkout, or name scene files (stripes run SCENE.json ... --out DIR)",
+                here,
+                dir.display()
+            )
+        })?
         .filter_map(|e| e.ok().map(|e| e.path()))
         .filter(|p| p.extension().is_some_and(|x| x == "json"))
         .collect();
     files.sort();
     if files.is_empty() {
-        bail!("no scenes (*.json) in {}", dir.display());
+        bail!(
+            "no scenes (*.json) in {here}/{}: name scene files (stripes run SCENE.json ...)",
+            dir.display()
+        );
     }
     Ok(files)
 }
@@ -403,11 +563,8 @@ fn main() -> std::process::ExitCode {
 
 fn real_main() -> Result<()> {
     let cli = Cli::parse();
-    match cli.command.unwrap_or(Command::Run {
-        scenes: Vec::new(),
-        out: PathBuf::from("output"),
-    }) {
-        Command::Run { scenes, out } => run(scenes, &out),
+    match cli.command.unwrap_or(Command::Run(cli.run)) {
+        Command::Run(RunArgs { scenes, out }) => run(scenes, &out),
         Command::Wave { flow } => {
             let flow = flow.spec().resolve().map_err(flag)?;
             let wave = Wave::solve(flow.lambda, flow.width, flow.small_fraction)?;

@@ -225,11 +225,30 @@ impl Tracer {
         })
     }
 
-    /// `n` evenly spaced starts across the open domain (cell-centred, so no start sits on an end).
+    /// `n` evenly spaced starts across the open domain (cell-centred, so no start sits on an
+    /// end). A start on a stagnation point (the vortex centre, for bulk grains and for grains of
+    /// a pure region there: an odd count of bulk starts puts one on it) has no loop, so it is
+    /// moved a quarter of the spacing right, which keeps it inside the domain and between its
+    /// neighbours.
     pub fn even_starts(&self, n: usize) -> Vec<f64> {
         let (lo, hi) = self.domain();
+        let spacing = (hi - lo) / n as f64;
         (0..n)
             .map(|k| lo + (hi - lo) * (k as f64 + 0.5) / n as f64)
+            .map(|y0| {
+                if self.at_rest(y0) {
+                    y0 + 0.25 * spacing
+                } else {
+                    y0
+                }
+            })
             .collect()
+    }
+
+    /// Whether a grain at `(y0, 1/2)` is at rest: `v` vanishes on the midline (4.16), so the
+    /// test is on `dz/dt` of (7.1)-(7.2), to the same `1e-12` the integrator's run uses.
+    pub fn at_rest(&self, y0: f64) -> bool {
+        let (_, vz) = self.velocity_centred(None, y0 - 0.5 * self.cell().width, 0.0);
+        vz.abs() <= 1e-12 || !vz.is_finite()
     }
 }

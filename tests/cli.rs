@@ -285,3 +285,248 @@ fn the_whole_mix_range_works_and_flags_name_themselves() {
     let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
     assert_eq!(v["small_fraction"], 0.5);
 }
+
+/// The synopsis `stripes [run] [SCENE.json ...] [--out DIR]`: `run` may be left out, with
+/// scene files or without (then every scene in scenarios/).
+#[test]
+fn run_may_be_left_out_as_the_synopsis_says() {
+    let d = tempfile::tempdir().unwrap();
+    std::fs::create_dir(d.path().join("scenarios")).unwrap();
+    let scene =
+        r#"{"name":"f1","flow":{"lambda":1.5,"width":1.85,"mix":"50:50"},"field":{"grid":[5,4]}}"#;
+    std::fs::write(d.path().join("scenarios/f1.json"), scene).unwrap();
+    for (args, out) in [
+        (vec!["run", "scenarios/f1.json", "--out", "o1"], "o1"),
+        (vec!["scenarios/f1.json", "--out", "o2"], "o2"),
+        (vec!["--out", "o3"], "o3"),
+        (vec!["--out", "o4", "scenarios/f1.json"], "o4"),
+    ] {
+        let o = stripes(&args, d.path());
+        assert!(o.status.success(), "{args:?}: {}", text(&o));
+        let json = std::fs::read(d.path().join(out).join("f1/field.json")).unwrap();
+        assert_eq!(
+            json,
+            std::fs::read(d.path().join("o1/f1/field.json")).unwrap(),
+            "{args:?}"
+        );
+    }
+    // Bare `stripes` writes output/.
+    let o = stripes(&[], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    assert!(d.path().join("output/f1/field.json").exists());
+    // A subcommand's name is still the subcommand.
+    let o = stripes(&["wave", "--lambda", "1.5", "--mix", "30:70"], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+}
+
+/// Outside the checkout, a bare run says where it looked and what to do instead.
+#[test]
+fn a_run_without_scenarios_names_the_folder_and_gives_a_hint() {
+    let d = tempfile::tempdir().unwrap();
+    let o = stripes(&["--out", "o"], d.path());
+    assert!(!o.status.success());
+    let t = text(&o);
+    let dir = std::fs::canonicalize(d.path()).unwrap();
+    assert!(
+        t.contains(&format!("{}/scenarios", dir.display()))
+            || t.contains(&format!("{}/scenarios", d.path().display())),
+        "{t}"
+    );
+    assert!(
+        t.contains("run from the stripes checkout") && t.contains("SCENE.json"),
+        "{t}"
+    );
+}
+
+/// Every option of every command says what it is, and the numbers in its help are the ones the
+/// checks enforce and the defaults used, written as a person writes them.
+#[test]
+fn help_describes_every_option_with_its_range_and_default() {
+    use stripes::integrate::{Settings, settings};
+    let d = tempfile::tempdir().unwrap();
+    let help = |cmd: &str| {
+        let o = stripes(&[cmd, "--help"], d.path());
+        assert!(o.status.success());
+        String::from_utf8(o.stdout).unwrap()
+    };
+    for cmd in ["run", "wave", "period", "mixing"] {
+        let h = help(cmd);
+        // Every option line has words after its name.
+        for line in h.lines().filter(|l| l.trim_start().starts_with("--")) {
+            let words = line.trim().split_once("  ").map_or("", |x| x.1).trim();
+            assert!(words.len() > 10, "{cmd}: {line:?} is not described");
+        }
+        assert!(!h.contains("0.0000"), "{cmd}: a number in full: {h}");
+        assert!(h.contains("RAYON_NUM_THREADS") || cmd == "wave", "{cmd}");
+    }
+    let p = help("period");
+    let s = Settings::default();
+    for needle in [
+        format!("{} [default: {:e}]", settings::RTOL_ALLOWED, s.rtol),
+        format!("{} [default: {:e}]", settings::ATOL_ALLOWED, s.atol),
+        format!("{} [default: {:e}]", settings::STEP_ALLOWED, s.step),
+        format!("{} [default: {}]", settings::T_MAX_ALLOWED, s.t_max),
+        format!(
+            "in [{:e}, {:e}]",
+            stripes::scenario::LAMBDA_RANGE.0,
+            stripes::scenario::LAMBDA_RANGE.1
+        ),
+        format!(
+            "in [{:e}, {:e}]",
+            stripes::scenario::WIDTH_RANGE.0,
+            stripes::scenario::WIDTH_RANGE.1
+        ),
+        format!("within {:e}", stripes::scenario::MAX_MIX_RATIO),
+        "--format csv".into(),
+        "rotation units".into(),
+    ] {
+        assert!(p.contains(&needle), "period --help lacks {needle:?}:\n{p}");
+    }
+    // The period command's own line does not promise JSON alone.
+    assert!(!p.contains("and print a JSON array"), "{p}");
+    let m = help("mixing");
+    let (lo, hi) = stripes::mixing::TOLERANCE_RANGE;
+    assert!(m.contains(&format!("in [{lo:e}, {hi:e}]")), "{m}");
+    // And the ranges are the checks': the bounds pass, just past them fails.
+    let period = |extra: &[&str]| {
+        let mut a = vec![
+            "period",
+            "--species",
+            "bulk",
+            "--y0",
+            "0.3",
+            "--mix",
+            "30:70",
+        ];
+        a.extend_from_slice(extra);
+        stripes(&a, d.path()).status.success()
+    };
+    assert!(period(&["--lambda", "1e9"]) && !period(&["--lambda", "1.0001e9"]));
+    assert!(period(&[
+        "--lambda", "1.5", "--step", "1", "--method", "rk4"
+    ]));
+    assert!(!period(&[
+        "--lambda", "1.5", "--step", "1.0001", "--method", "rk4"
+    ]));
+}
+
+#[test]
+fn a_starts_file_takes_trailing_comments() {
+    let d = tempfile::tempdir().unwrap();
+    let f = d.path().join("starts.txt");
+    std::fs::write(
+        &f,
+        "# starts\n0.3 # near the wall\n0.5\t# tab, then a note\n  0.7#\n",
+    )
+    .unwrap();
+    let o = stripes(
+        &[
+            "period",
+            "--species",
+            "bulk",
+            "--lambda",
+            "1.5",
+            "--mix",
+            "30:70",
+            "--y0-file",
+            f.to_str().unwrap(),
+        ],
+        d.path(),
+    );
+    assert!(o.status.success(), "{}", text(&o));
+    let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+    let y0: Vec<f64> = v
+        .as_array()
+        .unwrap()
+        .iter()
+        .map(|r| r["y0"].as_f64().unwrap())
+        .collect();
+    assert_eq!(y0, [0.3, 0.5, 0.7]);
+    // A note is not a number: `0.3 0.4 # two` is still refused.
+    std::fs::write(&f, "0.3 0.4 # two\n").unwrap();
+    let o = stripes(
+        &[
+            "period",
+            "--species",
+            "bulk",
+            "--lambda",
+            "1.5",
+            "--mix",
+            "30:70",
+            "--y0-file",
+            f.to_str().unwrap(),
+        ],
+        d.path(),
+    );
+    assert!(
+        !o.status.success() && text(&o).contains("line 1"),
+        "{}",
+        text(&o)
+    );
+}
+
+/// Odd counts put a bulk start on the vortex centre, where a grain is at rest: the starts
+/// avoid it, so every start of every count has a loop.
+#[test]
+fn even_starts_avoid_the_stagnation_point() {
+    let d = tempfile::tempdir().unwrap();
+    for (species, mix) in [("bulk", "30:70"), ("small", "30:70"), ("large", "50:50")] {
+        for n in ["1", "3", "5", "7"] {
+            let o = stripes(
+                &[
+                    "period",
+                    "--species",
+                    species,
+                    "--lambda",
+                    "1.5",
+                    "--mix",
+                    mix,
+                    "--starts",
+                    n,
+                ],
+                d.path(),
+            );
+            assert!(o.status.success(), "{}", text(&o));
+            let v: serde_json::Value = serde_json::from_slice(&o.stdout).unwrap();
+            for r in v.as_array().unwrap() {
+                assert_eq!(r["status"], "ok", "{species} {n}: {r}");
+            }
+        }
+    }
+}
+
+/// The thread count changes nothing in what is printed.
+#[test]
+fn results_are_identical_across_thread_counts() {
+    let d = tempfile::tempdir().unwrap();
+    let run = |threads: &str, args: &[&str]| {
+        let o = Command::new(env!("CARGO_BIN_EXE_stripes"))
+            .args(args)
+            .env("RAYON_NUM_THREADS", threads)
+            .current_dir(d.path())
+            .output()
+            .unwrap();
+        assert!(o.status.success(), "{}", text(&o));
+        o.stdout
+    };
+    for args in [
+        &[
+            "period",
+            "--species",
+            "large",
+            "--lambda",
+            "1.5",
+            "--mix",
+            "30:70",
+            "--starts",
+            "300",
+        ][..],
+        &[
+            "mixing", "--lambda", "1.5", "--mix", "30:70", "--format", "csv",
+        ][..],
+    ] {
+        let one = run("1", args);
+        assert_eq!(one, run("2", args), "{args:?}");
+        assert_eq!(one, run("3", args), "{args:?}");
+    }
+}

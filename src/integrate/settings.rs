@@ -34,6 +34,12 @@ impl Default for Settings {
     }
 }
 
+/// What [`Settings::validate`] allows of each value, as its messages and `--help` say it.
+pub const RTOL_ALLOWED: &str = "must lie in (0, 1)";
+pub const ATOL_ALLOWED: &str = "must be a finite number > 0";
+pub const STEP_ALLOWED: &str = "must lie in (0, 1]";
+pub const T_MAX_ALLOWED: &str = "must be a finite number > 0";
+
 /// A bad integration setting.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{name} = {}: {allowed}", crate::number::shown(*.value))]
@@ -57,33 +63,18 @@ impl Settings {
             }
         };
         let r = self.rtol;
-        check(
-            r.is_finite() && r > 0.0 && r < 1.0,
-            "rtol",
-            r,
-            "must lie in (0, 1)",
-        )?;
+        check(r.is_finite() && r > 0.0 && r < 1.0, "rtol", r, RTOL_ALLOWED)?;
         let a = self.atol;
-        check(
-            a.is_finite() && a > 0.0,
-            "atol",
-            a,
-            "must be a finite number > 0",
-        )?;
+        check(a.is_finite() && a > 0.0, "atol", a, ATOL_ALLOWED)?;
         let h = self.step;
         check(
             h.is_finite() && h > 0.0 && h <= 1.0,
             "step",
             h,
-            "must lie in (0, 1]",
+            STEP_ALLOWED,
         )?;
         let t = self.t_max;
-        check(
-            t.is_finite() && t > 0.0,
-            "t_max",
-            t,
-            "must be a finite number > 0",
-        )?;
+        check(t.is_finite() && t > 0.0, "t_max", t, T_MAX_ALLOWED)?;
         check(
             self.max_steps >= 1,
             "max_steps",

@@ -51,6 +51,10 @@ impl Default for Params {
     }
 }
 
+/// The error bars [`Params::validate`] allows: below 1e-13 the field's own integrals
+/// (`FIELD_TOLERANCE`) cannot follow, above 1e-3 the measures' differences (a few 1e-4) are lost.
+pub const TOLERANCE_RANGE: (f64, f64) = (1e-13, 1e-3);
+
 /// A bad parameter.
 #[derive(Debug, Clone, PartialEq, thiserror::Error)]
 #[error("{name} = {value}: {allowed}")]
@@ -72,7 +76,8 @@ impl Params {
         if self.species.is_empty() {
             return bad("species", "[]".into(), "must name at least one species");
         }
-        if !(self.tolerance >= 1e-13 && self.tolerance <= 1e-3) {
+        let (lo, hi) = TOLERANCE_RANGE;
+        if !(self.tolerance >= lo && self.tolerance <= hi) {
             return bad(
                 "tolerance",
                 crate::number::shown(self.tolerance),

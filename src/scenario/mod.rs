@@ -74,6 +74,9 @@ impl SceneError {
     }
 }
 
+/// How far apart a mix's parts may be: a fraction closer to 0 or 1 than `1e-15` rounds away.
+pub const MAX_MIX_RATIO: f64 = 1e15;
+
 /// Parses `"LARGE:SMALL"` into the small-particle volume fraction.
 pub fn parse_mix(field: &str, mix: &str) -> Result<f64, SceneError> {
     let allowed = "must be \"LARGE:SMALL\" with two finite parts > 0, e.g. \"30:70\"";
@@ -86,7 +89,7 @@ pub fn parse_mix(field: &str, mix: &str) -> Result<f64, SceneError> {
     }
     // The wave of a fraction closer to 0 or 1 than 1e-15 cannot be solved for (its mass
     // equation is below rounding): say so here, with the field, not later.
-    if l / s > 1e15 || s / l > 1e15 {
+    if l / s > MAX_MIX_RATIO || s / l > MAX_MIX_RATIO {
         return Err(SceneError::new(
             field,
             format!("{mix:?}"),
