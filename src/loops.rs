@@ -3,6 +3,7 @@
 
 use crate::flow::Flow;
 use crate::integrate::{Method, Settings, Stats, Status, run_loop};
+use crate::number::shown;
 use crate::observe::Observer;
 use crate::tracer::{Species, StartError, Tracer};
 use crate::wave::{Wave, WaveError};
@@ -93,7 +94,7 @@ pub enum Measure {
 }
 
 /// One measured loop.
-#[derive(Debug, Clone, Copy, PartialEq, Serialize)]
+#[derive(Debug, Clone, PartialEq, Serialize)]
 pub struct LoopResult {
     pub species: Species,
     pub y0: f64,
@@ -109,6 +110,9 @@ pub struct LoopResult {
     pub rejected: u64,
     pub events: u64,
     pub status: Status,
+    /// Why the status is not `ok`, for a person: what was measured against what was allowed
+    /// where the check knows it (`None` when `ok`).
+    pub reason: Option<String>,
     /// The time the loop spends in each region of the wave and each half of the cell, where
     /// the method can tell: the exact loops in full (bulk loops, which carry no wave, by half
     /// only), the region methods by region (their pieces end at located boundaries), the plain
@@ -129,8 +133,17 @@ impl LoopResult {
             rejected: stats.rejected,
             events: stats.events,
             status,
+            reason: status.reason().map(String::from),
             time_in: Regional::default(),
         }
+    }
+
+    /// With `reason` in place of the status' own.
+    fn because(mut self, reason: Option<String>) -> LoopResult {
+        if reason.is_some() {
+            self.reason = reason;
+        }
+        self
     }
 }
 
@@ -146,7 +159,8 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
         .as_ref()
         .map(|_| Status::Ok)
         .unwrap_or_else(|e| e.status());
-    let mut r = LoopResult::new(tracer, y0, status, Stats::default());
+    let reason = e.as_ref().err().map(|e| e.to_string());
+    let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
         r.period = Some(e.period);
         r.closure_error = Some(0.0);
@@ -170,7 +184,12 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
 pub fn exact_until(tracer: &Tracer, y0: f64, what: Measure, t_max: f64) -> LoopResult {
     let r = exact(tracer, y0, what);
     match r.period {
-        Some(t) if t > t_max => LoopResult::new(tracer, y0, Status::NoReturn, Stats::default()),
+        Some(t) if t > t_max => LoopResult::new(tracer, y0, Status::NoReturn, Stats::default())
+            .because(Some(format!(
+                "the exact loop takes {}, longer than t_max = {}",
+                shown(t),
+                shown(t_max)
+            ))),
         _ => r,
     }
 }
@@ -209,8 +228,8 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
             )
         }
     };
-    let status = earned(tracer, y0, settings, status, t, y_end, seen);
-    let mut r = LoopResult::new(tracer, y0, status, stats);
+    let (status, reason) = earned(tracer, y0, settings, status, t, y_end, seen);
+    let mut r = LoopResult::new(tracer, y0, status, stats).because(reason);
     if status == Status::Ok {
         r.period = Some(t);
         r.drift = dx.map(|dx| dx / t);
@@ -252,19 +271,39 @@ fn earned(
     period: f64,
     y_end: f64,
     (met_wave, extent): (bool, f64),
-) -> Status {
+) -> (Status, Option<String>) {
+    if status == Status::NoReturn {
+        let why = if tracer.at_rest(y0) {
+            "the start is a stagnation point: the grain is at rest there".to_string()
+        } else {
+            format!("no loop closed by t_max = {}", shown(settings.t_max))
+        };
+        return (status, Some(why));
+    }
     if status != Status::Ok {
-        return status;
+        return (status, None);
     }
     if !(period.is_finite() && period > 0.0) {
-        return Status::BadPeriod;
+        let why = format!("period {} is not a positive finite number", shown(period));
+        return (Status::BadPeriod, Some(why));
     }
     let closure = (y_end - y0).abs();
-    if closure.is_nan() || closure > closure_bound(tracer, y0, settings) {
-        return Status::OpenLoop;
+    let bound = closure_bound(tracer, y0, settings);
+    if closure.is_nan() || closure > bound {
+        let why = format!(
+            "came back {} from its start, more than closure_bound {}",
+            shown(closure),
+            shown(bound)
+        );
+        return (Status::OpenLoop, Some(why));
     }
     if met_wave != tracer.loop_meets_wave(y0) {
-        return Status::MissedWave;
+        let why = if met_wave {
+            "seen in the wave, but by the closed form of its start its loop stays outside it"
+        } else {
+            "never seen in the wave, but by the closed form of its start its loop passes through it"
+        };
+        return (Status::MissedWave, Some(why.into()));
     }
     if settings.method.info().adaptive() {
         let width = tracer.cell().width;
@@ -272,8 +311,14 @@ fn earned(
         // What the start's own rounding already allows next to a wall (its `ulp/d`).
         let input = START_ROUNDING_ULPS * y0.abs() * f64::EPSILON / wall;
         let allowed = (CONDITIONING_SHARE * settings.rtol).max(input);
-        if conditioning(tracer, y0, extent) > allowed {
-            return Status::IllConditioned;
+        let rounding = conditioning(tracer, y0, extent);
+        if rounding > allowed {
+            let why = format!(
+                "rounding alone may put {} on its period, more than the {} allowed",
+                shown(rounding),
+                shown(allowed)
+            );
+            return (Status::IllConditioned, Some(why));
         }
         // A loop through the wave that starts next to a wall: the tolerance acts on the
         // distance from the vortex centre, `W/2`, while the period depends on the distance `d`
@@ -282,7 +327,13 @@ fn earned(
         // dopri5, against the exact reference, small grains 1e-6 and 1e-7 from the wall in
         // 90:10 and 70:30 cells). Bulk loops there stayed within their tolerance.
         if met_wave && WALL_SHARE * settings.rtol * 0.5 * width / wall > allowed {
-            return Status::IllConditioned;
+            let why = format!(
+                "a loop through the wave starting {} from a wall: its tolerance, which acts on \
+                 the distance from the centre, may put more than the {} allowed on its period",
+                shown(wall),
+                shown(allowed)
+            );
+            return (Status::IllConditioned, Some(why));
         }
         // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
         // centre passes where the fan formula (6.21) or (6.27), continued across a step, is
@@ -292,11 +343,17 @@ fn earned(
         if let Some(w) = tracer.wave() {
             let to_centre = (y0 - w.xi_a).abs().min((y0 - w.xi_c).abs());
             if to_centre < NEAR_FAN_CENTRE * extent && extent < SMALL_LOOP * w.width {
-                return Status::IllConditioned;
+                let why = format!(
+                    "a loop {} across starting {} from a fan centre, where dop853's error \
+                     estimate was seen to be fooled",
+                    shown(extent),
+                    shown(to_centre)
+                );
+                return (Status::IllConditioned, Some(why));
             }
         }
     }
-    Status::Ok
+    (Status::Ok, None)
 }
 
 /// How far past its tolerance a loop's relative error may be put by rounding before it is

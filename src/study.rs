@@ -39,13 +39,15 @@ pub fn failure_threshold(s: &Settings, median_error: Option<f64>) -> f64 {
 }
 
 /// One start under one configuration.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct Point {
     pub y0: f64,
     pub reference: f64,
     pub period: Option<f64>,
     pub rel_error: Option<f64>,
     pub status: Status,
+    /// Why the status is not `ok` (see [`LoopResult::reason`]).
+    pub reason: Option<String>,
     pub rhs_evals: u64,
     pub micros: f64,
     /// Status not ok, or error above the row's [`failure_threshold`].
@@ -177,7 +179,7 @@ pub fn approach_starts(tracer: &Tracer) -> Vec<ApproachStart> {
 }
 
 /// One configuration at one approach start.
-#[derive(Debug, Clone, Copy, Serialize)]
+#[derive(Debug, Clone, Serialize)]
 pub struct ApproachPoint {
     pub species: Species,
     pub method: Method,
@@ -188,6 +190,8 @@ pub struct ApproachPoint {
     pub period: Option<f64>,
     pub rel_error: Option<f64>,
     pub status: Status,
+    /// Why the status is not `ok` (see [`LoopResult::reason`]).
+    pub reason: Option<String>,
     /// The relative error an `ok` result may have: `10⁴ rtol` (rk4: its row's failure
     /// threshold), and never less than `100 ulp(y0)/distance`, the conditioning of the
     /// period in its start.
@@ -278,6 +282,7 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
                         period: r.period,
                         rel_error,
                         status: r.status,
+                        reason: r.reason,
                         rhs_evals: r.rhs_evals,
                         micros,
                         failed: r.status != Status::Ok,
@@ -366,6 +371,7 @@ fn run_approach(tracer: &Tracer, configs: &[Settings], rows: &[Row]) -> Vec<Appr
                 period: r.period,
                 rel_error,
                 status: r.status,
+                reason: r.reason,
                 allowed,
                 silently_wrong: rel_error.is_some_and(|e| e.is_nan() || e > allowed),
             }

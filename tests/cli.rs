@@ -530,3 +530,144 @@ fn results_are_identical_across_thread_counts() {
         assert_eq!(one, run("3", args), "{args:?}");
     }
 }
+
+/// Every result that is not `ok` says why, in JSON and in CSV; an `ok` one carries no reason.
+#[test]
+fn every_status_but_ok_carries_its_reason() {
+    let d = tempfile::tempdir().unwrap();
+    let w = stripes::wave::Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let (a, c) = (w.xi_a.to_string(), w.xi_c.to_string());
+    let near_c = (w.xi_c - 1e-3).to_string();
+    let base = ["period", "--lambda", "1.5", "--mix", "30:70"];
+    // Starts from the approach study that fail in several ways: a coarse rk4 next to A and C
+    // and a wall, dopri5 by the vortex centre, the exact loops on a fan centre and past t_max.
+    let runs: Vec<Vec<&str>> = vec![
+        vec![
+            "--species",
+            "small",
+            "--method",
+            "rk4",
+            "--step",
+            "0.2",
+            "--y0",
+        ],
+        vec![
+            "--species",
+            "small",
+            "--method",
+            "rk4",
+            "--step",
+            "0.002",
+            "--y0",
+        ],
+        vec![
+            "--species",
+            "bulk",
+            "--method",
+            "dopri5",
+            "--rtol",
+            "1e-6",
+            "--atol",
+            "1e-8",
+            "--y0",
+        ],
+        vec!["--species", "small", "--method", "exact", "--y0"],
+        vec![
+            "--species",
+            "large",
+            "--method",
+            "exact",
+            "--t-max",
+            "1",
+            "--y0",
+        ],
+        vec!["--species", "large", "--t-max", "1", "--y0"],
+    ];
+    let starts = [
+        format!("0.1,0.9984967602555002,1.5020509911798234,{near_c},0.3"),
+        "0.001,0.00001,0.3".to_string(),
+        "0.92499999999,0.92500000001,0.3".to_string(),
+        format!("{a},0.3"),
+        format!("{c},1.2"),
+        "1.2".to_string(),
+    ];
+    let mut seen = std::collections::BTreeSet::new();
+    for (run, y0) in runs.iter().zip(&starts) {
+        for format in ["json", "csv"] {
+            let mut args = base.to_vec();
+            args.extend(run.iter());
+            args.extend([y0.as_str(), "--format", format]);
+            let o = stripes(&args, d.path());
+            assert!(o.status.success(), "{args:?}: {}", text(&o));
+            let out = String::from_utf8(o.stdout).unwrap();
+            let rows: Vec<(String, Option<String>)> = if format == "json" {
+                let v: serde_json::Value = serde_json::from_str(&out).unwrap();
+                v.as_array()
+                    .unwrap()
+                    .iter()
+                    .map(|r| {
+                        (
+                            r["status"].as_str().unwrap().to_string(),
+                            r["reason"].as_str().map(String::from),
+                        )
+                    })
+                    .collect()
+            } else {
+                let mut lines = out.lines();
+                let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+                let at = header.iter().position(|h| *h == "reason").unwrap();
+                assert_eq!(header[at - 1], "status");
+                lines
+                    .map(|l| {
+                        let cells = csv_cells(l);
+                        assert_eq!(cells.len(), header.len(), "{l}");
+                        let reason = cells[at].clone();
+                        (
+                            cells[at - 1].clone(),
+                            (!reason.is_empty()).then_some(reason),
+                        )
+                    })
+                    .collect()
+            };
+            for (status, reason) in rows {
+                assert_eq!(
+                    status == "ok",
+                    reason.is_none(),
+                    "{args:?}: {status} {reason:?}"
+                );
+                if let Some(r) = &reason {
+                    assert!(r.len() > 15, "{r}");
+                }
+                seen.insert((status, reason));
+            }
+        }
+    }
+    let statuses: std::collections::BTreeSet<&str> = seen.iter().map(|s| s.0.as_str()).collect();
+    assert!(statuses.len() >= 5, "{statuses:?}");
+    let reason_of = |needle: &str| {
+        seen.iter()
+            .any(|(_, r)| r.as_ref().is_some_and(|r| r.contains(needle)))
+    };
+    assert!(reason_of("fan centre (A)"), "{seen:?}");
+    assert!(reason_of("longer than t_max = 1"), "{seen:?}");
+    assert!(reason_of("no loop closed by t_max = 1"), "{seen:?}");
+}
+
+/// The cells of one CSV line, with RFC 4180 quotes.
+fn csv_cells(line: &str) -> Vec<String> {
+    let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match (ch, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => cells.push(std::mem::take(&mut cell)),
+            (ch, _) => cell.push(ch),
+        }
+    }
+    cells.push(cell);
+    cells
+}

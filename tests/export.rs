@@ -24,6 +24,7 @@ fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> Loo
         rejected: 1,
         events: 3,
         status,
+        reason: status.reason().map(String::from),
         time_in: Regional {
             upper_half: period.map(|t| 0.5 * t),
             lower_half: period.map(|t| 0.5 * t),
@@ -40,10 +41,10 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     ];
     assert_eq!(
         csv::loops(&rs),
-        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,\
+        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,reason,\
          t_pure_small,t_pure_large,t_eye,t_fan_upper,t_fan_lower,t_upper_half,t_lower_half\n\
-         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,2.75e0,2.75e0\n\
-         small,1e0,,,,496,40,1,3,no-return,,,,,,,\n"
+         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,,2.75e0,2.75e0\n\
+         small,1e0,,,,496,40,1,3,no-return,\"no loop closed by t_max, or the start is a stagnation point\",,,,,,,\n"
     );
     let data = LoopsData {
         lambda: 1.5,
@@ -56,7 +57,7 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     };
     assert_eq!(
         serde_json::to_string(&data).unwrap(),
-        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
+        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","reason":null,"time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
     );
     let s = serde_json::to_value(Solver::Integrate(Settings::default())).unwrap();
     assert_eq!(s["method"], "dop853-regions");
@@ -72,6 +73,7 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
         period: rel.map(|r| 5.0 * (1.0 + r)),
         rel_error: rel,
         status,
+        reason: (status != Status::Ok).then(|| "a \"quoted\" reason".to_string()),
         rhs_evals: 600,
         micros: 12.5,
         failed: status != Status::Ok,
@@ -111,9 +113,9 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
     );
     assert_eq!(
         csv::study_points(&data),
-        "species,method,tolerance,y0,reference,period,rel_error,status,rhs_evals,micros,failed,near_singular\n\
-         small,dop853-regions,1e-8,5e-1,5e0,7.5e0,5e-1,ok,600,12.500,false,false\n\
-         small,dop853-regions,1e-8,1e0,5e0,,,max-steps,600,12.500,true,false\n"
+        "species,method,tolerance,y0,reference,period,rel_error,status,reason,rhs_evals,micros,failed,near_singular\n\
+         small,dop853-regions,1e-8,5e-1,5e0,7.5e0,5e-1,ok,,600,12.500,false,false\n\
+         small,dop853-regions,1e-8,1e0,5e0,,,max-steps,\"a \"\"quoted\"\" reason\",600,12.500,true,false\n"
     );
 }
 
@@ -228,7 +230,7 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
             "loops.csv" => {
                 let text = std::str::from_utf8(bytes).unwrap();
                 assert_eq!(text.lines().count(), 1 + 3 * 12);
-                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 17));
+                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 18));
             }
             _ => {}
         }
@@ -359,4 +361,28 @@ fn mixing_charts_parse_and_draw_every_species_region_and_family_member() {
             .len()
             == 10
     );
+}
+
+/// `paths-summary.json` says, for the tracers that failed, which status and why.
+#[test]
+fn paths_summary_gives_each_failure_its_status_and_reason() {
+    let out = files(
+        r#"{"name":"p","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "paths":{"tracers":8,"t_end":5,"dt":0.1,"method":"rk4","step":1,"figures":false}}"#,
+    );
+    let summary = &out.iter().find(|f| f.0 == "paths-summary.json").unwrap().1;
+    let v: serde_json::Value = serde_json::from_slice(summary).unwrap();
+    let mut failed = 0;
+    for s in v["species"].as_array().unwrap() {
+        let by_status = s["failures"].as_array().unwrap();
+        let counted: u64 = by_status.iter().map(|f| f["count"].as_u64().unwrap()).sum();
+        assert_eq!(counted, s["failed"].as_u64().unwrap(), "{s}");
+        for f in by_status {
+            assert_ne!(f["status"], "ok");
+            assert!(f["reason"].as_str().is_some_and(|r| r.len() > 15), "{f}");
+        }
+        failed += counted;
+    }
+    // rk4 at step 1 leaves the cell: the check above is not empty.
+    assert!(failed > 0, "{v}");
 }

@@ -25,6 +25,15 @@ fn opt(v: Option<f64>) -> String {
     v.map(e).unwrap_or_default()
 }
 
+/// A text cell, quoted as RFC 4180 asks where it holds a comma, a quote or a line break.
+fn text_cell(t: Option<&str>) -> String {
+    match t {
+        Some(t) if t.contains([',', '"', '\n', '\r']) => format!("\"{}\"", t.replace('"', "\"\"")),
+        Some(t) => t.to_string(),
+        None => String::new(),
+    }
+}
+
 /// One row per loop, with the time it spends in each region and half where measured.
 pub fn loops(results: &[LoopResult]) -> String {
     let mut header: Vec<String> = [
@@ -38,6 +47,7 @@ pub fn loops(results: &[LoopResult]) -> String {
         "rejected",
         "events",
         "status",
+        "reason",
     ]
     .map(String::from)
     .to_vec();
@@ -57,6 +67,7 @@ pub fn loops(results: &[LoopResult]) -> String {
                 r.rejected.to_string(),
                 r.events.to_string(),
                 r.status.name().into(),
+                text_cell(r.reason.as_deref()),
             ];
             row.extend(RegionKey::ALL.map(|k| opt(r.time_in.get(k))));
             row
@@ -219,6 +230,7 @@ pub fn study_points(data: &StudyData) -> String {
             "period",
             "rel_error",
             "status",
+            "reason",
             "rhs_evals",
             "micros",
             "failed",
@@ -235,6 +247,7 @@ pub fn study_points(data: &StudyData) -> String {
                     opt(p.period),
                     opt(p.rel_error),
                     p.status.name().into(),
+                    text_cell(p.reason.as_deref()),
                     p.rhs_evals.to_string(),
                     format!("{:.3}", p.micros),
                     p.failed.to_string(),
@@ -260,6 +273,7 @@ pub fn approach(data: &StudyData) -> String {
             "period",
             "rel_error",
             "status",
+            "reason",
             "allowed",
             "silently_wrong",
         ],
@@ -276,6 +290,7 @@ pub fn approach(data: &StudyData) -> String {
                 opt(p.period),
                 opt(p.rel_error),
                 p.status.name().into(),
+                text_cell(p.reason.as_deref()),
                 e(p.allowed),
                 p.silently_wrong.to_string(),
             ]

@@ -23,6 +23,18 @@ impl Exporter for Json {
     }
 }
 
+/// The tracers that did not end `ok`, by status: how many, and what the status means.
+fn failures(status: &[crate::integrate::Status]) -> Vec<serde_json::Value> {
+    let mut counts = std::collections::BTreeMap::new();
+    for st in status.iter().filter(|st| st.reason().is_some()) {
+        counts.entry(st.name()).or_insert((0usize, st.reason())).0 += 1;
+    }
+    counts
+        .into_iter()
+        .map(|(name, (count, reason))| json!({"status": name, "count": count, "reason": reason}))
+        .collect()
+}
+
 /// `paths-summary.json`: the recording, its throughput, and each species' runs and surface.
 fn paths_summary(
     data: &PathsData,
@@ -49,6 +61,7 @@ fn paths_summary(
                 "refine_failed": s.refine_failed,
                 "stats": s.stats,
                 "failed": s.failed(),
+                "failures": failures(&s.status),
             })).collect::<Vec<_>>(),
         }),
     )

@@ -49,6 +49,38 @@ impl Status {
         }
     }
 
+    /// What the status means, for a person (`None` for `ok`): the reason a result carries when
+    /// its check has nothing more particular to say.
+    pub fn reason(self) -> Option<&'static str> {
+        Some(match self {
+            Status::Ok => return None,
+            Status::NoReturn => "no loop closed by t_max, or the start is a stagnation point",
+            Status::StepUnderflow => {
+                "the step size fell below what the integrator can take (or a crossing was retried 40 times)"
+            }
+            Status::MaxSteps => "the integrator took its most steps (max_steps) without ending",
+            Status::Stiffness => "the integrator's stiffness test fired",
+            Status::EventFailed => {
+                "a crossing of a boundary or of the midline could not be located"
+            }
+            Status::MissedWave => {
+                "the loop was not seen in the wave as the closed form of its start says it should be"
+            }
+            Status::OpenLoop => "the loop came back further from its start than closure_bound",
+            Status::BadPeriod => "the period is not a positive finite number",
+            Status::OutOfReach => {
+                "a start the closed-form paths of appendices A and B do not cover"
+            }
+            Status::IllConditioned => {
+                "rounding alone may put the period beyond 1e4 rtol (next to a fan centre or a wall)"
+            }
+            Status::LeftCell => {
+                "the path left the cell 0 <= y <= W, 0 <= z <= 1 (or stopped being finite): \
+                 steps too coarse or tolerance too loose"
+            }
+        })
+    }
+
     pub(crate) fn of(e: &ode_solvers::dop_shared::IntegrationError) -> Status {
         use ode_solvers::dop_shared::IntegrationError as E;
         match e {
