@@ -100,7 +100,7 @@ pub fn run_scene(
         figures: scene.paths.as_ref().is_some_and(|p| p.figures),
     };
     let mut out = SceneOutput {
-        artefacts: vec![Artefact::json_pretty("scene.json", scene)?],
+        artefacts: vec![Artefact::json_pretty("scene.json", &scene.as_run())?],
         summary: Vec::new(),
     };
     // Each block's files: every exporter's.
@@ -173,7 +173,7 @@ fn record_paths(
             crate::paths::ReleaseError::Sink(s) => record(s),
             e => e.into(),
         })?;
-    let scene_json = serde_json::to_string_pretty(scene)?;
+    let scene_json = serde_json::to_string_pretty(&scene.as_run())?;
     let (out, mut rec) = recorder
         .finish(&data, &scene_json, &scene.flow.mix)
         .map_err(|e| record(e.into()))?;

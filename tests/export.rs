@@ -386,3 +386,96 @@ fn paths_summary_gives_each_failure_its_status_and_reason() {
     // rk4 at step 1 leaves the cell: the check above is not empty.
     assert!(failed > 0, "{v}");
 }
+
+/// `scene.json` is the scene as run: every default written in (no `null`), and read back it
+/// runs the same blocks as the scene it came from.
+#[test]
+fn scene_json_writes_the_values_used() {
+    fn nulls(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Null => out.push(at.to_string()),
+            serde_json::Value::Object(o) => o
+                .iter()
+                .for_each(|(k, v)| nulls(v, &format!("{at}.{k}"), out)),
+            serde_json::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, v)| nulls(v, &format!("{at}[{i}]"), out)),
+            _ => {}
+        }
+    }
+    let mut scenes: Vec<String> =
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios"))
+            .unwrap()
+            .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
+            .collect();
+    // Every block with nothing set, and the exact method, which takes no tolerances.
+    scenes.push(
+        r#"{"name":"bare","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"field":{},"loops":{},
+            "study":{},"paths":{},"mixing":{}}"#
+            .into(),
+    );
+    scenes.push(
+        r#"{"name":"exact","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "loops":{"method":"exact","y0":[0.3]},"mixing":{"method":"dop853-regions"}}"#
+            .into(),
+    );
+    for text in &scenes {
+        let scene = Scene::from_json(text).unwrap();
+        let run = scene.as_run();
+        let json = serde_json::to_value(&run).unwrap();
+        let mut found = Vec::new();
+        nulls(&json, "scene", &mut found);
+        assert!(found.is_empty(), "{}: null at {found:?}", scene.name);
+        let back = Scene::from_json(&json.to_string()).unwrap();
+        back.validate().unwrap();
+        assert_eq!(serde_json::to_value(back.as_run()).unwrap(), json);
+        let flow = 1.5;
+        let same = |a: &Scene, b: &Scene| {
+            assert_eq!(
+                a.loops.as_ref().map(|l| l.sweep()),
+                b.loops.as_ref().map(|l| l.sweep())
+            );
+            assert_eq!(
+                a.study.as_ref().map(|s| s.plan()),
+                b.study.as_ref().map(|s| s.plan())
+            );
+            assert_eq!(
+                a.paths.as_ref().map(|p| p.release()),
+                b.paths.as_ref().map(|p| p.release())
+            );
+            assert_eq!(
+                a.mixing.as_ref().map(|m| m.plan()),
+                b.mixing.as_ref().map(|m| m.plan())
+            );
+            assert_eq!(
+                a.field.as_ref().map(|f| (
+                    f.lambdas(flow),
+                    f.grid(),
+                    f.columns(f.lambdas(flow).len())
+                )),
+                b.field.as_ref().map(|f| (
+                    f.lambdas(flow),
+                    f.grid(),
+                    f.columns(f.lambdas(flow).len())
+                ))
+            );
+        };
+        same(&scene, &back);
+    }
+    // And it is what a run writes.
+    let text = r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"field":{"grid":[5,4]},"loops":{"starts":4}}"#;
+    let written = &files(text)
+        .into_iter()
+        .find(|f| f.0 == "scene.json")
+        .unwrap()
+        .1;
+    let v: serde_json::Value = serde_json::from_slice(written).unwrap();
+    assert_eq!(
+        v,
+        serde_json::to_value(Scene::from_json(text).unwrap().as_run()).unwrap()
+    );
+    assert_eq!(v["loops"]["rtol"], 1e-10);
+    assert_eq!(v["loops"]["t_max"], 500.0);
+    assert_eq!(v["field"]["lambdas"][0], 1.5);
+}

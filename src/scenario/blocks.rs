@@ -181,10 +181,10 @@ pub struct LoopsSpec {
     #[serde(default = "Species::all")]
     pub species: Vec<Species>,
     /// Evenly spaced starts per species across its domain; 1 to 100,000. Default 400.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub starts: Option<usize>,
     /// Explicit starts, used for every species instead of `starts`.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub y0: Option<Vec<f64>>,
     /// Method (an integrator or `exact`), `rtol`, `atol`, `step`.
     #[serde(flatten)]

@@ -34,10 +34,10 @@ pub struct MixingSpec {
     #[serde(default = "default_rtd_bins")]
     pub rtd_bins: usize,
     /// A family of `Λ` (`"inf"` for figure 11(a)'s flat state) at the flow's mix.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub lambdas: Option<Vec<LambdaSpec>>,
     /// A family of mixes `"LARGE:SMALL"` at the flow's `Λ`.
-    #[serde(default)]
+    #[serde(default, skip_serializing_if = "Option::is_none")]
     pub mixes: Option<Vec<String>>,
 }
 

@@ -258,6 +258,70 @@ impl Scene {
         Ok(scene)
     }
 
+    /// The scene with every default it takes written in, as `scene.json` records it: what was
+    /// run, not what was left out. Read back, it runs the same. Only alternatives not taken
+    /// stay out (`loops.y0` when `loops.starts` is used, `mixing.lambdas`, `mixing.mixes`).
+    pub fn as_run(&self) -> Scene {
+        fn integration<M: Copy>(
+            i: &IntegrationSpec<M>,
+            method: M,
+            settings: crate::integrate::Settings,
+        ) -> IntegrationSpec<M> {
+            IntegrationSpec {
+                method: Some(i.method.unwrap_or(method)),
+                rtol: Some(settings.rtol),
+                atol: Some(settings.atol),
+                step: Some(settings.step),
+            }
+        }
+        let d = crate::integrate::Settings::default();
+        let mut s = self.clone();
+        if let Some(f) = &mut s.field {
+            let lambdas = f.lambdas(self.flow.lambda);
+            f.columns = Some(f.columns(lambdas.len()));
+            f.grid = Some(f.grid());
+            f.lambdas = Some(
+                lambdas
+                    .into_iter()
+                    .map(|l| match l {
+                        Some(v) => LambdaSpec::Value(v),
+                        None => LambdaSpec::Infinite(blocks::Infinity::Inf),
+                    })
+                    .collect(),
+            );
+        }
+        if let Some(l) = &mut s.loops {
+            let sweep = l.sweep();
+            if let crate::loops::Starts::Even(n) = sweep.starts {
+                l.starts = Some(n);
+            }
+            l.period_axis_max = Some(sweep.period_axis_max);
+            let (method, settings, t_max) = match sweep.solver {
+                crate::loops::Solver::Integrate(st) => (
+                    crate::loops::LoopMethod::Integrator(st.method),
+                    st,
+                    st.t_max,
+                ),
+                crate::loops::Solver::Exact { t_max } => {
+                    (crate::loops::LoopMethod::Exact, d, t_max)
+                }
+            };
+            l.integration = integration(&l.integration, method, settings);
+            l.t_max = Some(t_max);
+        }
+        if let Some(p) = &mut s.paths {
+            let settings = p.release().settings;
+            p.integration = integration(&p.integration, settings.method, settings);
+        }
+        if let Some(m) = &mut s.mixing {
+            let settings = m
+                .integration
+                .settings(crate::integrate::Method::default(), None);
+            m.integration = integration(&m.integration, crate::loops::LoopMethod::Exact, settings);
+        }
+        s
+    }
+
     /// Checks every value; the first bad one is reported.
     pub fn validate(&self) -> Result<(), SceneError> {
         let name_ok = !self.name.is_empty()
