@@ -12,20 +12,36 @@ pub enum Panel {
     Flat { small_fraction: f64, width: f64 },
     /// A steady breaking wave.
     Wave {
+        /// The wave under the names of `stripes wave`, with its `mass` (the cell mean of `φ^s`,
+        /// recomputed) as there.
+        #[serde(serialize_with = "wave_with_mass")]
         wave: Wave,
         /// Each boundary as physical `(y, z)` points.
         boundaries: Vec<(Boundary, Vec<(f64, f64)>)>,
     },
 }
 
+/// The wave and its recomputed mass, as one JSON object.
+fn wave_with_mass<S: serde::Serializer>(wave: &Wave, s: S) -> Result<S::Ok, S::Error> {
+    use serde::ser::Error;
+    let mut v = serde_json::to_value(wave).map_err(S::Error::custom)?;
+    v["mass"] = wave.mass().into();
+    v.serialize(s)
+}
+
 /// `φ^s` sampled at cell centres of a regular grid.
 #[derive(Debug, Clone, Serialize)]
 pub struct Grid {
+    /// How `phi` is laid out, for a reader of the JSON: [`GRID_LAYOUT`].
+    pub layout: &'static str,
     pub y: Vec<f64>,
     pub z: Vec<f64>,
     /// `phi[j][i]` at `(y[i], z[j])`.
     pub phi: Vec<Vec<f64>>,
 }
+
+/// Rows of `z` (from the base up), each a row of `y` values (from the left wall).
+pub const GRID_LAYOUT: &str = "phi[z][y]: phi[j][i] is at (y[i], z[j])";
 
 #[derive(Debug, Clone, Serialize)]
 pub struct PanelData {
@@ -107,7 +123,12 @@ pub fn compute(
                 label: lambda_label(lam),
                 lambda: lam,
                 panel,
-                grid: Grid { y, z, phi },
+                grid: Grid {
+                    layout: GRID_LAYOUT,
+                    y,
+                    z,
+                    phi,
+                },
             })
         })
         .collect::<Result<Vec<_>, WaveError>>()?;

@@ -125,6 +125,23 @@ fn a_field_scene_writes_its_figure_and_numbers() {
     assert_eq!(json["panels"].as_array().unwrap().len(), 2);
     let eye = json["panels"][1]["wave"]["phi_eye"].as_f64().unwrap();
     assert!((eye - 0.5).abs() < 1e-14, "{eye}");
+    // The wave's mass is the mix's small fraction; the grid says its layout, and keeps it.
+    let mass = json["panels"][1]["wave"]["mass"].as_f64().unwrap();
+    assert!((mass - 0.5).abs() < 1e-12, "{mass}");
+    let grid = &json["panels"][1]["grid"];
+    assert_eq!(grid["layout"], stripes::field::GRID_LAYOUT);
+    let w = stripes::wave::Wave::solve(1.5, 1.85, 0.5).unwrap();
+    let (y, z) = (grid["y"].as_array().unwrap(), grid["z"].as_array().unwrap());
+    let phi = grid["phi"].as_array().unwrap();
+    assert_eq!(
+        (phi.len(), phi[0].as_array().unwrap().len()),
+        (z.len(), y.len())
+    );
+    assert_ne!(y.len(), z.len(), "a square grid would not tell the layout");
+    for (j, i) in [(0, 0), (3, 60), (40, 10), (20, 74)] {
+        let at = w.phi(y[i].as_f64().unwrap(), z[j].as_f64().unwrap());
+        assert_eq!(phi[j][i].as_f64().unwrap(), at, "({j}, {i})");
+    }
     let names: Vec<String> = std::fs::read_dir(out.join("f"))
         .unwrap()
         .map(|e| e.unwrap().file_name().to_string_lossy().into_owned())
