@@ -479,3 +479,127 @@ fn scene_json_writes_the_values_used() {
     assert_eq!(v["loops"]["t_max"], 500.0);
     assert_eq!(v["field"]["lambdas"][0], 1.5);
 }
+
+/// A text of an SVG: its content, where it is anchored, how.
+struct Placed {
+    text: String,
+    x: f64,
+    y: f64,
+    size: f64,
+    anchor: String,
+}
+
+fn placed_texts(bytes: &[u8]) -> Vec<Placed> {
+    let text = std::str::from_utf8(bytes).unwrap();
+    let doc = roxmltree::Document::parse(text).unwrap();
+    let num = |n: &roxmltree::Node, k: &str| {
+        n.attribute(k)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .map(|n| Placed {
+            text: n.text().unwrap_or("").trim().to_string(),
+            x: num(&n, "x"),
+            y: num(&n, "y"),
+            size: num(&n, "font-size"),
+            anchor: n.attribute("text-anchor").unwrap_or("start").to_string(),
+        })
+        .collect()
+}
+
+/// Each figure says what its marks, lines and units are, and its labels stay apart.
+#[test]
+fn figures_explain_themselves() {
+    let out = files(
+        r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"50:50"},
+            "field":{"lambdas":[100,1.5],"grid":[8,6]},
+            "loops":{"starts":12,"drift":true,"species":["small"]},
+            "study":{"species":["small"],"starts":10,"rk4_steps":[0.05],"rtols":[1e-10],"approach":true},
+            "paths":{"tracers":8,"t_end":2,"dt":0.1,"species":["small"]}}"#,
+    );
+    let file = |n: &str| {
+        &out.iter()
+            .find(|f| f.0 == n)
+            .unwrap_or_else(|| panic!("{n}"))
+            .1
+    };
+    let texts = |n: &str| placed_texts(file(n));
+    let any = |n: &str, needle: &str| texts(n).iter().any(|t| t.text.contains(needle));
+    // The field names its mix; A is labelled on its left, C on its right, in every panel.
+    assert!(any("field.svg", "50:50 mix"));
+    let f = texts("field.svg");
+    let (a, c): (Vec<&Placed>, Vec<&Placed>) = (
+        f.iter().filter(|t| t.text == "A").collect(),
+        f.iter().filter(|t| t.text == "C").collect(),
+    );
+    assert_eq!((a.len(), c.len()), (2, 2));
+    for (a, c) in a.iter().zip(&c) {
+        assert_eq!((a.anchor.as_str(), c.anchor.as_str()), ("end", "start"));
+        assert!(a.x < c.x, "A at {} and C at {}", a.x, c.x);
+    }
+    // Each panel's caption ends above the highest point of its wave (B, on the surface).
+    let doc_text = std::str::from_utf8(file("field.svg")).unwrap();
+    let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let circles: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "circle")
+        .map(|n| {
+            let g = |k| n.attribute(k).unwrap().parse::<f64>().unwrap();
+            (g("cx"), g("cy") - g("r"))
+        })
+        .collect();
+    for caption in f.iter().filter(|t| t.text.starts_with("Λ = ")) {
+        // Captions are hung from their top (dy 0.76em); the panel's points lie within its
+        // half of the figure.
+        let bottom = caption.y + caption.size;
+        let top_point = circles
+            .iter()
+            .filter(|(x, _)| (x - caption.x).abs() < 280.0)
+            .map(|p| p.1)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            bottom + 4.0 < top_point,
+            "{}: caption to {bottom}, B at {top_point}",
+            caption.text
+        );
+    }
+    // The approach chart says what dots and crosses are.
+    assert!(any("approach.svg", "ok, within its allowance"));
+    assert!(any("approach.svg", "ok, beyond it: silently wrong"));
+    // The paths figures name their lines, and the 3-D one its x̃ unit.
+    for n in ["paths-axis.svg", "paths-3d.svg"] {
+        assert!(any(n, "release line, x̃ = 0, z̃ = 1/2 at t̃ = 0"), "{n}");
+        assert!(any(n, "the same tracers at t̃ = 2"), "{n}");
+        assert!(any(n, "five highlighted paths"), "{n}");
+    }
+    assert!(any("paths-3d.svg", "x̃ downslope in u*/Ω"));
+    assert!(any("drift.svg", "Δx̃/T̃ (units of u*"));
+    // The stability chart's axis starts at 0: no line reaches left of the tick at 0.
+    let s = texts("stability.svg");
+    let zero = s.iter().find(|t| t.text == "0.0").expect("a tick at 0").x;
+    let doc_text = std::str::from_utf8(file("stability.svg")).unwrap();
+    let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let left = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .flat_map(|n| {
+            n.attribute("points")
+                .unwrap()
+                .split_whitespace()
+                .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        left >= zero - 1.0,
+        "a line from x = {left}, the axis' 0 at {zero}"
+    );
+    // And every row label stands left of it.
+    assert!(
+        s.iter()
+            .filter(|t| t.text.starts_with("rk4 h="))
+            .all(|t| t.x < zero)
+    );
+}

@@ -6,15 +6,18 @@ use crate::export::svg::PlotError;
 use crate::field::{FieldData, Panel, PanelData};
 use crate::wave::Boundary;
 use plotters::prelude::*;
+use plotters::style::text_anchor;
 
 fn draw_panel<DB: DrawingBackend>(
     area: &DrawingArea<DB, plotters::coord::Shift>,
     data: &PanelData,
     width: f64,
 ) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
-    let mut chart = ChartBuilder::on(area)
-        .caption(&data.label, ("sans-serif", 20))
+    // The caption stands clear of the cell's top, where B sits on the surface.
+    let area = area.titled(&data.label, ("sans-serif", 20))?;
+    let mut chart = ChartBuilder::on(&area)
         .margin(10)
+        .margin_top(14)
         .x_label_area_size(38)
         .y_label_area_size(42)
         .build_cartesian_2d(0.0..width, 0.0..1.0)?;
@@ -72,11 +75,18 @@ fn draw_panel<DB: DrawingBackend>(
                     0.07
                 };
                 chart.draw_series([Circle::new((y, z), 4, BLACK.filled())])?;
-                chart.draw_series([Text::new(
-                    name.to_string(),
-                    (y + 0.02, z + dz),
-                    ("sans-serif", 18).into_font().color(&BLACK),
-                )])?;
+                // A, left of C on the midline, is labelled on its left and C on its right, so
+                // the two stay apart where they close up (large Λ).
+                let (dy, h) = if name == 'A' {
+                    (-0.02, text_anchor::HPos::Right)
+                } else {
+                    (0.02, text_anchor::HPos::Left)
+                };
+                let style = ("sans-serif", 18)
+                    .into_font()
+                    .color(&BLACK)
+                    .pos(text_anchor::Pos::new(h, text_anchor::VPos::Top));
+                chart.draw_series([Text::new(name.to_string(), (y + dy, z + dz), style)])?;
             }
         }
     }
@@ -109,17 +119,19 @@ fn draw_colour_bar<DB: DrawingBackend>(
     Ok(())
 }
 
-/// Figure 11/12(b): `φ^s` over the cell, one panel per `Λ`, with a shared colour bar. Shocks red,
-/// lead characteristics turquoise, eye boundaries dashed white, A-D marked.
-pub fn field_svg(data: &FieldData) -> Result<String, PlotError> {
+/// Figure 11/12(b): `φ^s` over the cell, one panel per `Λ`, with a shared colour bar, under
+/// `title` (which names the mix). Shocks red, lead characteristics turquoise, eye boundaries
+/// dashed white, A-D marked.
+pub fn field_svg(data: &FieldData, title: &str) -> Result<String, PlotError> {
     let n = data.panels.len().max(1);
     let cols = data.columns.clamp(1, n);
     let rows = n.div_ceil(cols);
-    let (pw, ph, bar) = (560u32, 330u32, 110u32);
+    let (pw, ph, bar, head) = (560u32, 340u32, 110u32, 34u32);
     render(
         "field",
-        (pw * cols as u32 + bar, ph * rows as u32),
+        (pw * cols as u32 + bar, ph * rows as u32 + head),
         |root| {
+            let root = root.titled(title, ("sans-serif", 20))?;
             let (main, bar_area) = root.split_horizontally(pw * cols as u32);
             for (area, panel) in main.split_evenly((rows, cols)).iter().zip(&data.panels) {
                 draw_panel(area, panel, data.width)?;

@@ -97,7 +97,9 @@ pub fn loops_svg(
             .x_desc("ỹ (start on z̃ = 1/2)")
             .y_desc(match quantity {
                 LoopQuantity::Period => "loop period t̃",
-                LoopQuantity::Drift => "mean downslope speed Δx̃/T̃",
+                LoopQuantity::Drift => {
+                    "mean downslope speed Δx̃/T̃ (units of u*, the surface speed of (7.4))"
+                }
             })
             .label_style(("sans-serif", 14))
             .axis_desc_style(("sans-serif", 17))

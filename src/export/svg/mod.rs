@@ -80,7 +80,13 @@ impl Exporter for Svg {
         let svg = |name: &str, text: String| Artefact::text(name, text);
         let mut out = Vec::new();
         match block {
-            Block::Field(d) => out.push(svg("field.svg", field_svg(d)?)),
+            Block::Field(d) => {
+                let title = format!(
+                    "φˢ for a {mix} mix (large:small, small fraction {}), W̃ = {}",
+                    d.small_fraction, ctx.flow.width
+                );
+                out.push(svg("field.svg", field_svg(d, &title)?))
+            }
             Block::Loops(d) => {
                 let title = format!("Loop periods, {mix} mix, {lambda}, W̃ = {}", ctx.flow.width);
                 out.push(svg(

@@ -10,9 +10,9 @@ use plotters::prelude::*;
 /// (the release line orange, the positions at the end time red, five highlighted paths).
 pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError> {
     let n = data.species.len().max(1);
-    render("paths-axis", (520 * n as u32, 360), |root| {
-        let (top, body) = root.split_vertically(30);
-        top.titled(title, ("sans-serif", 18))?;
+    render("paths-axis", (520 * n as u32, 380), |root| {
+        let (top, body) = root.split_vertically(50);
+        title_and_key(&top, title, data.t_end)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             let mut chart = ChartBuilder::on(area)
                 .caption(format!("{} paths", sp.species.name()), ("sans-serif", 16))
@@ -59,6 +59,49 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
     })
 }
 
+/// The figure's title and, beneath it, what its lines are: the release line (orange), the
+/// released tracers at the end time (red), the five highlighted paths.
+fn title_and_key(
+    top: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
+    title: &str,
+    t_end: f64,
+) -> Result<(), super::DrawError> {
+    let (w, _) = top.dim_in_pixel();
+    let centred = TextStyle::from(("sans-serif", 18).into_font()).pos(
+        plotters::style::text_anchor::Pos::new(
+            plotters::style::text_anchor::HPos::Center,
+            plotters::style::text_anchor::VPos::Top,
+        ),
+    );
+    top.draw(&Text::new(title.to_string(), (w as i32 / 2, 4), centred))?;
+    let font = ("sans-serif", 13).into_font();
+    let entries: [(&[RGBColor], String); 3] = [
+        (&[RELEASE], "release line, x̃ = 0, z̃ = 1/2 at t̃ = 0".into()),
+        (&[END_LINE], format!("the same tracers at t̃ = {t_end}")),
+        (&HIGHLIGHT, "five highlighted paths".into()),
+    ];
+    // Centred as a whole: about 7 pixels a character and 30 a mark.
+    let width: i32 = entries
+        .iter()
+        .map(|(c, t)| 30 + 8 * c.len() as i32 + 7 * t.chars().count() as i32)
+        .sum();
+    let mut x = (w as i32 - width) / 2;
+    let y = 36;
+    for (colours, text) in entries {
+        for c in colours {
+            top.draw(&PathElement::new(
+                vec![(x, y), (x + 8, y)],
+                c.stroke_width(3),
+            ))?;
+            x += 8;
+        }
+        x += 6;
+        top.draw(&Text::new(text.clone(), (x, y - 7), font.clone()))?;
+        x += 24 + 7 * text.chars().count() as i32;
+    }
+    Ok(())
+}
+
 /// The most rows of the surface a figure draws: the gap within which rows merge grows from
 /// `MESH_GAP·W` until no more are left (60 columns, so at most 6,000 faces a species).
 const FIGURE_ROWS: usize = 100;
@@ -79,14 +122,17 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
                 .flat_map(|p| p.iter().map(|q| q[0]))
         })
         .fold(1.0, f64::max);
-    render("paths-3d", (560 * n as u32, 500), |root| {
-        let (top, body) = root.split_vertically(30);
-        top.titled(title, ("sans-serif", 18))?;
+    render("paths-3d", (560 * n as u32, 520), |root| {
+        let (top, body) = root.split_vertically(50);
+        title_and_key(&top, title, data.t_end)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             // Plotters' 3-D y axis is vertical: (x̃, z̃, ỹ).
             let mut chart = ChartBuilder::on(area)
                 .caption(
-                    format!("{}: x̃ downslope, ỹ across, z̃ up", sp.species.name()),
+                    format!(
+                        "{}: x̃ downslope in u*/Ω (Λ times (7.3b)'s u*H/q), ỹ across, z̃ up",
+                        sp.species.name()
+                    ),
                     ("sans-serif", 15),
                 )
                 .margin(12)

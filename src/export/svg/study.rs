@@ -87,6 +87,9 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
     })
 }
 
+/// The width in pixels of the stability chart's row labels, left of its axis.
+const LABEL_AREA: u32 = 130;
+
 /// Stability chart: for each method and tolerance (rows) and each start `ỹ` (columns), where the
 /// run fails: red where its status is not ok, orange where its error exceeds 100 times its
 /// tolerance (for rk4, 10 times its median error; see `study::failure_threshold`). Dashed lines
@@ -103,7 +106,6 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
         v
     };
     let rows = configs.len().max(1) as f64;
-    let label_x = -0.95 * data.width * 0.5;
     let ph = (rows as u32) * 9 + 90;
     render(
         "stability",
@@ -114,6 +116,7 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                 .iter()
                 .zip(&species)
             {
+                let (area_x, area_y) = area.get_base_pixel();
                 let mut chart = ChartBuilder::on(area)
                 .caption(
                     format!("where each method fails: {} tracers (red: no result; orange: error > 100 × rtol, rk4: > 10 × its median)", sp.name()),
@@ -121,20 +124,14 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                 )
                 .margin(8)
                 .x_label_area_size(36)
-                .y_label_area_size(0)
-                .build_cartesian_2d(label_x..data.width, 0.0..rows)?;
+                .y_label_area_size(LABEL_AREA)
+                .build_cartesian_2d(0.0..data.width, 0.0..rows)?;
                 chart
                     .configure_mesh()
                     .disable_mesh()
                     .disable_y_axis()
                     .x_desc("ỹ (start on z̃ = 1/2)")
-                    .x_label_formatter(&|v| {
-                        if *v < 0.0 {
-                            String::new()
-                        } else {
-                            format!("{v:.1}")
-                        }
-                    })
+                    .x_label_formatter(&|v| format!("{v:.1}"))
                     .label_style(("sans-serif", 12))
                     .draw()?;
                 for (k, (m, tol)) in configs.iter().enumerate() {
@@ -144,11 +141,12 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                     } else {
                         format!("{} {tol:.0e}", m.name())
                     };
-                    chart.draw_series([Text::new(
+                    let (px, py) = chart.backend_coord(&(0.0, y + 0.35));
+                    area.draw(&Text::new(
                         label,
-                        (label_x * 0.99, y + 0.35),
+                        (px - LABEL_AREA as i32 + 4 - area_x, py - area_y),
                         ("sans-serif", 9).into_font(),
-                    )])?;
+                    ))?;
                     if k % 2 == 0 {
                         chart.draw_series([Rectangle::new(
                             [(0.0, y - 0.5), (data.width, y + 0.5)],
@@ -334,7 +332,21 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                     }),
                 )?;
             }
-            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperLeft)?;
+            // What the marks mean, in black beneath the methods.
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("ok, within its allowance")
+                .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("ok, beyond it: silently wrong")
+                .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("flagged (not ok): not drawn")
+                .legend(|(x, y)| PathElement::new(vec![(x, y)], WHITE));
+            // Lower left: no start comes that close with so small an error.
+            draw_legend(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     })
