@@ -1,0 +1,498 @@
+//! The README's numbers, checked: every passage between `<!-- checked: NAME -->` and
+//! `<!-- end NAME -->` is written again here from the committed outputs in `output/` (which
+//! `cargo run --release` regenerates) and must match the README to the last digit. A failure
+//! prints the passage as it should read.
+
+use std::collections::BTreeMap;
+
+const ROOT: &str = env!("CARGO_MANIFEST_DIR");
+
+/// A CSV file as rows of named cells (RFC 4180 quotes).
+fn csv(path: &str) -> Vec<BTreeMap<String, String>> {
+    let text = std::fs::read_to_string(format!("{ROOT}/{path}")).unwrap();
+    let mut lines = text.lines();
+    let header = cells(lines.next().unwrap());
+    lines
+        .map(|l| header.iter().cloned().zip(cells(l)).collect())
+        .collect()
+}
+
+fn cells(line: &str) -> Vec<String> {
+    let (mut out, mut cell, mut quoted) = (Vec::new(), String::new(), false);
+    let mut chars = line.chars().peekable();
+    while let Some(ch) = chars.next() {
+        match (ch, quoted) {
+            ('"', true) if chars.peek() == Some(&'"') => {
+                cell.push('"');
+                chars.next();
+            }
+            ('"', _) => quoted = !quoted,
+            (',', false) => out.push(std::mem::take(&mut cell)),
+            (ch, _) => cell.push(ch),
+        }
+    }
+    out.push(cell);
+    out
+}
+
+fn num(row: &BTreeMap<String, String>, k: &str) -> f64 {
+    row[k]
+        .parse()
+        .unwrap_or_else(|_| panic!("{k} = {:?}", row[k]))
+}
+
+/// `x` to two significant digits in exponent form, as the run prints: `7.1e-13`.
+fn e2(x: f64) -> String {
+    format!("{x:.1e}")
+}
+
+/// A whole number with thousands separated: `2,162`.
+fn count(x: f64) -> String {
+    let s = format!("{:.0}", x);
+    let mut out = String::new();
+    for (i, c) in s.chars().enumerate() {
+        if i > 0 && (s.len() - i) % 3 == 0 {
+            out.push(',');
+        }
+        out.push(c);
+    }
+    out
+}
+
+/// The passage of the README between the markers of `name`.
+fn passage(readme: &str, name: &str) -> String {
+    let open = format!("<!-- checked: {name} -->\n");
+    let close = format!("<!-- end {name} -->");
+    let a = readme
+        .find(&open)
+        .unwrap_or_else(|| panic!("README has no {open:?}"))
+        + open.len();
+    let b = a + readme[a..].find(&close).expect("closing marker");
+    readme[a..b].to_string()
+}
+
+fn check(readme: &str, name: &str, expected: &str) {
+    let got = passage(readme, name);
+    assert_eq!(
+        got.trim_end(),
+        expected.trim_end(),
+        "README passage {name} drifted; it should read:\n{expected}"
+    );
+}
+
+const MIXES: [&str; 2] = ["30-70", "50-50"];
+const SPECIES: [&str; 3] = ["bulk", "small", "large"];
+
+/// The study's row of `(species, method, tolerance)`.
+fn study_row<'a>(
+    rows: &'a [BTreeMap<String, String>],
+    species: &str,
+    method: &str,
+    tolerance: &str,
+) -> &'a BTreeMap<String, String> {
+    rows.iter()
+        .find(|r| r["species"] == species && r["method"] == method && r["tolerance"] == tolerance)
+        .unwrap_or_else(|| panic!("{species} {method} {tolerance}"))
+}
+
+#[test]
+fn figure_15_evaluations_and_closure() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let stats = |mix: &str| {
+        let rows = csv(&format!("output/fig15{mix}/loops.csv"));
+        SPECIES.map(|sp| {
+            let rs: Vec<_> = rows.iter().filter(|r| r["species"] == sp).collect();
+            assert!(rs.iter().all(|r| r["status"] == "ok"), "{mix} {sp}");
+            let evals = rs.iter().map(|r| num(r, "rhs_evals")).sum::<f64>() / rs.len() as f64;
+            let closure = rs
+                .iter()
+                .map(|r| num(r, "closure_error"))
+                .fold(0.0, f64::max);
+            (rs.len(), evals, closure)
+        })
+    };
+    let a = stats("a-30-70");
+    let b = stats("b-50-50");
+    let mut t = String::from("| | bulk | small | large |\n|---|---|---|---|\n");
+    t += &format!(
+        "| RHS evaluations per loop, mean over the {}-start sweep | {:.0} | {:.0} | {:.0} |\n",
+        a[0].0, a[0].1, a[1].1, a[2].1
+    );
+    t += &format!(
+        "| ratio to bulk (mean) | 1 | {:.2} | {:.2} |\n",
+        a[1].1 / a[0].1,
+        a[2].1 / a[0].1
+    );
+    t += &format!(
+        "| largest closure error `|y_return - y0|` over the sweep | {} | {} | {} |\n",
+        e2(a[0].2),
+        e2(a[1].2),
+        e2(a[2].2)
+    );
+    check(&readme, "fig15-table", &t);
+    check(
+        &readme,
+        "fig15-50-50",
+        &format!(
+            "For 50:50 the means are {:.0}, {:.0} and {:.0}.",
+            b[0].1, b[1].1, b[2].1
+        ),
+    );
+}
+
+#[test]
+fn study_bars_and_findings() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let study = MIXES.map(|m| csv(&format!("output/accuracy-{m}/study.csv")));
+    let at12 = |k: usize, sp: &str, m: &str| study_row(&study[k], sp, m, "1e-12");
+    let both = |f: &dyn Fn(usize) -> String| format!("{} | {}", f(0), f(1));
+    // The bars, as `stripes run` prints them.
+    let err = |sp: &'static str, key: &'static str| {
+        both(&move |k| e2(num(at12(k, sp, "dop853-regions"), key)))
+    };
+    let ratio = |sp: &'static str| {
+        both(&move |k| {
+            format!(
+                "{:.2}",
+                num(at12(k, sp, "dop853-regions"), "mean_rhs_evals")
+                    / num(at12(k, "bulk", "dop853-regions"), "mean_rhs_evals")
+            )
+        })
+    };
+    let plain = |sp: &'static str| {
+        both(&move |k| {
+            let (p, r) = (at12(k, sp, "dop853"), at12(k, sp, "dop853-regions"));
+            format!(
+                "{} and {} against {} and {}",
+                count(num(p, "mean_rhs_evals")),
+                e2(num(p, "max_rel_error_regular")),
+                count(num(r, "mean_rhs_evals")),
+                e2(num(r, "max_rel_error_regular"))
+            )
+        })
+    };
+    let bars = format!(
+        "- `dop853-regions` maximum relative error away from singular points (1e-3 margin): bulk {}, small {}, large {} (bar 1e-10).\n\
+         - RHS evaluations per loop over bulk's: small {}, large {} (bar 1.5).\n\
+         - Plain `dop853` against `dop853-regions` (evaluations per loop and largest error): small {}; large {}.\n",
+        err("bulk", "max_rel_error_regular"),
+        err("small", "max_rel_error_regular"),
+        err("large", "max_rel_error_regular"),
+        ratio("small"),
+        ratio("large"),
+        plain("small"),
+        plain("large"),
+    );
+    check(&readme, "bars", &bars);
+    let all = |k: usize| {
+        SPECIES
+            .map(|sp| e2(num(at12(k, sp, "dop853-regions"), "max_rel_error")))
+            .join(", ")
+    };
+    check(
+        &readme,
+        "all-starts",
+        &format!(
+            "Over all starts (the margin dropped), `dop853-regions` at rtol 1e-12 errs at most {} (30:70)\n\
+             and {} (50:50) for bulk, small, large.",
+            all(0),
+            all(1)
+        ),
+    );
+    // Plain dop853 against the region method at rtol 1e-12, small and large, both mixes.
+    let mut evals = Vec::new();
+    let mut errors = Vec::new();
+    for k in 0..2 {
+        for sp in ["small", "large"] {
+            let (p, r) = (at12(k, sp, "dop853"), at12(k, sp, "dop853-regions"));
+            evals.push(num(p, "mean_rhs_evals") / num(r, "mean_rhs_evals"));
+            errors.push(num(p, "max_rel_error_regular") / num(r, "max_rel_error_regular"));
+        }
+    }
+    let span = |v: &[f64], digits: usize| {
+        let lo = v.iter().cloned().fold(f64::INFINITY, f64::min);
+        let hi = v.iter().cloned().fold(0.0, f64::max);
+        format!("{lo:.digits$}-{hi:.digits$}")
+    };
+    let dopri5_large: Vec<_> = study[0]
+        .iter()
+        .filter(|r| r["species"] == "large" && r["method"] == "dopri5")
+        .collect();
+    let missed: f64 = dopri5_large.iter().map(|r| num(r, "failures")).sum();
+    let runs: f64 = dopri5_large.iter().map(|r| num(r, "starts")).sum();
+    check(
+        &readme,
+        "blind-steps",
+        &format!(
+            "- Stepping blindly over the shocks costs plain `dop853` {} times the evaluations of\n  \
+             `dop853-regions` at rtol 1e-12 and {} times its largest error (small and large grains,\n  \
+             both mixes), and plain `dopri5` fails (not `ok`, or off by over 100 × rtol) at {} of the\n  \
+             {} large-tracer runs for 30:70 (`stability.svg`).",
+            span(&evals, 1),
+            span(&errors, 0),
+            count(missed),
+            count(runs)
+        ),
+    );
+    let median = |k: usize, sp: &str, h: &str| {
+        e2(num(study_row(&study[k], sp, "rk4", h), "median_rel_error"))
+    };
+    check(
+        &readme,
+        "rk4",
+        &format!(
+            "- Fixed-step `rk4` keeps fourth order on bulk loops (median error {} at h = 0.01, {} at\n  \
+             0.001) but drops to first order on small and large loops, which cross jumps ({} at 0.01,\n  \
+             {} at 0.001 for 30:70 small grains).",
+            median(0, "bulk", "1e-2"),
+            median(0, "bulk", "1e-3"),
+            median(0, "small", "1e-2"),
+            median(0, "small", "1e-3")
+        ),
+    );
+    // Where `dop853-regions` is the cheapest way to a median error: from each species' largest
+    // median error at which another method costs less (above the rounding floor, where every
+    // method's median stalls near 4e-14), down.
+    let floor = 1e-12;
+    // The configurations cheaper than every `dop853-regions` run that reaches a median error,
+    // for each median error reached above the floor: (median error, method, tolerance).
+    let losses = |k: usize, sp: &str| -> Vec<(f64, String, f64)> {
+        let rs: Vec<_> = study[k]
+            .iter()
+            .filter(|r| r["species"] == sp && !r["median_rel_error"].is_empty())
+            .collect();
+        let cheapest = |e: f64, only: Option<&str>| {
+            rs.iter()
+                .filter(|r| {
+                    num(r, "median_rel_error") <= e && only.is_none_or(|m| r["method"] == m)
+                })
+                .min_by(|a, b| num(a, "mean_rhs_evals").total_cmp(&num(b, "mean_rhs_evals")))
+                .copied()
+        };
+        rs.iter()
+            .map(|r| num(r, "median_rel_error"))
+            .filter(|&e| e > floor)
+            .filter_map(|e| {
+                let best = cheapest(e, None)?;
+                let own = cheapest(e, Some("dop853-regions"))
+                    .map_or(f64::INFINITY, |r| num(r, "mean_rhs_evals"));
+                (own > num(best, "mean_rhs_evals"))
+                    .then(|| (e, best["method"].clone(), num(best, "tolerance")))
+            })
+            .collect()
+    };
+    let crossover = |k: usize, sp: &str| {
+        losses(k, sp)
+            .iter()
+            .map(|l| l.0)
+            .fold(f64::INFINITY, f64::min)
+    };
+    // Who wins above the crossover, down to 1e-4.
+    let mut winners = std::collections::BTreeSet::new();
+    let (mut lo, mut hi) = (f64::INFINITY, 0.0f64);
+    for k in 0..2 {
+        for sp in ["small", "large"] {
+            for (e, m, tol) in losses(k, sp) {
+                if e <= 1e-4 {
+                    winners.insert(m);
+                    lo = lo.min(tol);
+                    hi = hi.max(tol);
+                }
+            }
+        }
+    }
+    let winners: Vec<String> = winners.iter().map(|m| format!("`{m}`")).collect();
+    let per = |f: &dyn Fn(usize, &str) -> f64| {
+        ["small", "large"]
+            .map(|sp| format!("{sp} {}", both(&|k| e2(f(k, sp)))))
+            .join(", ")
+    };
+    check(
+        &readme,
+        "work-precision",
+        &format!(
+            "- Work against precision (`work-precision-evals.svg`, `work-precision-time.svg`, median \
+             errors of `study.csv`): for small and large grains `dop853-regions` is the cheapest way to \
+             every median error below {} (30:70 | 50:50) down to 1e-12 (below which every method's \
+             median stalls near 4e-14); between that and 1e-4, {} at rtol {:.0e} ... {:.0e} reaches \
+             some median errors with fewer evaluations. On bulk tracers the plain and region methods are the same run (bulk paths \
+             meet no boundary).",
+            per(&crossover),
+            winners.join(", "),
+            lo,
+            hi,
+        ),
+    );
+}
+
+#[test]
+fn approach_shares_and_silent_errors() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let approach = MIXES.map(|m| csv(&format!("output/accuracy-{m}/approach.csv")));
+    let share = |k: usize, m: &str, silent: bool| {
+        let rs: Vec<_> = approach[k].iter().filter(|r| r["method"] == m).collect();
+        let n = rs
+            .iter()
+            .filter(|r| {
+                if silent {
+                    r["silently_wrong"] == "true"
+                } else {
+                    r["status"] != "ok"
+                }
+            })
+            .count();
+        format!("{:.1} %", 100.0 * n as f64 / rs.len() as f64)
+    };
+    let mut t = String::from("| method | silently wrong | flagged |\n|---|---|---|\n");
+    for m in [
+        "rk4",
+        "dopri5",
+        "dop853",
+        "dopri5-regions",
+        "dop853-regions",
+    ] {
+        t += &format!(
+            "| `{m}` | {} \\| {} | {} \\| {} |\n",
+            share(0, m, true),
+            share(1, m, true),
+            share(0, m, false),
+            share(1, m, false)
+        );
+    }
+    check(&readme, "approach-table", &t);
+    // Where dop853-regions is silently wrong: by mix, tolerance and distance, the points.
+    let mut groups: BTreeMap<(usize, String, String), (Vec<String>, f64, f64)> = BTreeMap::new();
+    for (k, rows) in approach.iter().enumerate() {
+        for r in rows
+            .iter()
+            .filter(|r| r["method"] == "dop853-regions" && r["silently_wrong"] == "true")
+        {
+            let g = groups
+                .entry((k, r["tolerance"].clone(), r["distance"].clone()))
+                .or_insert((Vec::new(), 0.0, f64::INFINITY));
+            let point = r["point"].replace('-', " - ");
+            if !g.0.contains(&point) {
+                g.0.push(point);
+            }
+            g.1 = g.1.max(num(r, "rel_error"));
+            g.2 = g.2.min(num(r, "allowed"));
+        }
+    }
+    assert!(
+        !groups.is_empty(),
+        "the passage describes silent errors that exist"
+    );
+    let said: Vec<String> = groups
+        .iter()
+        .map(|((k, tol, d), (points, err, allowed))| {
+            let points: Vec<String> = points.iter().map(|p| format!("`{p}`")).collect();
+            format!(
+                "rtol {tol} at {d} from {} in the {} cell (errors up to {} against {} allowed)",
+                points.join(", "),
+                ["30:70", "50:50"][*k],
+                e2(*err),
+                e2(*allowed)
+            )
+        })
+        .collect();
+    check(
+        &readme,
+        "silent",
+        &format!(
+            "Its remaining silently wrong results are at looser tolerance: {}.",
+            said.join("; ")
+        ),
+    );
+}
+
+/// The blind-stepping example, computed afresh.
+#[test]
+fn one_small_loop_three_ways() {
+    use stripes::integrate::{Method, Settings};
+    use stripes::tracer::{Species, Tracer};
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let w = stripes::wave::Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let tracer = Tracer::new(Species::Small, Some(w), w.cell);
+    let run = |method| {
+        let r = stripes::loops::measure(
+            &tracer,
+            0.3,
+            &Settings {
+                method,
+                ..Default::default()
+            },
+        );
+        assert_eq!(r.status, stripes::integrate::Status::Ok);
+        (
+            count(r.rhs_evals as f64),
+            format!("{:.0e}", r.closure_error.unwrap()),
+        )
+    };
+    let (p8, p5, r8) = (
+        run(Method::Dop853),
+        run(Method::Dopri5),
+        run(Method::Dop853Regions),
+    );
+    check(
+        &readme,
+        "small-loop",
+        &format!(
+            "the small loop from y0 = 0.3 takes {} evaluations with plain `dop853` (closure error {}) \
+             and {} with plain `dopri5` ({}), against {} with `dop853-regions` ({}).",
+            p8.0, p8.1, p5.0, p5.1, r8.0, r8.1
+        ),
+    );
+}
+
+/// The grazing starts of the findings, computed afresh against the exact reference.
+#[test]
+fn grazing_starts() {
+    use stripes::integrate::{Method, Settings};
+    use stripes::tracer::{Species, Tracer};
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let error = |sp, (lambda, width, f): (f64, f64, f64), y0: f64, settings: Settings| {
+        let w = stripes::wave::Wave::solve(lambda, width, f).unwrap();
+        let tracer = Tracer::new(sp, Some(w), w.cell);
+        let r = stripes::loops::measure(&tracer, y0, &settings);
+        assert_eq!(r.status, stripes::integrate::Status::Ok, "{y0}");
+        let exact = stripes::loops::exact(&tracer, y0, stripes::loops::Measure::Period);
+        (r.period.unwrap() - exact.period.unwrap()).abs() / exact.period.unwrap()
+    };
+    let d = Settings {
+        method: Method::Dop853Regions,
+        ..Default::default()
+    };
+    let paper = (1.5, 1.85, 0.7);
+    let loose = error(Species::Small, paper, 0.845, Settings { rtol: 1e-3, ..d });
+    let looser = error(
+        Species::Small,
+        paper,
+        0.845,
+        Settings {
+            rtol: 1e-4,
+            atol: 1e-6,
+            ..d
+        },
+    );
+    let worst = [
+        error(Species::Small, (1.5, 3.0, 0.7), 0.85249, d),
+        error(Species::Large, (1.5, 3.0, 0.7), 1.8062, d),
+        error(Species::Large, (2.0, 1.85, 0.1), 0.2854, d),
+    ]
+    .into_iter()
+    .fold(0.0, f64::max);
+    check(
+        &readme,
+        "grazing",
+        &format!(
+            "- The region methods do not step over the thin sliver of wave next to A: the 30:70 small \
+             start just outside the core (y0 = 0.845) errs {} at rtol 1e-3 and {} at rtol 1e-4 (atol \
+             1e-6); other grazing starts (small 0.85249 and large 1.8062 in a 30:70 cell of W = 3, \
+             large 0.2854 in a 90:10 cell at Λ = 2) come out within {} of the exact reference at the \
+             default tolerance.",
+            e2(loose),
+            e2(looser),
+            e2(worst)
+        ),
+    );
+}
