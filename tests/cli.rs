@@ -688,3 +688,104 @@ fn csv_cells(line: &str) -> Vec<String> {
     cells.push(cell);
     cells
 }
+
+/// A fenced block of the README that follows the example marker `name`.
+fn readme_example(name: &str) -> String {
+    let readme =
+        std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md")).unwrap();
+    let at = readme
+        .find(&format!("<!-- example: {name} "))
+        .unwrap_or_else(|| panic!("no example {name}"));
+    let rest = &readme[at..];
+    let open = rest.find("```").unwrap();
+    let body = &rest[open..];
+    let start = body.find('\n').unwrap() + 1;
+    let end = body[start..].find("```").unwrap();
+    body[start..start + end].to_string()
+}
+
+/// The README's figure-15 example runs as it says, and its explicit starts are as it says.
+#[test]
+fn the_readme_figure_15_example_runs() {
+    let d = tempfile::tempdir().unwrap();
+    let scene = readme_example("fig15-mix");
+    std::fs::write(d.path().join("fig15-70-30.json"), &scene).unwrap();
+    let o = stripes(&["fig15-70-30.json", "--out", "mine"], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    let csv = std::fs::read_to_string(d.path().join("mine/fig15-70-30/loops.csv")).unwrap();
+    assert_eq!(csv.lines().count(), 1 + 3 * 400);
+    assert!(
+        csv.lines()
+            .skip(1)
+            .all(|l| l.split(',').nth(9) == Some("ok"))
+    );
+    // The domains it quotes are the wave's.
+    let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))
+        .unwrap()
+        .replace('\n', " ");
+    let w = stripes::wave::Wave::solve(1.5, 1.85, 0.3).unwrap();
+    let quoted = format!("`xi_a` = {:.4} and `xi_c` = {:.4}", w.xi_a, w.xi_c);
+    assert!(readme.contains(&quoted), "README lacks {quoted:?}");
+    assert!(readme.contains(&format!("i.e. {} < y0 < 1.85", w.xi_a)));
+    for (y0, ok) in [("[0.4, 0.6, 0.8]", true), ("[0.2, 0.6]", false)] {
+        let s = scene.replace("\"starts\": 400", &format!("\"y0\": {y0}"));
+        std::fs::write(d.path().join("y0.json"), s).unwrap();
+        let o = stripes(&["y0.json", "--out", "mine2"], d.path());
+        assert_eq!(o.status.success(), ok, "{y0}: {}", text(&o));
+        if !ok {
+            assert!(
+                text(&o).contains("loops.y0[0] = 0.2: large tracers start"),
+                "{}",
+                text(&o)
+            );
+        }
+    }
+}
+
+/// The README's Python example reads one trajectory from a recording, when the Python
+/// packages are there (as in tests/record.rs, their absence skips the check).
+#[test]
+fn the_readme_python_example_runs() {
+    let have = Command::new("python3")
+        .args(["-c", "import mcap, mcap_protobuf"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have {
+        eprintln!("skipped: python3 with mcap and mcap-protobuf-support is not installed");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    // The scene the example reads, smaller: 20 tracers, so that tracer 17 exists.
+    let scene = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/fig13-paths-30-70.json"
+    ))
+    .unwrap();
+    let v: serde_json::Value = serde_json::from_str(&scene).unwrap();
+    let mut v = v;
+    v["paths"]["tracers"] = 20.into();
+    v["paths"]["figures"] = false.into();
+    std::fs::write(d.path().join("s.json"), v.to_string()).unwrap();
+    let o = stripes(&["s.json", "--out", "output"], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::write(d.path().join("one.py"), readme_example("python-mcap")).unwrap();
+    let o = Command::new("python3")
+        .arg("one.py")
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    assert!(
+        out.starts_with("small tracer 17: 2001 samples, at t = 20:"),
+        "{out}"
+    );
+    let w = 1.85 + 0.6;
+    assert!(
+        out.contains(&format!(
+            "{{'bulk': 0.0, 'small': {w}, 'large': {}}}",
+            2.0 * w
+        )),
+        "{out}"
+    );
+}

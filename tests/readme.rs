@@ -361,7 +361,9 @@ fn approach_shares_and_silent_errors() {
     }
     check(&readme, "approach-table", &t);
     // Where dop853-regions is silently wrong: by mix, tolerance and distance, the points.
-    let mut groups: BTreeMap<(usize, String, String), (Vec<String>, f64, f64)> = BTreeMap::new();
+    // (mix, tolerance, distance) -> (points, largest error, smallest allowance)
+    type Group = (Vec<String>, f64, f64);
+    let mut groups: BTreeMap<(usize, String, String), Group> = BTreeMap::new();
     for (k, rows) in approach.iter().enumerate() {
         for r in rows
             .iter()
