@@ -24,6 +24,7 @@ fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> Loo
         rejected: 1,
         events: 3,
         status,
+        reason: status.reason().map(String::from),
         time_in: Regional {
             upper_half: period.map(|t| 0.5 * t),
             lower_half: period.map(|t| 0.5 * t),
@@ -40,10 +41,10 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     ];
     assert_eq!(
         csv::loops(&rs),
-        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,\
+        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,reason,\
          t_pure_small,t_pure_large,t_eye,t_fan_upper,t_fan_lower,t_upper_half,t_lower_half\n\
-         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,2.75e0,2.75e0\n\
-         small,1e0,,,,496,40,1,3,no-return,,,,,,,\n"
+         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,,2.75e0,2.75e0\n\
+         small,1e0,,,,496,40,1,3,no-return,\"no loop closed by t_max, or the start is a stagnation point\",,,,,,,\n"
     );
     let data = LoopsData {
         lambda: 1.5,
@@ -56,7 +57,7 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     };
     assert_eq!(
         serde_json::to_string(&data).unwrap(),
-        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
+        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","reason":null,"time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
     );
     let s = serde_json::to_value(Solver::Integrate(Settings::default())).unwrap();
     assert_eq!(s["method"], "dop853-regions");
@@ -72,6 +73,7 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
         period: rel.map(|r| 5.0 * (1.0 + r)),
         rel_error: rel,
         status,
+        reason: (status != Status::Ok).then(|| "a \"quoted\" reason".to_string()),
         rhs_evals: 600,
         micros: 12.5,
         failed: status != Status::Ok,
@@ -111,9 +113,9 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
     );
     assert_eq!(
         csv::study_points(&data),
-        "species,method,tolerance,y0,reference,period,rel_error,status,rhs_evals,micros,failed,near_singular\n\
-         small,dop853-regions,1e-8,5e-1,5e0,7.5e0,5e-1,ok,600,12.500,false,false\n\
-         small,dop853-regions,1e-8,1e0,5e0,,,max-steps,600,12.500,true,false\n"
+        "species,method,tolerance,y0,reference,period,rel_error,status,reason,rhs_evals,micros,failed,near_singular\n\
+         small,dop853-regions,1e-8,5e-1,5e0,7.5e0,5e-1,ok,,600,12.500,false,false\n\
+         small,dop853-regions,1e-8,1e0,5e0,,,max-steps,\"a \"\"quoted\"\" reason\",600,12.500,true,false\n"
     );
 }
 
@@ -228,7 +230,7 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
             "loops.csv" => {
                 let text = std::str::from_utf8(bytes).unwrap();
                 assert_eq!(text.lines().count(), 1 + 3 * 12);
-                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 17));
+                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 18));
             }
             _ => {}
         }
@@ -358,5 +360,246 @@ fn mixing_charts_parse_and_draw_every_species_region_and_family_member() {
             .unwrap()
             .len()
             == 10
+    );
+}
+
+/// `paths-summary.json` says, for the tracers that failed, which status and why.
+#[test]
+fn paths_summary_gives_each_failure_its_status_and_reason() {
+    let out = files(
+        r#"{"name":"p","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "paths":{"tracers":8,"t_end":5,"dt":0.1,"method":"rk4","step":1,"figures":false}}"#,
+    );
+    let summary = &out.iter().find(|f| f.0 == "paths-summary.json").unwrap().1;
+    let v: serde_json::Value = serde_json::from_slice(summary).unwrap();
+    let mut failed = 0;
+    for s in v["species"].as_array().unwrap() {
+        let by_status = s["failures"].as_array().unwrap();
+        let counted: u64 = by_status.iter().map(|f| f["count"].as_u64().unwrap()).sum();
+        assert_eq!(counted, s["failed"].as_u64().unwrap(), "{s}");
+        for f in by_status {
+            assert_ne!(f["status"], "ok");
+            assert!(f["reason"].as_str().is_some_and(|r| r.len() > 15), "{f}");
+        }
+        failed += counted;
+    }
+    // rk4 at step 1 leaves the cell: the check above is not empty.
+    assert!(failed > 0, "{v}");
+}
+
+/// `scene.json` is the scene as run: every default written in (no `null`), and read back it
+/// runs the same blocks as the scene it came from.
+#[test]
+fn scene_json_writes_the_values_used() {
+    fn nulls(v: &serde_json::Value, at: &str, out: &mut Vec<String>) {
+        match v {
+            serde_json::Value::Null => out.push(at.to_string()),
+            serde_json::Value::Object(o) => o
+                .iter()
+                .for_each(|(k, v)| nulls(v, &format!("{at}.{k}"), out)),
+            serde_json::Value::Array(a) => a
+                .iter()
+                .enumerate()
+                .for_each(|(i, v)| nulls(v, &format!("{at}[{i}]"), out)),
+            _ => {}
+        }
+    }
+    let mut scenes: Vec<String> =
+        std::fs::read_dir(concat!(env!("CARGO_MANIFEST_DIR"), "/scenarios"))
+            .unwrap()
+            .map(|e| std::fs::read_to_string(e.unwrap().path()).unwrap())
+            .collect();
+    // Every block with nothing set, and the exact method, which takes no tolerances.
+    scenes.push(
+        r#"{"name":"bare","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"field":{},"loops":{},
+            "study":{},"paths":{},"mixing":{}}"#
+            .into(),
+    );
+    scenes.push(
+        r#"{"name":"exact","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "loops":{"method":"exact","y0":[0.3]},"mixing":{"method":"dop853-regions"}}"#
+            .into(),
+    );
+    for text in &scenes {
+        let scene = Scene::from_json(text).unwrap();
+        let run = scene.as_run();
+        let json = serde_json::to_value(&run).unwrap();
+        let mut found = Vec::new();
+        nulls(&json, "scene", &mut found);
+        assert!(found.is_empty(), "{}: null at {found:?}", scene.name);
+        let back = Scene::from_json(&json.to_string()).unwrap();
+        back.validate().unwrap();
+        assert_eq!(serde_json::to_value(back.as_run()).unwrap(), json);
+        let flow = 1.5;
+        let same = |a: &Scene, b: &Scene| {
+            assert_eq!(
+                a.loops.as_ref().map(|l| l.sweep()),
+                b.loops.as_ref().map(|l| l.sweep())
+            );
+            assert_eq!(
+                a.study.as_ref().map(|s| s.plan()),
+                b.study.as_ref().map(|s| s.plan())
+            );
+            assert_eq!(
+                a.paths.as_ref().map(|p| p.release()),
+                b.paths.as_ref().map(|p| p.release())
+            );
+            assert_eq!(
+                a.mixing.as_ref().map(|m| m.plan()),
+                b.mixing.as_ref().map(|m| m.plan())
+            );
+            assert_eq!(
+                a.field.as_ref().map(|f| (
+                    f.lambdas(flow),
+                    f.grid(),
+                    f.columns(f.lambdas(flow).len())
+                )),
+                b.field.as_ref().map(|f| (
+                    f.lambdas(flow),
+                    f.grid(),
+                    f.columns(f.lambdas(flow).len())
+                ))
+            );
+        };
+        same(&scene, &back);
+    }
+    // And it is what a run writes.
+    let text = r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},"field":{"grid":[5,4]},"loops":{"starts":4}}"#;
+    let written = &files(text)
+        .into_iter()
+        .find(|f| f.0 == "scene.json")
+        .unwrap()
+        .1;
+    let v: serde_json::Value = serde_json::from_slice(written).unwrap();
+    assert_eq!(
+        v,
+        serde_json::to_value(Scene::from_json(text).unwrap().as_run()).unwrap()
+    );
+    assert_eq!(v["loops"]["rtol"], 1e-10);
+    assert_eq!(v["loops"]["t_max"], 500.0);
+    assert_eq!(v["field"]["lambdas"][0], 1.5);
+}
+
+/// A text of an SVG: its content, where it is anchored, how.
+struct Placed {
+    text: String,
+    x: f64,
+    y: f64,
+    size: f64,
+    anchor: String,
+}
+
+fn placed_texts(bytes: &[u8]) -> Vec<Placed> {
+    let text = std::str::from_utf8(bytes).unwrap();
+    let doc = roxmltree::Document::parse(text).unwrap();
+    let num = |n: &roxmltree::Node, k: &str| {
+        n.attribute(k)
+            .and_then(|v| v.parse().ok())
+            .unwrap_or(f64::NAN)
+    };
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "text")
+        .map(|n| Placed {
+            text: n.text().unwrap_or("").trim().to_string(),
+            x: num(&n, "x"),
+            y: num(&n, "y"),
+            size: num(&n, "font-size"),
+            anchor: n.attribute("text-anchor").unwrap_or("start").to_string(),
+        })
+        .collect()
+}
+
+/// Each figure says what its marks, lines and units are, and its labels stay apart.
+#[test]
+fn figures_explain_themselves() {
+    let out = files(
+        r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"50:50"},
+            "field":{"lambdas":[100,1.5],"grid":[8,6]},
+            "loops":{"starts":12,"drift":true,"species":["small"]},
+            "study":{"species":["small"],"starts":10,"rk4_steps":[0.05],"rtols":[1e-10],"approach":true},
+            "paths":{"tracers":8,"t_end":2,"dt":0.1,"species":["small"]}}"#,
+    );
+    let file = |n: &str| {
+        &out.iter()
+            .find(|f| f.0 == n)
+            .unwrap_or_else(|| panic!("{n}"))
+            .1
+    };
+    let texts = |n: &str| placed_texts(file(n));
+    let any = |n: &str, needle: &str| texts(n).iter().any(|t| t.text.contains(needle));
+    // The field names its mix; A is labelled on its left, C on its right, in every panel.
+    assert!(any("field.svg", "50:50 mix"));
+    let f = texts("field.svg");
+    let (a, c): (Vec<&Placed>, Vec<&Placed>) = (
+        f.iter().filter(|t| t.text == "A").collect(),
+        f.iter().filter(|t| t.text == "C").collect(),
+    );
+    assert_eq!((a.len(), c.len()), (2, 2));
+    for (a, c) in a.iter().zip(&c) {
+        assert_eq!((a.anchor.as_str(), c.anchor.as_str()), ("end", "start"));
+        assert!(a.x < c.x, "A at {} and C at {}", a.x, c.x);
+    }
+    // Each panel's caption ends above the highest point of its wave (B, on the surface).
+    let doc_text = std::str::from_utf8(file("field.svg")).unwrap();
+    let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let circles: Vec<(f64, f64)> = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "circle")
+        .map(|n| {
+            let g = |k| n.attribute(k).unwrap().parse::<f64>().unwrap();
+            (g("cx"), g("cy") - g("r"))
+        })
+        .collect();
+    for caption in f.iter().filter(|t| t.text.starts_with("Λ = ")) {
+        // Captions are hung from their top (dy 0.76em); the panel's points lie within its
+        // half of the figure.
+        let bottom = caption.y + caption.size;
+        let top_point = circles
+            .iter()
+            .filter(|(x, _)| (x - caption.x).abs() < 280.0)
+            .map(|p| p.1)
+            .fold(f64::INFINITY, f64::min);
+        assert!(
+            bottom + 4.0 < top_point,
+            "{}: caption to {bottom}, B at {top_point}",
+            caption.text
+        );
+    }
+    // The approach chart says what dots and crosses are.
+    assert!(any("approach.svg", "ok, within its allowance"));
+    assert!(any("approach.svg", "ok, beyond it: silently wrong"));
+    // The paths figures name their lines, and the 3-D one its x̃ unit.
+    for n in ["paths-axis.svg", "paths-3d.svg"] {
+        assert!(any(n, "release line, x̃ = 0, z̃ = 1/2 at t̃ = 0"), "{n}");
+        assert!(any(n, "the same tracers at t̃ = 2"), "{n}");
+        assert!(any(n, "five highlighted paths"), "{n}");
+    }
+    assert!(any("paths-3d.svg", "x̃ downslope in u*/Ω"));
+    assert!(any("drift.svg", "Δx̃/T̃ (units of u*"));
+    // The stability chart's axis starts at 0: no line reaches left of the tick at 0.
+    let s = texts("stability.svg");
+    let zero = s.iter().find(|t| t.text == "0.0").expect("a tick at 0").x;
+    let doc_text = std::str::from_utf8(file("stability.svg")).unwrap();
+    let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let left = doc
+        .descendants()
+        .filter(|n| n.tag_name().name() == "polyline")
+        .flat_map(|n| {
+            n.attribute("points")
+                .unwrap()
+                .split_whitespace()
+                .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap())
+                .collect::<Vec<_>>()
+        })
+        .fold(f64::INFINITY, f64::min);
+    assert!(
+        left >= zero - 1.0,
+        "a line from x = {left}, the axis' 0 at {zero}"
+    );
+    // And every row label stands left of it.
+    assert!(
+        s.iter()
+            .filter(|t| t.text.starts_with("rk4 h="))
+            .all(|t| t.x < zero)
     );
 }
