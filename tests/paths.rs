@@ -65,8 +65,7 @@ fn a_release_too_large_for_memory_or_disk_is_refused_with_the_need() {
     // ... but the disk must hold them: 10,000 × 2e7 samples are about 20 TB.
     let e = one.check_disk(1 << 40).unwrap_err().to_string();
     assert!(
-        e.starts_with("paths.dt = 0.000001")
-            && e.contains("TiB at least, before its surface"),
+        e.starts_with("paths.dt = 0.000001") && e.contains("TiB at least, before its surface"),
         "{e}"
     );
     assert!(release(200, 20.0, 0.01).check_disk(1 << 30).is_ok());
