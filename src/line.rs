@@ -49,7 +49,7 @@ pub struct LineTime {
     /// Their uncertainty: twice the change from the polyline through every other row. Where
     /// the line is smooth a chord polyline's error falls as the square of its spacing and the
     /// change is three times the error; but the line has corners where it crosses the wave's
-    /// shocks (the small and large velocities jump there, (7.1)-(7.2) with (6.12)), and at a
+    /// shocks (the small and large velocities (7.2) jump there with `φ^s`), and at a
     /// corner the error falls only as the spacing, so that the change is the error itself
     /// (seen against a dense line: 1.0 times the change at `t = 1` for large grains). Where
     /// the line is not resolved at all, the `unresolved` gaps say so.
@@ -207,7 +207,9 @@ pub fn measure(
         (Species::Bulk, _) | (_, None) => Vec::new(),
         (_, Some(w)) => [w.xi_a, w.xi_c]
             .into_iter()
-            .filter(|c| *c > lo && *c < hi)
+            // A centre at an end of the domain (C for small grains, A for large) counts too:
+            // the line's end winds there.
+            .filter(|c| *c >= lo && *c <= hi)
             .map(|c| [c - CORE * width, c + CORE * width])
             .collect(),
     };

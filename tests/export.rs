@@ -295,6 +295,64 @@ fn study_and_path_figures_parse_and_draw_their_series() {
     }
     // The swept surface is drawn as faces.
     assert!(svg("paths-3d.svg").polygons > 3 * 7 * 10);
+    // The released line's charts: a series per species in its colour (bulk blue, small black,
+    // large green), the limits and 3-D lengths dashed beside them, and their legends.
+    for (n, per_species) in [
+        ("dispersion.svg", 2),
+        ("stretching.svg", 2),
+        ("layers.svg", 1),
+    ] {
+        let s = svg(n);
+        for c in ["#1F5ADC", "#000000", "#149628"] {
+            assert!(has(&s.strokes, c), "{n}: no series in {c}");
+        }
+        assert!(
+            s.polylines >= 3 * per_species,
+            "{n}: {} polylines",
+            s.polylines
+        );
+        for sp in ["bulk", "small", "large"] {
+            assert!(
+                s.texts.iter().any(|t| t.starts_with(sp)),
+                "{n}: no legend for {sp}"
+            );
+        }
+    }
+    // line.csv: a row per species and mesh time (21 samples are all mesh times), every cell
+    // of the header's columns.
+    let csv = std::str::from_utf8(&out.iter().find(|f| f.0 == "line.csv").unwrap().1).unwrap();
+    let mut lines = csv.lines();
+    let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+    assert_eq!(
+        &header[..13],
+        [
+            "t",
+            "species",
+            "x_mean",
+            "x_std",
+            "y_mean",
+            "y_std",
+            "z_mean",
+            "z_std",
+            "length_2d",
+            "length_3d",
+            "layers",
+            "resolution",
+            "unresolved"
+        ]
+    );
+    let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+    assert_eq!(rows.len(), 3 * 21);
+    assert!(
+        rows.iter()
+            .all(|r| r.len() == header.len() && r.iter().all(|c| !c.is_empty()))
+    );
+    let line: serde_json::Value =
+        serde_json::from_slice(&out.iter().find(|f| f.0 == "line.json").unwrap().1).unwrap();
+    for sp in line["species"].as_array().unwrap() {
+        assert!(sp["ballistic_limit"].as_f64().unwrap() > 0.0, "{sp}");
+        assert_eq!(sp["times"].as_array().unwrap().len(), 21);
+    }
     let summary = &out.iter().find(|f| f.0 == "paths-summary.json").unwrap().1;
     let v: serde_json::Value = serde_json::from_slice(summary).unwrap();
     assert_eq!(v["samples_per_tracer"], 21);

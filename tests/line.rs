@@ -285,3 +285,28 @@ fn the_layers_start_at_one_and_grow() {
         last.layers
     );
 }
+
+/// The line is measured on a release alone: its resolution asked of another block is refused
+/// with the field and where it belongs, and out of its range with the range.
+#[test]
+fn line_fields_are_checked_and_placed() {
+    let flow = r#""flow":{"lambda":1.5,"width":1.85,"mix":"30:70"}"#;
+    let load = |block: &str| {
+        stripes::scenario::Scene::from_json(&format!(r#"{{"name":"x",{flow},{block}}}"#))
+            .and_then(|s| s.validate().map(|()| s))
+            .map(|_| ())
+            .map_err(|e| e.to_string())
+    };
+    for block in ["loops", "mixing", "study", "field"] {
+        let e = load(&format!(r#""{block}":{{"resolution":0.02}}"#)).unwrap_err();
+        assert!(
+            e.starts_with(&format!("{block}.resolution = 0.02")) && e.contains("paths.resolution"),
+            "{e}"
+        );
+    }
+    for bad in ["0", "0.5", "1e-4", "-0.04"] {
+        let e = load(&format!(r#""paths":{{"resolution":{bad}}}"#)).unwrap_err();
+        assert!(e.starts_with("paths.resolution"), "{bad}: {e}");
+    }
+    assert!(load(r#""paths":{"resolution":0.02}"#).is_ok());
+}

@@ -498,3 +498,44 @@ fn grazing_starts() {
         ),
     );
 }
+
+/// The released line at `t = 20` on the two figure scenes.
+#[test]
+fn the_line_table_is_the_figure_scenes() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let mut t = String::from(
+        "| mix | species | `L` outside the cores | inside | layers | `σ_x/t` | ballistic limit `σ_U` | turns, magenta to green |\n|---|---|---|---|---|---|---|---|\n",
+    );
+    for (scene, mix) in [
+        ("fig13-paths-30-70", "30:70"),
+        ("fig16-paths-50-50", "50:50"),
+    ] {
+        let text = std::fs::read_to_string(format!("{ROOT}/output/{scene}/line.json")).unwrap();
+        let d: serde_json::Value = serde_json::from_str(&text).unwrap();
+        for s in d["species"].as_array().unwrap() {
+            let species = s["species"].as_str().unwrap();
+            if mix == "50:50" && species == "bulk" {
+                continue; // the bulk has no wave: the same as at 30:70
+            }
+            let last = s["times"].as_array().unwrap().last().unwrap();
+            let f = |k: &str| last[k].as_f64().unwrap();
+            let turns = |i: usize| s["highlighted"][i]["turns"].as_f64().unwrap();
+            let core = if s["cores"].as_array().unwrap().is_empty() {
+                "–".to_string()
+            } else {
+                format!("{:.2}", f("length_2d_core"))
+            };
+            t.push_str(&format!(
+                "| {mix} | {species} | {:.2} ± {} | {core} | {} | {:.4} | {:.4} | {:.2} to {:.2} |\n",
+                f("length_2d"),
+                e2(f("length_2d_error")),
+                f("layers"),
+                f("x_std") / f("t"),
+                s["ballistic_limit"].as_f64().unwrap(),
+                turns(0),
+                turns(4),
+            ));
+        }
+    }
+    check(&readme, "line-table", &t);
+}

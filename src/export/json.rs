@@ -66,6 +66,7 @@ fn paths_summary(
             "dt": data.dt,
             "t_end": data.t_end,
             "refine_cap": data.refine_cap,
+            "line_seconds": data.line_seconds,
             "species": data.species.iter().map(|s| json!({
                 "species": s.species,
                 "tracers": s.starts.len(),

@@ -71,6 +71,47 @@ pub fn study_summary(b: &Targets) -> Vec<String> {
     out
 }
 
+/// The released line at the end time, per species: its length (outside the cores, with its
+/// error bar; inside them), its layers, its spread against the ballistic limit, the turns of
+/// the first and last highlighted tracers; and what the measures cost.
+fn line_notes(data: &PathsData) -> Vec<String> {
+    let mut out: Vec<String> = data
+        .line
+        .iter()
+        .filter_map(|l| {
+            let t = l.times.last()?;
+            let turns = |k: usize| {
+                l.highlighted[k]
+                    .turns
+                    .map_or("-".to_string(), |v| format!("{v:.2}"))
+            };
+            Some(format!(
+                "line {} at t = {}: L = {:.4} ± {:.1e} outside the cores ({:.3} inside), {} layers, σ_x/t = {:.4e} (ballistic limit {}), turns {} to {}{}",
+                l.species.name(),
+                t.t,
+                t.length_2d,
+                t.length_2d_error,
+                t.length_2d_core,
+                t.layers,
+                t.x_std / t.t,
+                l.ballistic_limit.map_or("-".to_string(), |v| format!("{v:.4e}")),
+                turns(0),
+                turns(4),
+                if t.unresolved > 0 {
+                    format!(", {} gaps unresolved", t.unresolved)
+                } else {
+                    String::new()
+                }
+            ))
+        })
+        .collect();
+    out.push(format!(
+        "line measures took {:.3} s of the release's {:.2} s",
+        data.line_seconds, data.seconds
+    ));
+    out
+}
+
 /// What was recorded, and the gaps the refinement left or could not fill.
 fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
     let tracers: usize = data.species.iter().map(|s| s.starts.len()).sum();
@@ -220,7 +261,10 @@ impl Exporter for Notes {
                     notes.push(format!("approach study: {}", shares.join("; ")));
                 }
             }
-            Block::Paths(data, rec) => notes.extend(paths_summary(data, rec)),
+            Block::Paths(data, rec) => {
+                notes.extend(paths_summary(data, rec));
+                notes.extend(line_notes(data));
+            }
             Block::Mixing(d) => notes.extend(mixing_notes(&d.flow)),
             Block::Field(_) => {}
         }

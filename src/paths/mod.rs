@@ -131,6 +131,8 @@ pub struct PathsData {
     pub species: Vec<SpeciesPaths>,
     /// The released line of each species over time, in the order of `species`.
     pub line: Vec<crate::line::SpeciesLine>,
+    /// Wall time of the line's measures, seconds (part of `seconds`).
+    pub line_seconds: f64,
     /// Wall time of the run, seconds: integration, samples and handing them to the sink.
     pub seconds: f64,
 }

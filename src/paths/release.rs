@@ -98,6 +98,23 @@ impl Release {
             .map(|(&sp, tracer)| self.species_paths(sp, tracer, wave.as_ref(), observer))
             .unzip();
         observer.end();
+        // The released line's measures, timed: they are promised to cost little beside the
+        // release (the loops of its starts, then sums over the surface).
+        let line_start = std::time::Instant::now();
+        let line = species
+            .iter()
+            .zip(&tracers)
+            .map(|(sp, tracer)| {
+                crate::line::measure(
+                    sp,
+                    tracer,
+                    &self.settings,
+                    self.dt,
+                    (self.resolution, self.end_gap()),
+                )
+            })
+            .collect();
+        let line_seconds = line_start.elapsed().as_secs_f64();
         let mut data = PathsData {
             lambda: flow.lambda,
             width: flow.width,
@@ -109,19 +126,8 @@ impl Release {
             samples: self.samples(),
             refine_cap: self.refine_cap.min(super::END_LINE_CAP),
             resolution: self.resolution,
-            line: species
-                .iter()
-                .zip(&tracers)
-                .map(|(sp, tracer)| {
-                    crate::line::measure(
-                        sp,
-                        tracer,
-                        &self.settings,
-                        self.dt,
-                        (self.resolution, self.end_gap()),
-                    )
-                })
-                .collect(),
+            line,
+            line_seconds,
             species,
             seconds: 0.0,
         };

@@ -194,6 +194,18 @@ impl Scene {
         for block in ["flow", "field", "loops", "study", "paths", "mixing"] {
             if let Some(v) = value.get(block) {
                 object(block, v)?;
+                // The released line is measured on a release alone: say where its field goes
+                // rather than only that it is unknown here.
+                if block != "paths"
+                    && let Some(r) = v.get("resolution")
+                {
+                    return Err(SceneError::new(
+                        format!("{block}.resolution"),
+                        r.to_string(),
+                        "is not a field of this block: the released line's measures (line.csv, \
+                         line.json) are made by a paths block, whose resolution is paths.resolution",
+                    ));
+                }
             }
         }
         // serde reads flattened fields through a buffer that forgets their names: read the

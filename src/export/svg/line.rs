@@ -83,7 +83,9 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
                     let colour = species_colour(l.species);
                     let label = match chart {
                         LineChart::Dispersion => format!("{} σ_x/t", l.species.name()),
-                        LineChart::Stretching => format!("{} L, cross-section", l.species.name()),
+                        LineChart::Stretching => {
+                            format!("{} L, cross-section, outside the cores", l.species.name())
+                        }
                         LineChart::Layers => {
                             format!("{} (probe ỹ = {:.3})", l.species.name(), l.probe_y)
                         }
@@ -101,7 +103,7 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
                             4,
                             colour.stroke_width(1),
                         ))?
-                        .label(format!("{} L, 3-D", l.species.name()))
+                        .label(format!("{} L, 3-D (dashed)", l.species.name()))
                         .legend(legend_mark(colour));
                     }
                     if let (LineChart::Dispersion, Some(limit)) = (chart, l.ballistic_limit) {
@@ -111,11 +113,19 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
                             4,
                             colour.stroke_width(1),
                         ))?
-                        .label(format!("{} limit σ_U = {limit:.4e}", l.species.name()))
+                        .label(format!(
+                            "{} ballistic limit σ_U = {limit:.4e} (dashed)",
+                            l.species.name()
+                        ))
                         .legend(legend_mark(colour));
                     }
                 }
-                draw_legend(&mut c, 13, SeriesLabelPosition::UpperLeft)?;
+                let corner = if chart == LineChart::Dispersion {
+                    SeriesLabelPosition::UpperRight
+                } else {
+                    SeriesLabelPosition::UpperLeft
+                };
+                draw_legend(&mut c, 13, corner)?;
             }};
         }
         let builder = |root| {
