@@ -110,10 +110,16 @@ impl Sweep {
             Starts::Even(n) => *n,
             Starts::Given(v) => v.len(),
         } as u64;
+        // Every integrated loop of a sweep is checked (`loops::measure_checked`): a second run
+        // at a hundredth of the tolerance, about 1.5 times the first's evaluations.
+        let check = match self.solver {
+            Solver::Exact { .. } => 1.0,
+            Solver::Integrate(_) => 2.5,
+        };
         let cpu: f64 = self
             .species
             .iter()
-            .map(|&sp| per_species as f64 * loop_seconds(sp, &self.solver))
+            .map(|&sp| per_species as f64 * loop_seconds(sp, &self.solver) * check)
             .sum();
         Cost {
             loops: per_species * self.species.len() as u64,

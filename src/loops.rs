@@ -98,17 +98,28 @@ pub enum Measure {
 pub struct LoopResult {
     pub species: Species,
     pub y0: f64,
-    /// `None` unless `status` is ok.
+    /// `None` unless `status` is ok (or `uncertain`, where it comes with its too wide bar).
     pub period: Option<f64>,
+    /// An estimate of the absolute error of `period` (see [`measure_checked`]): for an
+    /// integrator twice the change from a check run at a hundredth of the tolerance (a quarter
+    /// of the step for rk4) plus what rounding of the start alone may put on it; for the
+    /// closed form the quadrature's own estimate. `None` where not checked.
+    pub period_error: Option<f64>,
     /// `|y_return - y0|`; `None` unless `status` is ok.
     pub closure_error: Option<f64>,
     /// Mean downslope speed over the loop, `Δx/T` (in the `x` units of the README); measured
     /// only when asked for, since it needs the 3-D system.
     pub drift: Option<f64>,
+    /// The error bar of `drift`, as `period_error`'s (integrators only).
+    pub drift_error: Option<f64>,
+    /// Work of the primary run (the check run's is `check_rhs_evals`, so that the cost of a
+    /// method stays comparable with and without its check).
     pub rhs_evals: u64,
     pub steps: u64,
     pub rejected: u64,
     pub events: u64,
+    /// Right-hand sides the check run took (0 without one).
+    pub check_rhs_evals: u64,
     pub status: Status,
     /// Why the status is not `ok`, for a person: what was measured against what was allowed
     /// where the check knows it (`None` when `ok`).
@@ -126,12 +137,15 @@ impl LoopResult {
             species: tracer.species(),
             y0,
             period: None,
+            period_error: None,
             closure_error: None,
             drift: None,
+            drift_error: None,
             rhs_evals: stats.rhs_evals,
             steps: stats.steps,
             rejected: stats.rejected,
             events: stats.events,
+            check_rhs_evals: 0,
             status,
             reason: status.reason().map(String::from),
             time_in: Regional::default(),
@@ -163,6 +177,11 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
         r.period = Some(e.period);
+        // The quadrature's own estimate over the pieces, and the rounding of the period itself.
+        r.period_error = Some(
+            e.pieces.iter().map(|p| p.time_error).sum::<f64>()
+                + CHECK_ULPS * f64::EPSILON * e.period,
+        );
         r.closure_error = Some(0.0);
         r.drift = (what == Measure::PeriodAndDrift).then_some(e.drift);
         let species = tracer.species();
@@ -243,6 +262,131 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
                 (!matches!(k, RegionKey::Upper | RegionKey::Lower)).then(|| time.get(k))
             });
         }
+    }
+    r
+}
+
+/// An `ok` loop's error bar may be at most this multiple of `rtol` of its period (as the
+/// approach study allows); a wider bar makes it `uncertain`.
+pub const ERROR_BAR_MULTIPLE: f64 = 1e4;
+/// The check run's tolerances, as a share of the run's.
+pub const CHECK_TOLERANCE_SHARE: f64 = 1e-2;
+/// rk4's check step, as a share of its step.
+pub const CHECK_STEP_SHARE: f64 = 0.25;
+/// Rounding ulps added to every bar: what summing a period's pieces may leave.
+const CHECK_ULPS: f64 = 100.0;
+/// Starts this close to a fan centre (A, C or their mirrors), as a share of W, are checked by
+/// the sibling scheme too (see [`measure_checked`]).
+pub const FAN_NEIGHBOURHOOD: f64 = 1e-3;
+
+/// The other Dormand-Prince pair, with the same handling of the field's boundaries: its error
+/// next to a fan centre does not share the run's.
+fn sibling(m: crate::integrate::Method) -> Option<crate::integrate::Method> {
+    use crate::integrate::Method::*;
+    match m {
+        Dop853 => Some(Dopri5),
+        Dopri5 => Some(Dop853),
+        Dop853Regions => Some(Dopri5Regions),
+        Dopri5Regions => Some(Dop853Regions),
+        Rk4 => None,
+    }
+}
+
+/// Whether `y0` lies within [`FAN_NEIGHBOURHOOD`]` W` of a fan centre or its mirror.
+fn next_to_fan_centre(tracer: &Tracer, y0: f64) -> bool {
+    let Some(w) = tracer.wave() else {
+        return false;
+    };
+    let width = tracer.cell().width;
+    [w.xi_a, w.xi_c, width - w.xi_a, width - w.xi_c]
+        .iter()
+        .any(|c| (y0 - c).abs() < FAN_NEIGHBOURHOOD * width)
+}
+
+/// The settings of a run's check: a hundredth of its tolerances, a quarter of rk4's step.
+pub fn check_settings(s: &Settings) -> Settings {
+    Settings {
+        rtol: s.rtol * CHECK_TOLERANCE_SHARE,
+        atol: s.atol * CHECK_TOLERANCE_SHARE,
+        step: s.step * CHECK_STEP_SHARE,
+        ..*s
+    }
+}
+
+/// [`measure_with`], with the period's error bar.
+///
+/// An integrated loop is run again at a hundredth of its tolerances (rk4 at a quarter of its
+/// step) and its bar is twice the change, plus what rounding of the start may put on it
+/// ([`conditioning`]). Where the method keeps its tolerance proportionally the check's own
+/// error is a hundredth of the run's, so the change is the run's error within 1 %; twice it
+/// covers a method that converges only linearly across the wave's shocks (rk4 there: the change
+/// is then three quarters of the error). An `ok` loop whose bar exceeds
+/// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or whose check did not close, is `uncertain`,
+/// and keeps its period and bar. The closed form carries its quadrature's estimate.
+pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
+    let mut r = measure_with(tracer, y0, solver, what);
+    let (Solver::Integrate(settings), Some(period)) = (solver, r.period) else {
+        return r;
+    };
+    let run = |s: &Settings| match what {
+        Measure::PeriodAndDrift => {
+            let c = run_loop::<3, 4>(tracer, y0, s);
+            (c.status, c.t, c.stats, Some(c.state[2]), c.extent)
+        }
+        Measure::Period => {
+            let c = run_loop::<2, 3>(tracer, y0, s);
+            (c.status, c.t, c.stats, None, c.extent)
+        }
+    };
+    let check = check_settings(settings);
+    let mut checks = vec![check];
+    // Next to a fan centre the run's error was seen to stall as its tolerance falls (the
+    // continued fan formula (6.21)/(6.27) inside a step), and a check by the same scheme
+    // stalls with it; the sibling scheme's error there is its own.
+    if next_to_fan_centre(tracer, y0)
+        && let Some(m) = sibling(settings.method)
+    {
+        checks.push(Settings { method: m, ..check });
+    }
+    let mut bar: f64 = 0.0;
+    let mut drift_bar: f64 = 0.0;
+    for c in &checks {
+        let (status, t, stats, dx, extent) = run(c);
+        r.check_rhs_evals += stats.rhs_evals;
+        if status != Status::Ok || !(t.is_finite() && t > 0.0) {
+            r.status = Status::Uncertain;
+            r.reason = Some(format!(
+                "its check by {} at a hundredth of the tolerance ended {} (period {}): no error bar",
+                c.method.info().name,
+                status.name(),
+                shown(t)
+            ));
+            return r;
+        }
+        // Rounding of the start, and the run's absolute tolerance against the loop's size:
+        // a loop smaller than `atol` is not held to its tolerance by either run.
+        let rounding = (conditioning(tracer, y0, extent)
+            + settings.atol / extent.max(f64::MIN_POSITIVE)
+            + CHECK_ULPS * f64::EPSILON)
+            * period;
+        bar = bar.max(2.0 * (period - t).abs() + rounding);
+        if let (Some(u), Some(dx)) = (r.drift, dx) {
+            drift_bar = drift_bar.max(2.0 * (u - dx / t).abs() + rounding / period * u.abs());
+        }
+    }
+    r.period_error = Some(bar);
+    if r.drift.is_some() {
+        r.drift_error = Some(drift_bar);
+    }
+    let adaptive = settings.method.info().adaptive();
+    if adaptive && !(bar <= ERROR_BAR_MULTIPLE * settings.rtol * period) {
+        r.status = Status::Uncertain;
+        r.reason = Some(format!(
+            "its error bar {} ({} of the period) is wider than {} × rtol",
+            shown(bar),
+            shown(bar / period),
+            shown(ERROR_BAR_MULTIPLE)
+        ));
     }
     r
 }
@@ -396,6 +540,24 @@ pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
     tiny_loop.max(wall)
 }
 
+/// [`sweep`] with every loop's error bar ([`measure_checked`]).
+pub fn sweep_checked(
+    tracer: &Tracer,
+    starts: &[f64],
+    solver: &Solver,
+    what: Measure,
+    observer: &dyn Observer,
+) -> Vec<LoopResult> {
+    starts
+        .par_iter()
+        .map(|&y0| {
+            let r = measure_checked(tracer, y0, solver, what);
+            observer.advance(1);
+            r
+        })
+        .collect()
+}
+
 /// Measures every start in parallel; the results come back in the order of `starts`, and each
 /// is computed alone, so the numbers do not depend on the thread count.
 pub fn sweep(
@@ -507,7 +669,7 @@ impl Sweep {
         observer.begin("loops", jobs.iter().map(|j| j.1.len() as u64).sum());
         let mut results = Vec::new();
         for (tracer, starts) in &jobs {
-            results.extend(sweep(tracer, starts, &self.solver, what, observer));
+            results.extend(sweep_checked(tracer, starts, &self.solver, what, observer));
         }
         observer.end();
         Ok(LoopsData {

@@ -7,7 +7,7 @@ use std::path::{Path, PathBuf};
 use std::time::Duration;
 use stripes::export::folder::{OutputRoot, Synced};
 use stripes::integrate::{Settings, settings};
-use stripes::loops::{LoopMethod, Measure, Starts, Sweep, SweepError, sweep};
+use stripes::loops::{LoopMethod, Measure, Starts, Sweep, SweepError, sweep_checked};
 use stripes::observe::Observer;
 use stripes::scenario::{FlowSpec, IntegrationSpec, LoopsSpec, Scene, SceneError};
 use stripes::tracer::Species;
@@ -635,7 +635,7 @@ fn real_main() -> Result<()> {
             })?;
             announce("period", &loops.cost());
             let (tracer, y0) = &jobs[0];
-            let results = sweep(
+            let results = sweep_checked(
                 tracer,
                 y0,
                 &loops.solver,

@@ -714,10 +714,17 @@ fn the_readme_figure_15_example_runs() {
     assert!(o.status.success(), "{}", text(&o));
     let csv = std::fs::read_to_string(d.path().join("mine/fig15-70-30/loops.csv")).unwrap();
     assert_eq!(csv.lines().count(), 1 + 3 * 400);
+    let status = csv
+        .lines()
+        .next()
+        .unwrap()
+        .split(',')
+        .position(|c| c == "status")
+        .unwrap();
     assert!(
         csv.lines()
             .skip(1)
-            .all(|l| l.split(',').nth(9) == Some("ok"))
+            .all(|l| l.split(',').nth(status) == Some("ok"))
     );
     // The domains it quotes are the wave's.
     let readme = std::fs::read_to_string(concat!(env!("CARGO_MANIFEST_DIR"), "/README.md"))

@@ -17,12 +17,15 @@ fn result(species: Species, y0: f64, period: Option<f64>, status: Status) -> Loo
         species,
         y0,
         period,
+        period_error: period.map(|_| 3.5e-12),
         closure_error: period.map(|_| 2.5e-11),
         drift: None,
+        drift_error: None,
         rhs_evals: 496,
         steps: 40,
         rejected: 1,
         events: 3,
+        check_rhs_evals: 750,
         status,
         reason: status.reason().map(String::from),
         time_in: Regional {
@@ -41,10 +44,11 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     ];
     assert_eq!(
         csv::loops(&rs),
-        "species,y0,period,drift,closure_error,rhs_evals,steps,rejected,events,status,reason,\
+        "species,y0,period,period_error,drift,drift_error,closure_error,rhs_evals,steps,rejected,\
+         events,check_rhs_evals,status,reason,\
          t_pure_small,t_pure_large,t_eye,t_fan_upper,t_fan_lower,t_upper_half,t_lower_half\n\
-         bulk,2.5e-1,5.5e0,,2.5e-11,496,40,1,3,ok,,,,,,,2.75e0,2.75e0\n\
-         small,1e0,,,,496,40,1,3,no-return,\"no loop closed by t_max, or the start is a stagnation point\",,,,,,,\n"
+         bulk,2.5e-1,5.5e0,3.5e-12,,,2.5e-11,496,40,1,3,750,ok,,,,,,,2.75e0,2.75e0\n\
+         small,1e0,,,,,,496,40,1,3,750,no-return,\"no loop closed by t_max, or the start is a stagnation point\",,,,,,,\n"
     );
     let data = LoopsData {
         lambda: 1.5,
@@ -57,7 +61,7 @@ fn loops_csv_and_json_have_their_columns_and_values() {
     };
     assert_eq!(
         serde_json::to_string(&data).unwrap(),
-        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"closure_error":2.5e-11,"drift":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"status":"ok","reason":null,"time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
+        r#"{"lambda":1.5,"width":1.85,"small_fraction":0.7,"wave":null,"settings":"exact","period_axis_max":16.0,"results":[{"species":"bulk","y0":0.25,"period":5.5,"period_error":3.5e-12,"closure_error":2.5e-11,"drift":null,"drift_error":null,"rhs_evals":496,"steps":40,"rejected":1,"events":3,"check_rhs_evals":750,"status":"ok","reason":null,"time_in":{"pure_small":null,"pure_large":null,"eye":null,"fan_upper":null,"fan_lower":null,"upper_half":2.75,"lower_half":2.75}}]}"#
     );
     let s = serde_json::to_value(Solver::Integrate(Settings::default())).unwrap();
     assert_eq!(s["method"], "dop853-regions");
@@ -230,7 +234,7 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
             "loops.csv" => {
                 let text = std::str::from_utf8(bytes).unwrap();
                 assert_eq!(text.lines().count(), 1 + 3 * 12);
-                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 18));
+                assert!(text.lines().skip(1).all(|l| l.split(',').count() == 21));
             }
             _ => {}
         }

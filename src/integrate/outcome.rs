@@ -29,6 +29,9 @@ pub enum Status {
     /// A path that left the cell (or stopped being finite): the method's steps are too coarse
     /// or its tolerance too loose for this flow.
     LeftCell,
+    /// A loop that passed every check but whose error bar is too wide for the tolerance asked
+    /// (or whose check run failed): its period comes with the bar, not as `ok`.
+    Uncertain,
 }
 
 impl Status {
@@ -46,6 +49,7 @@ impl Status {
             Status::OutOfReach => "out-of-reach",
             Status::IllConditioned => "ill-conditioned",
             Status::LeftCell => "left-cell",
+            Status::Uncertain => "uncertain",
         }
     }
 
@@ -77,6 +81,9 @@ impl Status {
             Status::LeftCell => {
                 "the path left the cell 0 <= y <= W, 0 <= z <= 1 (or stopped being finite): \
                  steps too coarse or tolerance too loose"
+            }
+            Status::Uncertain => {
+                "every check passed, but the error bar is wider than 1e4 rtol of the period (or the check run failed)"
             }
         })
     }
