@@ -379,7 +379,7 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
         r.drift_error = Some(drift_bar);
     }
     let adaptive = settings.method.info().adaptive();
-    if adaptive && !(bar <= ERROR_BAR_MULTIPLE * settings.rtol * period) {
+    if adaptive && (bar.is_nan() || bar > ERROR_BAR_MULTIPLE * settings.rtol * period) {
         r.status = Status::Uncertain;
         r.reason = Some(format!(
             "its error bar {} ({} of the period) is wider than {} × rtol",
