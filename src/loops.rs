@@ -101,8 +101,8 @@ pub struct LoopResult {
     /// `None` unless `status` is ok (or `uncertain`, where it comes with its too wide bar).
     pub period: Option<f64>,
     /// An estimate of the absolute error of `period` (see [`measure_checked`]): for an
-    /// integrator twice the change from a check run at a hundredth of the tolerance (a quarter
-    /// of the step for rk4) plus what rounding of the start alone may put on it; for the
+    /// integrator twice the change from a check run at a hundredth of the tolerance (for rk4,
+    /// by dop853-regions at 1e-12) plus what rounding of the start alone may put on it; for the
     /// closed form the quadrature's own estimate. `None` where not checked.
     pub period_error: Option<f64>,
     /// `|y_return - y0|`; `None` unless `status` is ok.
@@ -271,8 +271,10 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
 pub const ERROR_BAR_MULTIPLE: f64 = 1e4;
 /// The check run's tolerances, as a share of the run's.
 pub const CHECK_TOLERANCE_SHARE: f64 = 1e-2;
-/// rk4's check step, as a share of its step.
-pub const CHECK_STEP_SHARE: f64 = 0.25;
+/// rk4's check: dop853-regions at this tolerance. rk4 steps blindly across the wave's jumps
+/// and its error there depends on where its steps fall, so a run at a quarter of the step
+/// left bars up to 1,800 times too small (the accuracy study, small and large grains).
+pub const RK4_CHECK_RTOL: f64 = 1e-12;
 /// Rounding ulps added to every bar: what summing a period's pieces may leave.
 const CHECK_ULPS: f64 = 100.0;
 /// Starts this close to a fan centre (A, C or their mirrors), as a share of W, are checked by
@@ -303,24 +305,32 @@ fn next_to_fan_centre(tracer: &Tracer, y0: f64) -> bool {
         .any(|c| (y0 - c).abs() < FAN_NEIGHBOURHOOD * width)
 }
 
-/// The settings of a run's check: a hundredth of its tolerances, a quarter of rk4's step.
+/// The settings of a run's check: a hundredth of its tolerances; for rk4, dop853-regions at
+/// [`RK4_CHECK_RTOL`].
 pub fn check_settings(s: &Settings) -> Settings {
+    if s.method.is_fixed_step() {
+        return Settings {
+            method: crate::integrate::Method::Dop853Regions,
+            rtol: RK4_CHECK_RTOL,
+            atol: RK4_CHECK_RTOL * 1e-2,
+            ..*s
+        };
+    }
     Settings {
         rtol: s.rtol * CHECK_TOLERANCE_SHARE,
         atol: s.atol * CHECK_TOLERANCE_SHARE,
-        step: s.step * CHECK_STEP_SHARE,
         ..*s
     }
 }
 
 /// [`measure_with`], with the period's error bar.
 ///
-/// An integrated loop is run again at a hundredth of its tolerances (rk4 at a quarter of its
-/// step) and its bar is twice the change, plus what rounding of the start may put on it
-/// ([`conditioning`]). Where the method keeps its tolerance proportionally the check's own
+/// An integrated loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
+/// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
+/// on it ([`conditioning`]). Where the method keeps its tolerance proportionally the check's own
 /// error is a hundredth of the run's, so the change is the run's error within 1 %; twice it
-/// covers a method that converges only linearly across the wave's shocks (rk4 there: the change
-/// is then three quarters of the error). An `ok` loop whose bar exceeds
+/// leaves room for a method that converges unevenly across the wave's shocks (the plain
+/// methods, seen up to 4.7 times beyond a single change). An `ok` loop whose bar exceeds
 /// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or whose check did not close, is `uncertain`,
 /// and keeps its period and bar. The closed form carries its quadrature's estimate.
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {

@@ -113,6 +113,97 @@ pub struct StudyData {
     pub bars: Option<Targets>,
     /// Every configuration at every approach start with a reference, when asked for.
     pub approach: Vec<ApproachPoint>,
+    /// Every method's error bar against its true error at [`BAR_RTOL`], on the approach starts
+    /// and the sweep, when the approach study is asked for.
+    pub error_bars: Vec<BarPoint>,
+}
+
+/// The tolerance at which the study checks every method's error bar (rk4: its default step).
+pub const BAR_RTOL: f64 = 1e-10;
+
+/// One method's checked loop ([`crate::loops::measure_checked`]) against the closed form.
+#[derive(Debug, Clone, Serialize)]
+pub struct BarPoint {
+    pub species: Species,
+    pub method: Method,
+    /// `approach` or `sweep`.
+    pub starts: &'static str,
+    pub y0: f64,
+    pub reference: f64,
+    pub period: Option<f64>,
+    /// `|period − reference|`.
+    pub error: Option<f64>,
+    pub period_error: Option<f64>,
+    pub status: Status,
+}
+
+impl BarPoint {
+    /// `ok`, but off by more than its bar.
+    pub fn outside(&self) -> bool {
+        self.status == Status::Ok
+            && matches!((self.error, self.period_error), (Some(e), Some(b)) if e.is_nan() || e > b)
+    }
+}
+
+/// Per method: `ok` results, how many of them lie outside their bar, and the median of
+/// bar / error (the error floored at 100 ulp of the period).
+pub fn bar_shares(points: &[BarPoint]) -> Vec<(Method, usize, usize, Option<f64>)> {
+    Method::ALL
+        .into_iter()
+        .filter_map(|m| {
+            let ok: Vec<_> = points
+                .iter()
+                .filter(|p| p.method == m && p.status == Status::Ok)
+                .collect();
+            if ok.is_empty() {
+                return None;
+            }
+            let ratio = median(
+                ok.iter()
+                    .filter_map(|p| {
+                        let floor = 100.0 * f64::EPSILON * p.reference;
+                        Some(p.period_error? / p.error?.max(floor))
+                    })
+                    .collect(),
+            );
+            Some((
+                m,
+                ok.len(),
+                ok.iter().filter(|p| p.outside()).count(),
+                ratio,
+            ))
+        })
+        .collect()
+}
+
+/// Every method, checked, on `starts` (with their references).
+fn run_error_bars(tracer: &Tracer, starts: &[(&'static str, f64, f64)]) -> Vec<BarPoint> {
+    let sp = tracer.species();
+    let mut out = Vec::new();
+    for method in Method::ALL {
+        let settings = Settings {
+            method,
+            rtol: BAR_RTOL,
+            ..Settings::default()
+        };
+        let solver = crate::loops::Solver::Integrate(settings);
+        out.par_extend(starts.par_iter().map(|&(kind, y0, reference)| {
+            let r =
+                crate::loops::measure_checked(tracer, y0, &solver, crate::loops::Measure::Period);
+            BarPoint {
+                species: sp,
+                method,
+                starts: kind,
+                y0,
+                reference,
+                period: r.period,
+                error: r.period.map(|p| (p - reference).abs()),
+                period_error: r.period_error,
+                status: r.status,
+            }
+        }));
+    }
+    out
 }
 
 /// Distances from a singular or grazing point at which the approach study starts loops.
@@ -253,6 +344,7 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
     let mut rows = Vec::new();
     let mut singular = Vec::new();
     let mut approach = Vec::new();
+    let mut error_bars = Vec::new();
     for &sp in &spec.species {
         let tracer = Tracer::new(sp, Some(wave), wave.cell);
         let starts = tracer.even_starts(spec.starts);
@@ -322,6 +414,21 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
         }
         if plan.approach {
             approach.extend(run_approach(&tracer, configs, &rows));
+            let mut bar_starts: Vec<(&'static str, f64, f64)> = approach_starts(&tracer)
+                .into_par_iter()
+                .filter_map(|a| {
+                    exact_loop(&tracer, a.y0)
+                        .ok()
+                        .map(|e| ("approach", a.y0, e.period))
+                })
+                .collect();
+            bar_starts.extend(
+                starts
+                    .iter()
+                    .zip(&references)
+                    .filter_map(|(&y0, r)| r.map(|r| ("sweep", y0, r))),
+            );
+            error_bars.extend(run_error_bars(&tracer, &bar_starts));
         }
         singular.push((sp, sing));
     }
@@ -337,6 +444,7 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
         rows,
         bars,
         approach,
+        error_bars,
     })
 }
 

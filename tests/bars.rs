@@ -99,16 +99,13 @@ fn the_error_bar_holds_at_the_defaults_and_tight_next_to_every_singular_point() 
 /// A deliberately loosened run is not `ok` with a bar that misses its error, for every method.
 #[test]
 fn a_loosened_run_is_never_ok_outside_its_bar() {
-    for method in [
-        Method::Dopri5,
-        Method::Dop853,
-        Method::Dopri5Regions,
-        Method::Dop853Regions,
-    ] {
+    for method in Method::ALL {
+        // rk4 loosened is a step of 1e-2, ten times its default.
         let s = Settings {
             method,
             rtol: 1e-4,
             atol: 1e-6,
+            step: 1e-2,
             ..Settings::default()
         };
         for (what, starts) in [
@@ -157,6 +154,68 @@ fn the_exact_loops_carry_their_quadrature_error() {
                     tight.period_error.unwrap()
                 );
             }
+        }
+    }
+}
+
+/// The accuracy scenes' own report (`error-bars.csv`, every method at rtol 1e-10 on the approach
+/// starts and the sweep, against the closed form): at most 1 % of each method's `ok` results
+/// outside their bar, none by more than 10×, and every bar within 100× of its error (or of
+/// 100 ulp of the period) at the median.
+#[test]
+fn the_study_reports_honest_bars_for_every_method() {
+    for scene in ["accuracy-30-70", "accuracy-50-50"] {
+        let text = std::fs::read_to_string(format!(
+            "{}/output/{scene}/error-bars.csv",
+            env!("CARGO_MANIFEST_DIR")
+        ))
+        .unwrap();
+        let mut lines = text.lines();
+        let header: Vec<&str> = lines.next().unwrap().split(',').collect();
+        let col = |n: &str| header.iter().position(|h| *h == n).unwrap();
+        let (m, st, err, bar, per) = (
+            col("method"),
+            col("status"),
+            col("error"),
+            col("period_error"),
+            col("period"),
+        );
+        let rows: Vec<Vec<&str>> = lines.map(|l| l.split(',').collect()).collect();
+        for method in [
+            "rk4",
+            "dopri5",
+            "dop853",
+            "dopri5-regions",
+            "dop853-regions",
+        ] {
+            let ok: Vec<(f64, f64, f64)> = rows
+                .iter()
+                .filter(|r| r[m] == method && r[st] == "ok")
+                .map(|r| {
+                    (
+                        r[err].parse().unwrap(),
+                        r[bar].parse().unwrap(),
+                        r[per].parse().unwrap(),
+                    )
+                })
+                .collect();
+            assert!(ok.len() > 500, "{scene} {method}: {} ok", ok.len());
+            let outside: Vec<_> = ok.iter().filter(|p| p.0 > p.1).collect();
+            assert!(
+                outside.len() * 100 <= ok.len(),
+                "{scene} {method}: {} outside",
+                outside.len()
+            );
+            assert!(
+                outside.iter().all(|p| p.0 <= 10.0 * p.1),
+                "{scene} {method}: {outside:?}"
+            );
+            let mut ratio: Vec<f64> = ok
+                .iter()
+                .map(|p| p.1 / p.0.max(100.0 * f64::EPSILON * p.2))
+                .collect();
+            ratio.sort_by(f64::total_cmp);
+            assert!(ratio[ratio.len() / 2] <= 100.0, "{scene} {method}");
         }
     }
 }

@@ -109,6 +109,7 @@ fn study_csvs_have_one_row_per_configuration_and_per_start() {
         }],
         bars: None,
         approach: vec![],
+        error_bars: vec![],
     };
     assert_eq!(
         csv::study_summary(&data),
@@ -266,6 +267,21 @@ fn study_and_path_figures_parse_and_draw_their_series() {
             assert!(s.texts.iter().any(|t| t == sp), "{n}: {sp}");
         }
     }
+    // The error bars against the true errors: every method's colour, the diagonal.
+    let s = svg("error-bars.svg");
+    for c in methods {
+        assert!(
+            has(&s.strokes, c) || has(&s.fills, c),
+            "error-bars.svg: no {c}"
+        );
+    }
+    assert!(s.texts.iter().any(|t| t == "bar = error"));
+    let eb = std::str::from_utf8(&out.iter().find(|f| f.0 == "error-bars.csv").unwrap().1).unwrap();
+    let header = eb.lines().next().unwrap();
+    assert!(
+        header.starts_with("species,method,starts,y0,reference,period,error,period_error,status")
+    );
+    assert!(eb.lines().count() > 1 + 5 * 10);
     let s = svg("cost-along-y.svg");
     for c in &methods[1..] {
         assert!(has(&s.strokes, c), "cost: no {c}");

@@ -264,6 +264,38 @@ pub fn study_points(data: &StudyData) -> String {
     )
 }
 
+/// Every method's error bar against its true error (see `study::BarPoint`).
+pub fn error_bars(data: &StudyData) -> String {
+    table(
+        &[
+            "species",
+            "method",
+            "starts",
+            "y0",
+            "reference",
+            "period",
+            "error",
+            "period_error",
+            "status",
+            "outside",
+        ],
+        data.error_bars.iter().map(|p| {
+            vec![
+                p.species.name().into(),
+                p.method.name().into(),
+                p.starts.into(),
+                e(p.y0),
+                e(p.reference),
+                opt(p.period),
+                opt(p.error),
+                opt(p.period_error),
+                p.status.name().into(),
+                p.outside().to_string(),
+            ]
+        }),
+    )
+}
+
 /// Every configuration at every approach start.
 pub fn approach(data: &StudyData) -> String {
     table(
@@ -364,6 +396,9 @@ impl Exporter for Csv {
                     Artefact::text("study.csv", study_summary(d)),
                     Artefact::text("study-points.csv", study_points(d)),
                 ];
+                if !d.error_bars.is_empty() {
+                    v.push(Artefact::text("error-bars.csv", error_bars(d)));
+                }
                 if !d.approach.is_empty() {
                     v.push(Artefact::text("approach.csv", approach(d)));
                 }

@@ -260,6 +260,23 @@ impl Exporter for Notes {
                         .collect();
                     notes.push(format!("approach study: {}", shares.join("; ")));
                 }
+                if !data.error_bars.is_empty() {
+                    let shares: Vec<String> = crate::study::bar_shares(&data.error_bars)
+                        .iter()
+                        .map(|(m, ok, outside, ratio)| {
+                            format!(
+                                "{} {outside} of {ok} ok outside their bar, median bar/error {}",
+                                m.name(),
+                                ratio.map_or("-".into(), |r| format!("{r:.1}"))
+                            )
+                        })
+                        .collect();
+                    notes.push(format!(
+                        "error bars at rtol {:e}, approach starts and sweep: {}",
+                        crate::study::BAR_RTOL,
+                        shares.join("; ")
+                    ));
+                }
             }
             Block::Paths(data, rec) => {
                 notes.extend(paths_summary(data, rec));

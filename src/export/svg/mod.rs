@@ -12,7 +12,9 @@ pub use line::{LineChart, line_svg};
 pub use loops::{LoopQuantity, loops_svg};
 pub use mixing::{FamilyAxis, family_svg, recirculation_svg, residence_svg};
 pub use paths::{paths_3d_svg, paths_axis_svg};
-pub use study::{approach_svg, cost_along_y_svg, stability_svg, work_precision_svg};
+pub use study::{
+    approach_svg, cost_along_y_svg, error_bars_svg, stability_svg, work_precision_svg,
+};
 
 use plotters::coord::Shift;
 use plotters::prelude::*;
@@ -110,6 +112,9 @@ impl Exporter for Svg {
                 out.push(svg("cost-along-y.svg", cost_along_y_svg(d, 1e-10)?));
                 if !d.approach.is_empty() {
                     out.push(svg("approach.svg", approach_svg(d)?));
+                }
+                if !d.error_bars.is_empty() {
+                    out.push(svg("error-bars.svg", error_bars_svg(d)?));
                 }
             }
             Block::Mixing(d) => {

@@ -351,3 +351,86 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
         Ok(())
     })
 }
+
+/// `error-bars.svg`: per species, every method's error bar against its true error at
+/// `study::BAR_RTOL`, on the approach starts (circles) and the sweep (squares); the diagonal,
+/// where the bar equals the error, dashed. Marks below it are `ok` results outside their bar.
+pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
+    let species = species_with(|s| data.error_bars.iter().any(|p| p.species == s));
+    let floor = 1e-18;
+    let (lo, hi) = (1e-18, 1.0);
+    let n = species.len().max(1) as u32;
+    render("error-bars", (470 * n, 500), |root| {
+        for (area, sp) in root
+            .split_evenly((1, species.len().max(1)))
+            .iter()
+            .zip(&species)
+        {
+            let mut chart = ChartBuilder::on(area)
+                .caption(
+                    format!("{} tracers: error bar against error", sp.name()),
+                    ("sans-serif", 17),
+                )
+                .margin(12)
+                .x_label_area_size(42)
+                .y_label_area_size(62)
+                .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
+            chart
+                .configure_mesh()
+                .x_desc("true error of the period (closed form)")
+                .y_desc("period_error, the bar")
+                .x_label_formatter(&|v| format!("{v:.0e}"))
+                .y_label_formatter(&|v| format!("{v:.0e}"))
+                .label_style(("sans-serif", 12))
+                .axis_desc_style(("sans-serif", 14))
+                .light_line_style(RGBColor(235, 235, 235))
+                .draw()?;
+            chart
+                .draw_series(DashedLineSeries::new(
+                    [(lo, lo), (hi, hi)],
+                    6,
+                    4,
+                    BLACK.stroke_width(1),
+                ))?
+                .label("bar = error")
+                .legend(legend_mark(BLACK));
+            for m in Method::ALL {
+                let (colour, _) = method_style(m);
+                let pts: Vec<(f64, f64, bool)> = data
+                    .error_bars
+                    .iter()
+                    .filter(|p| p.species == *sp && p.method == m && p.status == Status::Ok)
+                    .filter_map(|p| {
+                        Some((
+                            p.error?.clamp(floor, hi),
+                            p.period_error?.clamp(floor, hi),
+                            p.starts == "approach",
+                        ))
+                    })
+                    .collect();
+                chart
+                    .draw_series(
+                        pts.iter()
+                            .filter(|p| p.2)
+                            .map(|p| Circle::new((p.0, p.1), 3, colour.filled())),
+                    )?
+                    .label(m.name())
+                    .legend(legend_mark(colour));
+                chart.draw_series(pts.iter().filter(|p| !p.2).map(|p| {
+                    EmptyElement::at((p.0, p.1))
+                        + Rectangle::new([(-3, -3), (3, 3)], colour.stroke_width(1))
+                }))?;
+            }
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("approach starts")
+                .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
+            chart
+                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
+                .label("sweep (squares)")
+                .legend(|(x, y)| Rectangle::new([(x + 8, y - 2), (x + 12, y + 2)], BLACK.filled()));
+            draw_legend(&mut chart, 11, SeriesLabelPosition::UpperLeft)?;
+        }
+        Ok(())
+    })
+}
