@@ -3,7 +3,7 @@
 use criterion::{Criterion, criterion_group, criterion_main};
 use std::hint::black_box;
 use stripes::integrate::{Goal, Method, Settings, run};
-use stripes::loops::{Measure, Solver, measure, sweep};
+use stripes::loops::{Measure, Solver, measure, sweep, sweep_checked};
 use stripes::observe::Silent;
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
@@ -55,6 +55,21 @@ fn fig15_sweep(c: &mut Criterion) {
                 .sum::<usize>()
         })
     });
+    // The same sweep with every loop's error bar (a check run at a hundredth of the
+    // tolerance), as `loops` blocks and `stripes period` run it: side by side with the above.
+    g.bench_function(
+        "fig15a-30-70 checked (3 x 400 loops with error bars)",
+        |b| {
+            b.iter(|| {
+                jobs.iter()
+                    .map(|(f, s)| {
+                        sweep_checked(f, s, &Solver::Integrate(settings), Measure::Period, &Silent)
+                            .len()
+                    })
+                    .sum::<usize>()
+            })
+        },
+    );
     g.finish();
 }
 
