@@ -558,14 +558,9 @@ pub fn sweep_checked(
     what: Measure,
     observer: &dyn Observer,
 ) -> Vec<LoopResult> {
-    starts
-        .par_iter()
-        .map(|&y0| {
-            let r = measure_checked(tracer, y0, solver, what);
-            observer.advance(1);
-            r
-        })
-        .collect()
+    each_start(starts, observer, |y0| {
+        measure_checked(tracer, y0, solver, what)
+    })
 }
 
 /// Measures every start in parallel; the results come back in the order of `starts`, and each
@@ -577,10 +572,21 @@ pub fn sweep(
     what: Measure,
     observer: &dyn Observer,
 ) -> Vec<LoopResult> {
+    each_start(starts, observer, |y0| {
+        measure_with(tracer, y0, solver, what)
+    })
+}
+
+/// `measure` of every start in parallel, in the order of `starts`, each counted on `observer`.
+fn each_start(
+    starts: &[f64],
+    observer: &dyn Observer,
+    measure: impl Fn(f64) -> LoopResult + Sync,
+) -> Vec<LoopResult> {
     starts
         .par_iter()
         .map(|&y0| {
-            let r = measure_with(tracer, y0, solver, what);
+            let r = measure(y0);
             observer.advance(1);
             r
         })
