@@ -192,7 +192,7 @@ fn lengths(
 
 /// The line of one species: `paths` from a release of `t_end` sampled every `dt`, whose
 /// surface was refined to `gap` (share of W) before the end time and `end_gap` at it, and the
-/// loops of its released starts measured by `settings`.
+/// loops of its released starts measured by `settings` (or the defaults, see `turns`).
 pub fn measure(
     paths: &SpeciesPaths,
     tracer: &Tracer,
@@ -300,12 +300,17 @@ pub fn measure(
     }
 }
 
-/// Every released start's loop (7.1)-(7.4), its rate and twist, by the release's method and
-/// tolerances; a loop may take as long as a loop sweep allows, whatever the release's end time.
+/// Every released start's loop (7.1)-(7.4), its rate and twist: by the release's method and
+/// tolerances where they are at least the defaults' (an adaptive method at `rtol` 1e-10 or
+/// tighter), else by the defaults, since the rates and the ballistic limit are the flow's, not
+/// the release's integrator's (an rk4 release at step 1 gave a limit 20 times too small); a
+/// loop may take as long as a loop sweep allows, whatever the release's end time.
 fn turns(tracer: &Tracer, starts: &[f64], settings: &Settings) -> Vec<StartTurns> {
+    let d = Settings::default();
+    let accurate = settings.method.info().adaptive() && settings.rtol <= d.rtol;
     let settings = Settings {
-        t_max: settings.t_max.max(Settings::default().t_max),
-        ..*settings
+        t_max: settings.t_max.max(d.t_max),
+        ..if accurate { *settings } else { d }
     };
     let loops = sweep(
         tracer,
