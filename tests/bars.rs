@@ -219,3 +219,56 @@ fn the_study_reports_honest_bars_for_every_method() {
         }
     }
 }
+
+/// Why the sibling scheme checks next to a fan centre: there dop853-regions' error stalls as
+/// its tolerance falls (small grains at `ξ_A + 1e-9`, 30:70), so a check by the same scheme
+/// cannot see it; and the case that started this (large grains 6e-8 beyond `ỹ_C` at 50:50,
+/// off by 1.4e-5 relative at the defaults against its closed-form loop, 0.0018430369) is
+/// `uncertain` with a bar that covers its error.
+#[test]
+fn next_to_a_fan_centre_the_error_stalls_and_the_bar_still_covers_it() {
+    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
+    let y0 = wave.xi_a + 1e-9;
+    let truth = exact(&small, y0, Measure::Period).period.unwrap();
+    let errors: Vec<f64> = [1e-12, 1e-13, 1e-14]
+        .iter()
+        .map(|&rtol| {
+            let s = Settings {
+                rtol,
+                atol: rtol * 1e-2,
+                ..Settings::default()
+            };
+            let r = stripes::loops::measure(&small, y0, &s);
+            (r.period.unwrap() - truth).abs()
+        })
+        .collect();
+    assert!(
+        errors.iter().all(|&e| e > 1e-11 * truth),
+        "the error no longer stalls: {errors:?}"
+    );
+    let checked = measure_checked(
+        &small,
+        y0,
+        &Solver::Integrate(Settings {
+            rtol: 1e-12,
+            atol: 1e-14,
+            ..Settings::default()
+        }),
+        Measure::Period,
+    );
+    assert!((checked.period.unwrap() - truth).abs() <= checked.period_error.unwrap());
+
+    let wave = Wave::solve(1.5, 1.85, 0.5).unwrap();
+    let large = Tracer::new(Species::Large, Some(wave), wave.cell);
+    let r = measure_checked(
+        &large,
+        1.2179343432964291,
+        &Solver::Integrate(Settings::default()),
+        Measure::Period,
+    );
+    assert_eq!(r.status, Status::Uncertain, "{:?}", r.reason);
+    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+    assert!((t - 0.0018430369).abs() <= bar, "{t} ± {bar}");
+    assert!(bar > 1e4 * 1e-10 * t);
+}

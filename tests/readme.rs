@@ -539,3 +539,47 @@ fn the_line_table_is_the_figure_scenes() {
     }
     check(&readme, "line-table", &t);
 }
+
+/// Each method's error bars in the accuracy scenes' `error-bars.csv`.
+#[test]
+fn the_error_bar_table_is_the_studys() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    let mut t = String::from(
+        "| mix | method | `ok` results | outside their bar | median bar / error |\n|---|---|---|---|---|\n",
+    );
+    for (scene, mix) in [("accuracy-30-70", "30:70"), ("accuracy-50-50", "50:50")] {
+        let rows = csv(&format!("output/{scene}/error-bars.csv"));
+        for m in [
+            "rk4",
+            "dopri5",
+            "dop853",
+            "dopri5-regions",
+            "dop853-regions",
+        ] {
+            let ok: Vec<_> = rows
+                .iter()
+                .filter(|r| r["method"] == m && r["status"] == "ok")
+                .collect();
+            let outside = ok.iter().filter(|r| r["outside"] == "true").count();
+            let mut ratio: Vec<f64> = ok
+                .iter()
+                .map(|r| {
+                    let floor = 100.0 * f64::EPSILON * num(r, "reference");
+                    num(r, "period_error") / num(r, "error").max(floor)
+                })
+                .collect();
+            ratio.sort_by(f64::total_cmp);
+            let n = ratio.len();
+            let median = if n % 2 == 1 {
+                ratio[n / 2]
+            } else {
+                0.5 * (ratio[n / 2 - 1] + ratio[n / 2])
+            };
+            t.push_str(&format!(
+                "| {mix} | {m} | {} | {outside} | {median:.1} |\n",
+                count(ok.len() as f64)
+            ));
+        }
+    }
+    check(&readme, "error-bars", &t);
+}
