@@ -23,15 +23,18 @@ const EXACT_LOOP: f64 = 4.3e-4;
 /// rk4's small steps and the approach starts included; measured 2.8e-4 to 3.6e-4 on the two
 /// accuracy scenes.
 const STUDY_POINT: f64 = 3.5e-4;
-/// CPU seconds of one flow's mixing analysis with the closed form (0.1-0.3 s measured) and with
-/// an integrator (about 25 s wall, `stripes mixing --method dop853-regions`).
-const MIXING_FLOW_EXACT: f64 = 0.4;
-const MIXING_FLOW_INTEGRATED: f64 = 50.0;
+/// CPU seconds of one flow's mixing analysis with the closed form (0.1-0.3 s measured), per
+/// species; with an integrator at the default tolerance, per species through the wave (about
+/// 19 s of CPU each, `stripes mixing --method dop853-regions`) and for bulk (0.3 s).
+const MIXING_FLOW_EXACT: f64 = 0.2;
+const MIXING_INTEGRATED_WAVE: f64 = 19.0;
+const MIXING_INTEGRATED_BULK: f64 = 0.3;
 /// CPU seconds per unit of tracer time (species × tracers × `t̃`) of a release, its two passes
 /// included; fitted to 2.2e-5-3.4e-5 on the default scenes' releases.
-const TRACER_TIME: f64 = 3e-5;
-/// Tracers the refinement adds per species and unit of `t_end`, about (1,630, 1,816 and 3,931
-/// rows for bulk, small and large at `t_end = 20`, 30:70); at most [`Release::refine_cap`].
+pub const TRACER_TIME: f64 = 3e-5;
+/// Tracers the refinement adds per species and unit of `t_end` at the default resolution,
+/// about (1,630, 1,816 and 3,931 rows for bulk, small and large at `t_end = 20`, 30:70); as many
+/// more as the resolution is finer, and at most [`Release::refine_cap`].
 const REFINED_PER_TIME: f64 = 100.0;
 /// CPU seconds per sample of a release and per species and sample time (its two messages);
 /// measured about 0.3 µs and 3 µs.
@@ -145,11 +148,18 @@ impl crate::mixing::Plan {
     /// The work of the analysis: the flow itself and each member of its families.
     pub fn cost(&self) -> Cost {
         let flows = (1 + self.lambdas.len() + self.mixes.len()) as f64;
-        let per_flow = match self.params.solver {
-            Solver::Exact { .. } => MIXING_FLOW_EXACT,
-            Solver::Integrate(_) => MIXING_FLOW_INTEGRATED,
-        } * self.params.species.len() as f64
-            / 2.0;
+        let per_flow: f64 = self
+            .params
+            .species
+            .iter()
+            .map(|&sp| match self.params.solver {
+                Solver::Exact { .. } => MIXING_FLOW_EXACT,
+                Solver::Integrate(s) if sp == Species::Bulk => {
+                    MIXING_INTEGRATED_BULK * tolerance_factor(&s)
+                }
+                Solver::Integrate(s) => MIXING_INTEGRATED_WAVE * tolerance_factor(&s),
+            })
+            .sum();
         Cost {
             cpu_seconds: flows * per_flow,
             ..Cost::default()
@@ -161,7 +171,8 @@ impl Release {
     /// The work of the release: its tracer time, its samples and their recording.
     pub fn cost(&self) -> Cost {
         let species = self.species.len() as f64;
-        let refined = (REFINED_PER_TIME * self.t_end).min(self.refine_cap as f64);
+        let finer = crate::paths::MESH_GAP / self.resolution;
+        let refined = (REFINED_PER_TIME * finer * self.t_end).min(self.refine_cap as f64);
         let tracer_time = species * (self.tracers as f64 + refined) * self.t_end;
         let samples = self.total_samples().unwrap_or(u64::MAX);
         let frames = species * self.samples() as f64;

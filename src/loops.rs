@@ -275,6 +275,8 @@ pub const CHECK_TOLERANCE_SHARE: f64 = 1e-2;
 /// and its error there depends on where its steps fall, so a run at a quarter of the step
 /// left bars up to 1,800 times too small (the accuracy study, small and large grains).
 pub const RK4_CHECK_RTOL: f64 = 1e-12;
+/// At or above this `rtol` the sibling scheme checks every loop (see [`measure_checked`]).
+pub const LOOSE_RTOL: f64 = 1e-6;
 /// Rounding ulps added to every bar: what summing a period's pieces may leave.
 const CHECK_ULPS: f64 = 100.0;
 /// Starts this close to a fan centre (A, C or their mirrors), as a share of W, are checked by
@@ -317,11 +319,14 @@ pub fn check_settings(s: &Settings) -> Settings {
         };
     }
     Settings {
-        rtol: s.rtol * CHECK_TOLERANCE_SHARE,
+        rtol: (s.rtol * CHECK_TOLERANCE_SHARE).max(CHECK_RTOL_FLOOR),
         atol: s.atol * CHECK_TOLERANCE_SHARE,
         ..*s
     }
 }
+
+/// The tightest check: below it dop853 stops on max-steps (a run at 1e-13 checked at 1e-15).
+pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 
 /// [`measure_with`], with the period's error bar.
 ///
@@ -352,26 +357,32 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let mut checks = vec![check];
     // Next to a fan centre the run's error was seen to stall as its tolerance falls (the
     // continued fan formula (6.21)/(6.27) inside a step), and a check by the same scheme
-    // stalls with it; the sibling scheme's error there is its own.
-    if next_to_fan_centre(tracer, y0)
+    // stalls with it; the sibling scheme's error there is its own. At loose tolerances, where
+    // a run is cheap, the check's own error need not be a hundredth of the run's (seen: a
+    // bar 10 times too small at rtol 1e-4, Λ = 0.05): the sibling checks those too.
+    let loose = settings.method.info().adaptive() && settings.rtol >= LOOSE_RTOL;
+    if (next_to_fan_centre(tracer, y0) || loose)
         && let Some(m) = sibling(settings.method)
     {
         checks.push(Settings { method: m, ..check });
     }
-    let mut bar: f64 = 0.0;
+    let mut bar: Option<f64> = None;
     let mut drift_bar: f64 = 0.0;
+    let mut failed = Vec::new();
     for c in &checks {
         let (status, t, stats, dx, extent) = run(c);
         r.check_rhs_evals += stats.rhs_evals;
-        if status != Status::Ok || !(t.is_finite() && t > 0.0) {
-            r.status = Status::Uncertain;
-            r.reason = Some(format!(
-                "its check by {} at a hundredth of the tolerance ended {} (period {}): no error bar",
+        // A check that did not finish leaves the loop without a bar: the other check alone
+        // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),
+        // and a fallback a few times tighter than the run did the same.
+        if !(status == Status::Ok && t.is_finite() && t > 0.0) {
+            failed.push(format!(
+                "{} at rtol {} ended {}",
                 c.method.info().name,
-                status.name(),
-                shown(t)
+                shown(c.rtol),
+                status.name()
             ));
-            return r;
+            break;
         }
         // Rounding of the start, and the run's absolute tolerance against the loop's size:
         // a loop smaller than `atol` is not held to its tolerance by either run.
@@ -379,11 +390,19 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             + settings.atol / extent.max(f64::MIN_POSITIVE)
             + CHECK_ULPS * f64::EPSILON)
             * period;
-        bar = bar.max(2.0 * (period - t).abs() + rounding);
+        bar = Some(bar.unwrap_or(0.0).max(2.0 * (period - t).abs() + rounding));
         if let (Some(u), Some(dx)) = (r.drift, dx) {
             drift_bar = drift_bar.max(2.0 * (u - dx / t).abs() + rounding / period * u.abs());
         }
     }
+    let (Some(bar), true) = (bar, failed.is_empty()) else {
+        r.status = Status::Uncertain;
+        r.reason = Some(format!(
+            "its check did not finish ({}): no error bar",
+            failed.join("; ")
+        ));
+        return r;
+    };
     r.period_error = Some(bar);
     if r.drift.is_some() {
         r.drift_error = Some(drift_bar);
@@ -440,6 +459,16 @@ fn earned(
     if !(period.is_finite() && period > 0.0) {
         let why = format!("period {} is not a positive finite number", shown(period));
         return (Status::BadPeriod, Some(why));
+    }
+    // rk4 checks its end time only between its fixed steps' loops; a loop it closes past
+    // `t_max` is one no adaptive run would have closed (seen: 25,749 for a period of about 15).
+    if period > settings.t_max {
+        let why = format!(
+            "the loop closed at {}, past t_max = {}",
+            shown(period),
+            shown(settings.t_max)
+        );
+        return (Status::NoReturn, Some(why));
     }
     let closure = (y_end - y0).abs();
     let bound = closure_bound(tracer, y0, settings);

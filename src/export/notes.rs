@@ -134,7 +134,11 @@ fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
     std::iter::once(note)
         .chain(data.species.iter().flat_map(|s| {
             let name = s.species.name();
-            let (gap, mesh) = (END_LINE_GAP, MESH_GAP);
+            // The targets the refinement worked to: the end-time line a quarter of the mesh's.
+            let (gap, mesh) = (
+                crate::number::shown(data.resolution * (END_LINE_GAP / MESH_GAP)),
+                crate::number::shown(data.resolution),
+            );
             let mut lines = Vec::new();
             if s.end_line_capped {
                 lines.push(format!(
@@ -149,7 +153,7 @@ fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
                 ));
             } else if s.gaps_left > 0 {
                 lines.push(format!(
-                    "{name}: {} gaps over {gap} W (end-time line) or {mesh} W (surface) left between release points a rounding apart: the flow map jumps there (next to a fan centre)",
+                    "{name}: {} gaps over {gap} W (end-time line) or {mesh} W (surface) left between release points a rounding apart: the flow map jumps there (next to a fan centre, or where the method's steps are too coarse)",
                     s.gaps_left
                 ));
             }

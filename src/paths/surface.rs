@@ -190,9 +190,21 @@ pub(super) fn refine(
         if mids.is_empty() {
             return finish(rows, false, stats, failed);
         }
-        if added + mids.len() > cap.min(END_LINE_CAP) {
+        // A pass larger than what the cap leaves is thinned evenly to fit, so that the budget
+        // is spent (a whole pass refused left up to half of it unused).
+        let room = cap.min(END_LINE_CAP) - added;
+        if room == 0 {
             return finish(rows, true, stats, failed);
         }
+        let capped = mids.len() > room;
+        let mids: Vec<f64> = if capped {
+            mids.iter()
+                .step_by(mids.len().div_ceil(room))
+                .copied()
+                .collect()
+        } else {
+            mids
+        };
         added += mids.len();
         let new: Vec<(f64, Option<Row>, Stats)> = mids
             .par_iter()
@@ -207,5 +219,8 @@ pub(super) fn refine(
         failed += new.iter().filter(|n| n.1.is_none()).count();
         rows.extend(new.into_iter().map(|(y, r, _)| (y, r)));
         rows.sort_by(|a, b| a.0.total_cmp(&b.0));
+        if capped {
+            return finish(rows, true, stats, failed);
+        }
     }
 }

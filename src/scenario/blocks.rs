@@ -528,7 +528,7 @@ impl PathsSpec {
 
     /// Refuses a release whose work is over its budget, with the estimate and the field that
     /// raises it: samples cost about 100 bytes of recording and 0.3 µs each (3 M/s measured),
-    /// integration about 1e-4 s a tracer and unit of `t̃` (about 100 RHS evaluations of 1 µs).
+    /// integration `cost::TRACER_TIME` CPU seconds a tracer and unit of `t̃`.
     fn check_budget(&self) -> Result<(), SceneError> {
         let max_samples = super::within("paths.max_samples", self.max_samples, 1.0, 1e12)?;
         let max_time = super::within("paths.max_tracer_time", self.max_tracer_time, 1.0, 1e12)?;
@@ -564,7 +564,7 @@ impl PathsSpec {
                 format!(
                     "integrates {tracer_time:.3e} units of tracer time, about {:.0} s on two cores; \
                      the budget is {max_time:e} (raise paths.max_tracer_time to run it)",
-                    tracer_time * 1e-4 / 2.0
+                    tracer_time * crate::cost::TRACER_TIME / 2.0
                 ),
             ));
         }
