@@ -48,7 +48,8 @@ pub struct Cost {
     /// Tracer time a release integrates, species × tracers × `t_end`, its refinement's
     /// expected tracers included.
     pub tracer_time: f64,
-    /// Bytes of the recording at most, before its surface (see [`crate::paths::Release::file_needed`]).
+    /// Bytes of the recording at most, before its surface (see [`crate::paths::Release::file_needed`]);
+    /// for a scene, of every file its `paths.formats` streams.
     pub bytes: u64,
     /// Estimated CPU seconds.
     pub cpu_seconds: f64,
@@ -185,7 +186,24 @@ impl crate::scenario::Scene {
             c = c + s.plan().cost();
         }
         if let Some(s) = &self.paths {
-            c = c + s.release().cost();
+            // The release's cost counts its recording; the files are what `paths.formats`
+            // asks for.
+            use crate::export::Format;
+            let release = s.release();
+            let mut paths = release.cost();
+            paths.bytes = 0;
+            for f in &s.formats {
+                let bytes = match f {
+                    Format::Mcap => release.file_needed(),
+                    Format::Parquet => crate::export::table::bytes_needed(
+                        release.species.len() as u64,
+                        release.tracers as u64,
+                        release.samples() as u64,
+                    ),
+                };
+                paths.bytes = paths.bytes.saturating_add(bytes.unwrap_or(u64::MAX));
+            }
+            c = c + paths;
         }
         c
     }

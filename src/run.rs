@@ -2,7 +2,7 @@
 //! its files of it.
 
 use crate::export::mcap::Recorder;
-use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError};
+use crate::export::{Artefact, Block, Context, EXPORTERS, ExportError, Format, Streamed};
 use crate::observe::Observer;
 use crate::scenario::{Scene, SceneError};
 
@@ -72,14 +72,45 @@ pub fn preflight(
         release
             .check_memory(memory_available)
             .map_err(crate::paths::ReleaseError::from)?;
-        if let Some(free) = disk_available
-            && let Err(e) = release.check_disk(free)
-        {
-            return Err(crate::paths::ReleaseError::from(e).into());
+        if let Some(free) = disk_available {
+            // The table's bound is set aside first; the recording must fit in what is left.
+            let table = table_needed(spec);
+            let left = match table {
+                Some(t) if t <= free => free - t,
+                _ => {
+                    return Err(
+                        crate::paths::ReleaseError::from(crate::paths::RoomError::Table {
+                            dt: release.dt,
+                            rows: release.total_samples(),
+                            need: table,
+                            available: free,
+                        })
+                        .into(),
+                    );
+                }
+            };
+            if spec.formats.contains(&Format::Mcap)
+                && let Err(e) = release.check_disk(left)
+            {
+                return Err(crate::paths::ReleaseError::from(e).into());
+            }
         }
         crate::tracer::wave_for(&release.species, &flow)?;
     }
     Ok(())
+}
+
+/// The bytes `tracers.parquet` takes at most (0 when not asked for), `None` on overflow.
+fn table_needed(spec: &crate::scenario::blocks::PathsSpec) -> Option<u64> {
+    if !spec.formats.contains(&Format::Parquet) {
+        return Some(0);
+    }
+    let release = spec.release();
+    crate::export::table::bytes_needed(
+        release.species.len() as u64,
+        release.tracers as u64,
+        release.samples() as u64,
+    )
 }
 
 /// Computes every block of `scene`. A `paths` block's recording is written into `stream_dir`
@@ -154,7 +185,8 @@ pub fn run_scene(
     Ok(out)
 }
 
-/// Runs a `paths` block and streams its recording to `DIR/paths.mcap`, synced to disk.
+/// Runs a `paths` block and streams each file of `paths.formats` into `DIR` (the recording to
+/// `paths.mcap`, the table to `tracers.parquet`) while it runs, each synced to disk.
 fn record_paths(
     scene: &Scene,
     flow: &crate::flow::Flow,
@@ -162,33 +194,85 @@ fn record_paths(
     (memory_available, disk_available): (u64, Option<u64>),
     observer: &dyn Observer,
     dir: &std::path::Path,
-) -> Result<(crate::paths::PathsData, crate::export::mcap::Recording), RunError> {
+) -> Result<(crate::paths::PathsData, Streamed), RunError> {
+    use crate::export::folder::SyncedStream;
     let start = std::time::Instant::now();
-    let path = dir.join("paths.mcap");
-    let io = |error: std::io::Error| RunError::Io {
-        path: path.clone(),
-        error,
+    let io = |path: &std::path::Path| {
+        let path = path.to_path_buf();
+        move |error: std::io::Error| RunError::Io { path, error }
     };
-    let out = crate::export::folder::SyncedStream::create(&path).map_err(io)?;
-    let mut recorder = Recorder::new(out, spec.compression)
-        .map_err(ExportError::from)?
-        .with_disk_free(disk_available);
-    let record = |source: crate::paths::SinkError| RunError::Record {
-        path: path.clone(),
-        source,
+    let record = |path: &std::path::Path| {
+        let path = path.to_path_buf();
+        move |source: crate::paths::SinkError| RunError::Record { path, source }
     };
-    let data = spec
-        .release()
-        .run(flow, memory_available, observer, &mut recorder)
-        .map_err(|e| match e {
-            crate::paths::ReleaseError::Sink(s) => record(s),
-            e => e.into(),
-        })?;
-    let scene_json = serde_json::to_string_pretty(&scene.as_run())?;
-    let (out, mut rec) = recorder
-        .finish(&data, &scene_json, &scene.flow.mix)
-        .map_err(|e| record(e.into()))?;
-    out.close().map_err(io)?;
-    rec.wall_seconds = start.elapsed().as_secs_f64();
-    Ok((data, rec))
+    let mcap_path = dir.join(Format::Mcap.file());
+    let table_path = dir.join(Format::Parquet.file());
+    let mut recorder = None;
+    let mut table = None;
+    // The disk left for the recording's own check once its surface is known: what the table
+    // may take is set aside first.
+    let free = disk_available.map(|f| f.saturating_sub(table_needed(spec).unwrap_or(u64::MAX)));
+    if spec.formats.contains(&Format::Parquet) {
+        let out = SyncedStream::create(&table_path).map_err(io(&table_path))?;
+        table =
+            Some(crate::export::table::Table::new(out).map_err(|e| record(&table_path)(e.into()))?);
+    }
+    if spec.formats.contains(&Format::Mcap) {
+        let out = SyncedStream::create(&mcap_path).map_err(io(&mcap_path))?;
+        recorder = Some(
+            Recorder::new(out, spec.compression)
+                .map_err(ExportError::from)?
+                .with_disk_free(free),
+        );
+    }
+    let data = {
+        let mut sinks: Vec<&mut (dyn crate::paths::SampleSink + Send)> = Vec::new();
+        if let Some(r) = recorder.as_mut() {
+            sinks.push(r);
+        }
+        if let Some(t) = table.as_mut() {
+            sinks.push(t);
+        }
+        let mut tee = crate::paths::Tee(sinks);
+        spec.release()
+            .run(flow, memory_available, observer, &mut tee)
+            .map_err(|e| match e {
+                // Which file failed is said by the sink's error; the recording is named when
+                // there is one, as before.
+                crate::paths::ReleaseError::Sink(s) => {
+                    let failed = if recorder.is_some() && !is_table_error(&s) {
+                        &mcap_path
+                    } else {
+                        &table_path
+                    };
+                    record(failed)(s)
+                }
+                e => e.into(),
+            })?
+    };
+    let mut streamed = Streamed::default();
+    if let Some(recorder) = recorder {
+        let scene_json = serde_json::to_string_pretty(&scene.as_run())?;
+        let (out, rec) = recorder
+            .finish(&data, &scene_json, &scene.flow.mix)
+            .map_err(|e| record(&mcap_path)(e.into()))?;
+        out.close().map_err(io(&mcap_path))?;
+        streamed.mcap = Some(rec);
+    }
+    if let Some(table) = table {
+        let (out, written) = table.finish().map_err(|e| record(&table_path)(e.into()))?;
+        out.close().map_err(io(&table_path))?;
+        streamed.parquet = Some(written);
+    }
+    streamed.wall_seconds = start.elapsed().as_secs_f64();
+    if let Some(m) = streamed.mcap.as_mut() {
+        m.wall_seconds = streamed.wall_seconds;
+    }
+    Ok((data, streamed))
+}
+
+/// Whether a sink's error is the table's.
+fn is_table_error(e: &crate::paths::SinkError) -> bool {
+    e.0.downcast_ref::<crate::export::table::TableError>()
+        .is_some()
 }

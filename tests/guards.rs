@@ -356,12 +356,34 @@ fn a_small_release_fits_a_small_disk_and_a_too_small_one_is_refused_first() {
     )))
     .unwrap();
     assert!(stripes::run::preflight(&scene, 1 << 34, Some(5_000_000)).is_ok());
+    // The table (tiny-paths writes both) is counted first: 504 rows do not fit 20 kB.
     let e = stripes::run::preflight(&scene, 1 << 34, Some(20_000)).unwrap_err();
+    let text = format!("{e}");
+    assert!(
+        text.contains("paths.formats") && text.contains("504 rows") && text.contains("free"),
+        "{text}"
+    );
+    // The recording alone does not fit either, and says so by its own field.
+    let mut mcap_only = scene.clone();
+    mcap_only.paths.as_mut().unwrap().formats = vec![stripes::export::Format::Mcap];
+    let e = stripes::run::preflight(&mcap_only, 1 << 34, Some(20_000)).unwrap_err();
     let text = format!("{e}");
     assert!(
         text.contains("paths.dt") && text.contains("at least") && text.contains("free"),
         "{text}"
     );
+    // With both, what fits the recording alone is refused once the table is set aside.
+    let table = stripes::export::table::bytes_needed(3, 8, 21).unwrap();
+    let recording = mcap_only
+        .paths
+        .as_ref()
+        .unwrap()
+        .release()
+        .file_needed()
+        .unwrap();
+    assert!(stripes::run::preflight(&mcap_only, 1 << 34, Some(recording)).is_ok());
+    assert!(stripes::run::preflight(&scene, 1 << 34, Some(recording)).is_err());
+    assert!(stripes::run::preflight(&scene, 1 << 34, Some(recording + table)).is_ok());
     // Counted, not guessed: the estimate before the run is the samples' and the fixed parts'
     // bytes, the work's counts exact.
     let release = scene.paths.as_ref().unwrap().release();
@@ -369,6 +391,8 @@ fn a_small_release_fits_a_small_disk_and_a_too_small_one_is_refused_first() {
     assert_eq!(cost.samples, 3 * 8 * 21);
     assert_eq!(cost.bytes, release.file_needed().unwrap());
     assert!(cost.bytes < 5_000_000 && cost.bytes > 3 * 8 * 21 * 100);
+    // The scene's cost counts every file it streams.
+    assert_eq!(scene.cost().bytes, cost.bytes + table);
 }
 
 /// Every scene's work is counted before it runs, and the CLI shows the estimate beside the

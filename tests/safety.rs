@@ -130,6 +130,79 @@ fn a_recording_failing_mid_stream_leaves_the_old_folder_whole() {
     assert_eq!(snapshot(d.path()), before);
 }
 
+/// A disk that fills after `room` bytes.
+struct Full {
+    room: usize,
+    at: u64,
+}
+
+impl std::io::Write for Full {
+    fn write(&mut self, b: &[u8]) -> std::io::Result<usize> {
+        if self.at as usize + b.len() > self.room {
+            return Err(std::io::Error::from_raw_os_error(libc_enospc()));
+        }
+        self.at += b.len() as u64;
+        Ok(b.len())
+    }
+    fn flush(&mut self) -> std::io::Result<()> {
+        Ok(())
+    }
+}
+
+impl std::io::Seek for Full {
+    fn seek(&mut self, _: std::io::SeekFrom) -> std::io::Result<u64> {
+        Ok(self.at)
+    }
+}
+
+/// ENOSPC, whose message is "No space left on device".
+fn libc_enospc() -> i32 {
+    28
+}
+
+/// The table and the recording streamed together, the table's disk full in its second block:
+/// the run stops with the table's error (its cause the full disk), and nothing it staged stays.
+#[test]
+fn a_table_failing_mid_stream_stops_the_run_with_its_cause() {
+    use stripes::paths::{SampleSink, Tee};
+    let d = tempfile::tempdir().unwrap();
+    let (root, _) = OutputRoot::open(d.path()).unwrap();
+    root.replace("scene", &artefacts("old"), &mut Synced)
+        .unwrap();
+    let before = snapshot(d.path());
+    {
+        let staging = root.stage("scene").unwrap();
+        let mcap = std::fs::File::create(staging.dir().join("paths.mcap")).unwrap();
+        let mut rec =
+            stripes::export::mcap::Recorder::new(mcap, stripes::export::mcap::Compression::None)
+                .unwrap();
+        let mut table = stripes::export::table::Table::new(Full {
+            room: 200_000,
+            at: 0,
+        })
+        .unwrap();
+        let sinks: Vec<&mut (dyn SampleSink + Send)> = vec![&mut rec, &mut table];
+        let e = common::release(60, 20.0, 0.01)
+            .run(
+                &common::FLOW_30_70,
+                1 << 34,
+                &stripes::observe::Silent,
+                &mut Tee(sinks),
+            )
+            .unwrap_err();
+        let chain: Vec<String> =
+            std::iter::successors(Some(&e as &dyn std::error::Error), |e| e.source())
+                .map(|e| e.to_string())
+                .collect();
+        assert_eq!(chain[..2], ["recording", "writing Parquet"], "{chain:?}");
+        assert!(
+            chain.last().unwrap().contains("No space left on device"),
+            "{chain:?}"
+        );
+    }
+    assert_eq!(snapshot(d.path()), before);
+}
+
 #[test]
 fn a_second_run_on_a_locked_output_is_refused_at_once() {
     let d = tempfile::tempdir().unwrap();
@@ -163,7 +236,8 @@ fn a_killed_run_leaves_the_old_outputs_or_the_new_ones_whole() {
     let scene = |mix: &str| {
         format!(
             r#"{{"name":"rec","flow":{{"lambda":1.5,"width":1.85,"mix":"{mix}"}},
-               "paths":{{"tracers":120,"t_end":20,"dt":0.01,"figures":false}}}}"#
+               "paths":{{"tracers":120,"t_end":20,"dt":0.01,"figures":false,
+                         "formats":["mcap","parquet"]}}}}"#
         )
     };
     let write = |name: &str, text: &str| {
@@ -195,6 +269,11 @@ fn a_killed_run_leaves_the_old_outputs_or_the_new_ones_whole() {
             String::from_utf8_lossy(&a.data).trim(),
             String::from_utf8_lossy(&scene_json).trim()
         );
+        // The table beside it is whole too: its footer reads and counts every sample.
+        use parquet::file::reader::FileReader;
+        let table = std::fs::File::open(folder.join("tracers.parquet")).unwrap();
+        let table = parquet::file::reader::SerializedFileReader::new(table).unwrap();
+        assert_eq!(table.metadata().file_metadata().num_rows(), 3 * 120 * 2001);
         String::from_utf8_lossy(&scene_json).contains("50:50")
     };
     for ms in [50u64, 300, 800, 1500, 2500] {

@@ -49,16 +49,14 @@ fn failures(status: &[crate::integrate::Status]) -> Vec<serde_json::Value> {
         .collect()
 }
 
-/// `paths-summary.json`: the recording, its throughput, and each species' runs and surface.
-fn paths_summary(
-    data: &PathsData,
-    rec: &super::mcap::Recording,
-) -> Result<Artefact, serde_json::Error> {
+/// `paths-summary.json`: the recording and the table (`null` when not asked for), the throughput, and each species' runs and surface.
+fn paths_summary(data: &PathsData, rec: &super::Streamed) -> Result<Artefact, serde_json::Error> {
     let (samples, wall, rate) = rec.throughput(data);
     Artefact::json_pretty(
         "paths-summary.json",
         &json!({
-            "recording": rec,
+            "recording": rec.mcap,
+            "table": rec.parquet,
             "seconds": wall,
             "samples": samples,
             "samples_per_second": rate,

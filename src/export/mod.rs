@@ -9,6 +9,7 @@ pub mod mcap;
 pub mod notes;
 pub mod palette;
 pub mod svg;
+pub mod table;
 
 use crate::field::FieldData;
 use crate::flow::Flow;
@@ -24,9 +25,61 @@ pub enum Block {
     Field(FieldData),
     Loops(LoopsData),
     Study(StudyData),
-    /// Paths, and what their recording holds.
-    Paths(PathsData, mcap::Recording),
+    /// Paths, and what the files streamed while they ran hold.
+    Paths(PathsData, Streamed),
     Mixing(MixingData),
+}
+
+/// A file a `paths` block streams while it runs (`paths.formats`).
+#[derive(Debug, Clone, Copy, PartialEq, Eq, Serialize, serde::Deserialize)]
+#[serde(rename_all = "lowercase")]
+pub enum Format {
+    /// `paths.mcap`, for Foxglove.
+    Mcap,
+    /// `tracers.parquet`, a row per tracer and sample, for data frames.
+    Parquet,
+}
+
+impl Format {
+    pub const ALL: [Format; 2] = [Format::Mcap, Format::Parquet];
+
+    pub fn name(self) -> &'static str {
+        match self {
+            Format::Mcap => "mcap",
+            Format::Parquet => "parquet",
+        }
+    }
+
+    /// The file's name in the scene's folder.
+    pub fn file(self) -> &'static str {
+        match self {
+            Format::Mcap => "paths.mcap",
+            Format::Parquet => table::FILE,
+        }
+    }
+}
+
+/// What the files a `paths` block streamed hold: each format asked for, and the wall time of
+/// the whole block, from the first run to every file synced on disk.
+#[derive(Debug, Clone, Copy, PartialEq, Default, Serialize)]
+pub struct Streamed {
+    pub mcap: Option<mcap::Recording>,
+    pub parquet: Option<table::Written>,
+    pub wall_seconds: f64,
+}
+
+impl Streamed {
+    /// The samples streamed, the wall time from the first run to the files on disk, seconds,
+    /// and samples a second over it.
+    pub fn throughput(&self, data: &PathsData) -> (u64, f64, f64) {
+        let samples: u64 = data
+            .species
+            .iter()
+            .flat_map(|s| s.reached.iter().map(|&r| r as u64))
+            .sum();
+        let wall = self.wall_seconds.max(data.seconds);
+        (samples, wall, samples as f64 / wall.max(1e-9))
+    }
 }
 
 /// What the exporters need of the scene a block belongs to: the flow and its mix for titles

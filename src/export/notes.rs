@@ -1,7 +1,7 @@
 //! Lines for a person: what each sweep and study found and what each recording holds, printed
 //! by the command line.
 
-use super::mcap::Recording;
+use super::Streamed;
 use super::{Block, Context, ExportError, Exported, Exporter};
 use crate::paths::{END_LINE_CAP, END_LINE_GAP, MESH_GAP, PathsData, human_bytes};
 use crate::study::Targets;
@@ -113,18 +113,36 @@ fn line_notes(data: &PathsData) -> Vec<String> {
 }
 
 /// What was recorded, and the gaps the refinement left or could not fill.
-fn paths_summary(data: &PathsData, rec: &Recording) -> Vec<String> {
+fn paths_summary(data: &PathsData, rec: &Streamed) -> Vec<String> {
     let tracers: usize = data.species.iter().map(|s| s.starts.len()).sum();
     let all_failed: usize = data.species.iter().map(|s| s.failed()).sum();
     let per_species = data.species.first().map_or(0, |s| s.starts.len());
     let (_, wall, rate) = rec.throughput(data);
+    let mut files = Vec::new();
+    let mut writing = 0.0;
+    if let Some(m) = &rec.mcap {
+        files.push(format!("paths.mcap {}", human_bytes(m.bytes)));
+        writing += m.seconds;
+    }
+    if let Some(t) = &rec.parquet {
+        files.push(format!(
+            "{} {} ({} rows)",
+            super::table::FILE,
+            human_bytes(t.bytes),
+            t.rows
+        ));
+        writing += t.seconds;
+    }
+    let files = if files.is_empty() {
+        "no files streamed (paths.formats = [])".to_string()
+    } else {
+        files.join(", ")
+    };
     let note = format!(
-        "paths.mcap: {}, {} species × {per_species} tracers × {} samples ({tracers} tracers, {all_failed} failed); \
-         {wall:.2} s from the first run to the file on disk ({:.2} s encoding and writing), {} samples/s",
-        human_bytes(rec.bytes),
+        "{files}: {} species × {per_species} tracers × {} samples ({tracers} tracers, {all_failed} failed); \
+         {wall:.2} s from the first run to the files on disk ({writing:.2} s encoding and writing), {} samples/s",
         data.species.len(),
         data.samples,
-        rec.seconds,
         if rate >= 1e6 {
             format!("{:.1} M", rate / 1e6)
         } else {

@@ -74,6 +74,18 @@ pub enum RoomError {
         surface: Option<u64>,
         available: u64,
     },
+    #[error(
+        "paths.formats: the table of {} rows (species × tracers × samples, paths.dt = {dt}) would take {} at most; the output folder's disk has {} free",
+        rows.map_or("more than 1.8e19".into(), |r| r.to_string()),
+        need.map_or("more than 16 EiB".into(), human_bytes),
+        human_bytes(*available)
+    )]
+    Table {
+        dt: f64,
+        rows: Option<u64>,
+        need: Option<u64>,
+        available: u64,
+    },
 }
 
 /// `1.5 GiB` and the like.

@@ -25,7 +25,7 @@ mod surface;
 
 pub use budget::{RoomError, human_bytes};
 pub use release::{HIGHLIGHT_POINTS, highlighted};
-pub use stream::{BLOCK_SAMPLES, Discard, Frames, HISTORY_SAMPLES, SampleSink, SinkError};
+pub use stream::{BLOCK_SAMPLES, Discard, Frames, HISTORY_SAMPLES, SampleSink, SinkError, Tee};
 pub use surface::{END_LINE_CAP, END_LINE_GAP, MESH_COLUMNS, MESH_GAP, Surface};
 
 use crate::integrate::{Settings, Stats, Status, last_sample};

@@ -47,6 +47,19 @@ impl SampleSink for Discard {
     }
 }
 
+/// Several sinks fed the same stream: each block goes to all of them at once (on the rayon
+/// pool), so that a second format costs its own encoding time only where it is the slower one.
+pub struct Tee<'a>(pub Vec<&'a mut (dyn SampleSink + Send)>);
+
+impl SampleSink for Tee<'_> {
+    fn begin(&mut self, data: &PathsData) -> Result<(), SinkError> {
+        self.0.iter_mut().try_for_each(|s| s.begin(data))
+    }
+    fn frames(&mut self, frames: &Frames) -> Result<(), SinkError> {
+        self.0.par_iter_mut().try_for_each(|s| s.frames(frames))
+    }
+}
+
 /// Why a sink could not take its samples: the sink's own error, whole, with its causes.
 #[derive(Debug, thiserror::Error)]
 #[error(transparent)]

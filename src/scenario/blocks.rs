@@ -422,6 +422,11 @@ pub struct PathsSpec {
     /// Compression of the recording's chunks: `none` (default), `zstd` or `lz4`.
     #[serde(default)]
     pub compression: crate::export::mcap::Compression,
+    /// Files streamed while the block runs, each at most once: `mcap` (`paths.mcap`, for
+    /// Foxglove) and `parquet` (`tracers.parquet`, a row per tracer and sample). Default
+    /// `["mcap"]`; `[]` streams nothing (the figures and the line's files are still made).
+    #[serde(default = "default_formats")]
+    pub formats: Vec<crate::export::Format>,
     /// The most samples (species × tracers × samples per tracer) the block may make, in
     /// [1, 1e12]. Default 5e7: about 5 GB of recording and 20 s of sampling.
     #[serde(default = "default_max_samples")]
@@ -435,6 +440,10 @@ pub struct PathsSpec {
     /// The released line's length and layers are resolved to it. Default 0.04.
     #[serde(default = "default_resolution")]
     pub resolution: f64,
+}
+
+fn default_formats() -> Vec<crate::export::Format> {
+    vec![crate::export::Format::Mcap]
 }
 
 fn default_resolution() -> f64 {
@@ -519,6 +528,15 @@ impl PathsSpec {
             ));
         }
         super::within("paths.resolution", self.resolution, 1e-3, 0.2)?;
+        for (i, f) in self.formats.iter().enumerate() {
+            if self.formats[..i].contains(f) {
+                return Err(SceneError::new(
+                    format!("paths.formats[{i}]"),
+                    format!("{:?}", f.name()),
+                    "must not repeat a format (each of \"mcap\", \"parquet\" at most once)",
+                ));
+            }
+        }
         self.check_budget()?;
         self.release()
             .settings

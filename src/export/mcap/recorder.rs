@@ -63,20 +63,6 @@ pub struct Recording {
     pub wall_seconds: f64,
 }
 
-impl Recording {
-    /// The samples recorded, the wall time from the first run to the file on disk, seconds, and
-    /// samples a second over it.
-    pub fn throughput(&self, data: &PathsData) -> (u64, f64, f64) {
-        let samples: u64 = data
-            .species
-            .iter()
-            .flat_map(|s| s.reached.iter().map(|&r| r as u64))
-            .sum();
-        let wall = self.wall_seconds.max(data.seconds);
-        (samples, wall, samples as f64 / wall.max(1e-9))
-    }
-}
-
 /// Channels of a begun recording.
 struct Channels {
     tracers: Vec<u16>,
