@@ -777,7 +777,7 @@ fn the_readme_python_example_runs() {
     assert!(o.status.success(), "{}", text(&o));
     let out = String::from_utf8(o.stdout).unwrap();
     assert!(
-        out.starts_with("small tracer 17: 2001 samples, at t = 20:"),
+        out.starts_with("small tracer 17: 1001 samples, at t = 20:"),
         "{out}"
     );
     let w = 1.85 + 0.6;
@@ -785,6 +785,61 @@ fn the_readme_python_example_runs() {
         out.contains(&format!(
             "{{'bulk': 0.0, 'small': {w}, 'large': {}}}",
             2.0 * w
+        )),
+        "{out}"
+    );
+}
+
+/// The README's data-frame example reads the same trajectory from the table, when pyarrow is
+/// there, and finds what the recording holds.
+#[test]
+fn the_readme_parquet_example_runs() {
+    let have = Command::new("python3")
+        .args(["-c", "import pyarrow"])
+        .output()
+        .is_ok_and(|o| o.status.success());
+    if !have {
+        eprintln!("skipped: python3 with pyarrow is not installed");
+        return;
+    }
+    let d = tempfile::tempdir().unwrap();
+    let scene = std::fs::read_to_string(concat!(
+        env!("CARGO_MANIFEST_DIR"),
+        "/scenarios/fig13-paths-30-70.json"
+    ))
+    .unwrap();
+    let mut v: serde_json::Value = serde_json::from_str(&scene).unwrap();
+    v["paths"]["tracers"] = 20.into();
+    v["paths"]["figures"] = false.into();
+    std::fs::write(d.path().join("s.json"), v.to_string()).unwrap();
+    let o = stripes(&["s.json", "--out", "output"], d.path());
+    assert!(o.status.success(), "{}", text(&o));
+    std::fs::write(d.path().join("one.py"), readme_example("python-parquet")).unwrap();
+    let o = Command::new("python3")
+        .arg("one.py")
+        .current_dir(d.path())
+        .output()
+        .unwrap();
+    assert!(o.status.success(), "{}", text(&o));
+    let out = String::from_utf8(o.stdout).unwrap();
+    // The last sample of small tracer 17, from the library's own release of the same scene.
+    let scene = stripes::scenario::Scene::from_json(&v.to_string()).unwrap();
+    let release = scene.paths.as_ref().unwrap().release();
+    let starts = stripes::tracer::Tracer::new(
+        stripes::tracer::Species::Small,
+        Some(stripes::wave::Wave::solve(1.5, 1.85, 0.7).unwrap()),
+        stripes::flow::Flow {
+            lambda: 1.5,
+            width: 1.85,
+            small_fraction: 0.7,
+        }
+        .cell(),
+    )
+    .even_starts(release.tracers);
+    assert!(
+        out.starts_with(&format!(
+            "small tracer 17 from y = {:.4}: 1001 samples, at t = 20:",
+            starts[17]
         )),
         "{out}"
     );

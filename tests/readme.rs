@@ -539,3 +539,109 @@ fn the_line_table_is_the_figure_scenes() {
     }
     check(&readme, "line-table", &t);
 }
+
+/// `1.5 MiB`, as the run prints sizes.
+fn mib(bytes: f64) -> String {
+    format!("{:.1} MiB", bytes / (1024.0 * 1024.0))
+}
+
+/// What each scene of the default run writes, from the committed outputs: the streamed files'
+/// bytes as their scenes' `paths-summary.json` recorded them (the files themselves are not
+/// committed), every other committed file as it is. The run stays within 250 MB.
+#[test]
+fn what_each_default_scene_writes_and_the_run_within_250_mb() {
+    let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
+    // Written by the run but not committed (git-ignored): the streamed files, counted from the
+    // summaries, and the accuracy scenes' study-points.csv (about 4 MB each), allowed for below.
+    let uncommitted = ["paths.mcap", "tracers.parquet", "study-points.csv"];
+    let mut scenes: Vec<String> = std::fs::read_dir(format!("{ROOT}/scenarios"))
+        .unwrap()
+        .map(|e| e.unwrap().path())
+        .filter(|p| p.extension().is_some_and(|x| x == "json"))
+        .map(|p| p.file_stem().unwrap().to_string_lossy().into_owned())
+        .collect();
+    scenes.sort();
+    let mut t = String::from(
+        "| scene | samples (species × tracers × times) | `paths.mcap` | `tracers.parquet` | other files |\n|---|---|---|---|---|\n",
+    );
+    let (mut streamed, mut others) = (0.0, 0.0);
+    let (mut rest, mut plain) = (0.0, 0);
+    for name in &scenes {
+        let dir = format!("{ROOT}/output/{name}");
+        let other: u64 = std::fs::read_dir(&dir)
+            .unwrap()
+            .map(|e| e.unwrap())
+            .filter(|e| !uncommitted.contains(&e.file_name().to_string_lossy().as_ref()))
+            .map(|e| e.metadata().unwrap().len())
+            .sum();
+        others += other as f64;
+        let summary = std::path::Path::new(&dir).join("paths-summary.json");
+        if !summary.exists() {
+            rest += other as f64;
+            plain += 1;
+            continue;
+        }
+        let s: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(summary).unwrap()).unwrap();
+        let scene: serde_json::Value =
+            serde_json::from_str(&std::fs::read_to_string(format!("{dir}/scene.json")).unwrap())
+                .unwrap();
+        let formats: Vec<&str> = scene["paths"]["formats"]
+            .as_array()
+            .unwrap()
+            .iter()
+            .map(|f| f.as_str().unwrap())
+            .collect();
+        let species = s["species"].as_array().unwrap();
+        let tracers = species[0]["tracers"].as_u64().unwrap();
+        let times = s["samples_per_tracer"].as_u64().unwrap();
+        let file = |key: &str, format: &str| -> (f64, String) {
+            assert_eq!(
+                formats.contains(&format),
+                !s[key].is_null(),
+                "{name}: {key} against formats {formats:?}"
+            );
+            match s[key]["bytes"].as_f64() {
+                Some(b) => (b, mib(b)),
+                None => (0.0, "–".to_string()),
+            }
+        };
+        let (m, m_text) = file("recording", "mcap");
+        let (p, p_text) = file("table", "parquet");
+        if p > 0.0 {
+            // The table's bound before the run holds for what was written.
+            let bound = stripes::export::table::bytes_needed(species.len() as u64, tracers, times);
+            assert!(p <= bound.unwrap() as f64, "{name}: {p} > {bound:?}");
+            assert_eq!(
+                s["table"]["rows"].as_u64().unwrap(),
+                species.len() as u64 * tracers * times
+            );
+        }
+        let zstd = if scene["paths"]["compression"] == "zstd" && m > 0.0 {
+            " (zstd)"
+        } else {
+            ""
+        };
+        streamed += m + p;
+        t.push_str(&format!(
+            "| `{name}` | {} × {} × {} | {m_text}{zstd} | {p_text} | {} |\n",
+            species.len(),
+            count(tracers as f64),
+            count(times as f64),
+            mib(other as f64)
+        ));
+    }
+    let total = streamed + others;
+    t.push_str(&format!(
+        "| the {plain} other scenes | | | | {} |\n| **the default run**, but for `study-points.csv` | | | | **{} ({:.0} MB)** |\n",
+        mib(rest),
+        mib(total),
+        total / 1e6
+    ));
+    check(&readme, "scene-sizes", &t);
+    // With the uncommitted study points (2 × about 4 MB) allowed for.
+    assert!(
+        total + 10e6 <= 250e6,
+        "the default run writes {total} bytes"
+    );
+}
