@@ -200,6 +200,12 @@ impl crate::scenario::Scene {
                         release.tracers as u64,
                         release.samples() as u64,
                     ),
+                    Format::Vtk => crate::export::vtk::bytes_needed(
+                        release.species.len() as u64,
+                        release.tracers as u64,
+                        release.samples() as u64,
+                        s.vtk_every as u64,
+                    ),
                 };
                 paths.bytes = paths.bytes.saturating_add(bytes.unwrap_or(u64::MAX));
             }

@@ -100,17 +100,30 @@ pub fn preflight(
     Ok(())
 }
 
-/// The bytes `tracers.parquet` takes at most (0 when not asked for), `None` on overflow.
+/// The bytes `tracers.parquet` and the VTK series take at most, before the surface (0 when not
+/// asked for), `None` on overflow.
 fn table_needed(spec: &crate::scenario::blocks::PathsSpec) -> Option<u64> {
-    if !spec.formats.contains(&Format::Parquet) {
-        return Some(0);
-    }
     let release = spec.release();
-    crate::export::table::bytes_needed(
+    let (species, tracers, samples) = (
         release.species.len() as u64,
         release.tracers as u64,
         release.samples() as u64,
-    )
+    );
+    let mut need = 0u64;
+    if spec.formats.contains(&Format::Parquet) {
+        need = need.checked_add(crate::export::table::bytes_needed(
+            species, tracers, samples,
+        )?)?;
+    }
+    if spec.formats.contains(&Format::Vtk) {
+        need = need.checked_add(crate::export::vtk::bytes_needed(
+            species,
+            tracers,
+            samples,
+            spec.vtk_every as u64,
+        )?)?;
+    }
+    Some(need)
 }
 
 /// Computes every block of `scene`. A `paths` block's recording is written into `stream_dir`
@@ -207,8 +220,16 @@ fn record_paths(
     };
     let mcap_path = dir.join(Format::Mcap.file());
     let table_path = dir.join(Format::Parquet.file());
+    let vtk_path = dir.join(Format::Vtk.file());
     let mut recorder = None;
     let mut table = None;
+    let mut series = None;
+    if spec.formats.contains(&Format::Vtk) {
+        series = Some(
+            crate::export::vtk::Series::new(dir, spec.vtk_every)
+                .map_err(|e| record(&vtk_path)(e.into()))?,
+        );
+    }
     // The disk left for the recording's own check once its surface is known: what the table
     // may take is set aside first.
     let free = disk_available.map(|f| f.saturating_sub(table_needed(spec).unwrap_or(u64::MAX)));
@@ -233,6 +254,9 @@ fn record_paths(
         if let Some(t) = table.as_mut() {
             sinks.push(t);
         }
+        if let Some(v) = series.as_mut() {
+            sinks.push(v);
+        }
         let mut tee = crate::paths::Tee(sinks);
         spec.release()
             .run(flow, memory_available, observer, &mut tee)
@@ -240,10 +264,12 @@ fn record_paths(
                 // Which file failed is said by the sink's error; the recording is named when
                 // there is one, as before.
                 crate::paths::ReleaseError::Sink(s) => {
-                    let failed = if recorder.is_some() && !is_table_error(&s) {
-                        &mcap_path
-                    } else {
+                    let failed = if s.0.is::<crate::export::table::TableError>() {
                         &table_path
+                    } else if s.0.is::<crate::export::vtk::VtkError>() {
+                        &vtk_path
+                    } else {
+                        &mcap_path
                     };
                     record(failed)(s)
                 }
@@ -264,15 +290,12 @@ fn record_paths(
         out.close().map_err(io(&table_path))?;
         streamed.parquet = Some(written);
     }
+    if let Some(series) = series {
+        streamed.vtk = Some(series.finish().map_err(|e| record(&vtk_path)(e.into()))?);
+    }
     streamed.wall_seconds = start.elapsed().as_secs_f64();
     if let Some(m) = streamed.mcap.as_mut() {
         m.wall_seconds = streamed.wall_seconds;
     }
     Ok((data, streamed))
-}
-
-/// Whether a sink's error is the table's.
-fn is_table_error(e: &crate::paths::SinkError) -> bool {
-    e.0.downcast_ref::<crate::export::table::TableError>()
-        .is_some()
 }

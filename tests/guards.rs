@@ -355,8 +355,13 @@ fn a_small_release_fits_a_small_disk_and_a_too_small_one_is_refused_first() {
         "/tests/data/tiny-paths.json"
     )))
     .unwrap();
+    let mut scene = scene;
+    scene.paths.as_mut().unwrap().formats = vec![
+        stripes::export::Format::Mcap,
+        stripes::export::Format::Parquet,
+    ];
     assert!(stripes::run::preflight(&scene, 1 << 34, Some(5_000_000)).is_ok());
-    // The table (tiny-paths writes both) is counted first: 504 rows do not fit 20 kB.
+    // The table is counted first: 504 rows do not fit 20 kB.
     let e = stripes::run::preflight(&scene, 1 << 34, Some(20_000)).unwrap_err();
     let text = format!("{e}");
     assert!(

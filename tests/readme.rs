@@ -553,7 +553,13 @@ fn what_each_default_scene_writes_and_the_run_within_250_mb() {
     let readme = std::fs::read_to_string(format!("{ROOT}/README.md")).unwrap();
     // Written by the run but not committed (git-ignored): the streamed files, counted from the
     // summaries, and the accuracy scenes' study-points.csv (about 4 MB each), allowed for below.
-    let uncommitted = ["paths.mcap", "tracers.parquet", "study-points.csv"];
+    let uncommitted = [
+        "paths.mcap",
+        "tracers.parquet",
+        "paths.pvd",
+        "vtk",
+        "study-points.csv",
+    ];
     let mut scenes: Vec<String> = std::fs::read_dir(format!("{ROOT}/scenarios"))
         .unwrap()
         .map(|e| e.unwrap().path())
@@ -562,7 +568,7 @@ fn what_each_default_scene_writes_and_the_run_within_250_mb() {
         .collect();
     scenes.sort();
     let mut t = String::from(
-        "| scene | samples (species × tracers × times) | `paths.mcap` | `tracers.parquet` | other files |\n|---|---|---|---|---|\n",
+        "| scene | samples (species × tracers × times) | `paths.mcap` | `tracers.parquet` | `paths.pvd`, `vtk/` | other files |\n|---|---|---|---|---|---|\n",
     );
     let (mut streamed, mut others) = (0.0, 0.0);
     let (mut rest, mut plain) = (0.0, 0);
@@ -608,6 +614,7 @@ fn what_each_default_scene_writes_and_the_run_within_250_mb() {
         };
         let (m, m_text) = file("recording", "mcap");
         let (p, p_text) = file("table", "parquet");
+        let (v, v_text) = file("vtk", "vtk");
         if p > 0.0 {
             // The table's bound before the run holds for what was written.
             let bound = stripes::export::table::bytes_needed(species.len() as u64, tracers, times);
@@ -622,9 +629,9 @@ fn what_each_default_scene_writes_and_the_run_within_250_mb() {
         } else {
             ""
         };
-        streamed += m + p;
+        streamed += m + p + v;
         t.push_str(&format!(
-            "| `{name}` | {} × {} × {} | {m_text}{zstd} | {p_text} | {} |\n",
+            "| `{name}` | {} × {} × {} | {m_text}{zstd} | {p_text} | {v_text} | {} |\n",
             species.len(),
             count(tracers as f64),
             count(times as f64),
@@ -633,7 +640,7 @@ fn what_each_default_scene_writes_and_the_run_within_250_mb() {
     }
     let total = streamed + others;
     t.push_str(&format!(
-        "| the {plain} other scenes | | | | {} |\n| **the default run**, but for `study-points.csv` | | | | **{} ({:.0} MB)** |\n",
+        "| the {plain} other scenes | | | | | {} |\n| **the default run**, but for `study-points.csv` | | | | | **{} ({:.0} MB)** |\n",
         mib(rest),
         mib(total),
         total / 1e6

@@ -237,7 +237,7 @@ fn a_killed_run_leaves_the_old_outputs_or_the_new_ones_whole() {
         format!(
             r#"{{"name":"rec","flow":{{"lambda":1.5,"width":1.85,"mix":"{mix}"}},
                "paths":{{"tracers":120,"t_end":20,"dt":0.01,"figures":false,
-                         "formats":["mcap","parquet"]}}}}"#
+                         "formats":["mcap","parquet","vtk"],"vtk_every":50}}}}"#
         )
     };
     let write = |name: &str, text: &str| {
@@ -274,6 +274,15 @@ fn a_killed_run_leaves_the_old_outputs_or_the_new_ones_whole() {
         let table = std::fs::File::open(folder.join("tracers.parquet")).unwrap();
         let table = parquet::file::reader::SerializedFileReader::new(table).unwrap();
         assert_eq!(table.metadata().file_metadata().num_rows(), 3 * 120 * 2001);
+        // And the VTK series: every dataset the collection names is there, 41 sample times.
+        let pvd = std::fs::read_to_string(folder.join("paths.pvd")).unwrap();
+        let files: Vec<&str> = pvd
+            .split("file=\"")
+            .skip(1)
+            .map(|s| s.split('"').next().unwrap())
+            .collect();
+        assert_eq!(files.len(), 41 * 7);
+        assert!(files.iter().all(|f| folder.join(f).is_file()), "{files:?}");
         String::from_utf8_lossy(&scene_json).contains("50:50")
     };
     for ms in [50u64, 300, 800, 1500, 2500] {

@@ -57,6 +57,7 @@ fn paths_summary(data: &PathsData, rec: &super::Streamed) -> Result<Artefact, se
         &json!({
             "recording": rec.mcap,
             "table": rec.parquet,
+            "vtk": rec.vtk,
             "seconds": wall,
             "samples": samples,
             "samples_per_second": rate,

@@ -10,6 +10,7 @@ pub mod notes;
 pub mod palette;
 pub mod svg;
 pub mod table;
+pub mod vtk;
 
 use crate::field::FieldData;
 use crate::flow::Flow;
@@ -38,15 +39,18 @@ pub enum Format {
     Mcap,
     /// `tracers.parquet`, a row per tracer and sample, for data frames.
     Parquet,
+    /// `paths.pvd` and `vtk/*.vtp`, a VTK time series for ParaView.
+    Vtk,
 }
 
 impl Format {
-    pub const ALL: [Format; 2] = [Format::Mcap, Format::Parquet];
+    pub const ALL: [Format; 3] = [Format::Mcap, Format::Parquet, Format::Vtk];
 
     pub fn name(self) -> &'static str {
         match self {
             Format::Mcap => "mcap",
             Format::Parquet => "parquet",
+            Format::Vtk => "vtk",
         }
     }
 
@@ -55,6 +59,7 @@ impl Format {
         match self {
             Format::Mcap => "paths.mcap",
             Format::Parquet => table::FILE,
+            Format::Vtk => vtk::FILE,
         }
     }
 }
@@ -65,6 +70,7 @@ impl Format {
 pub struct Streamed {
     pub mcap: Option<mcap::Recording>,
     pub parquet: Option<table::Written>,
+    pub vtk: Option<vtk::Written>,
     pub wall_seconds: f64,
 }
 

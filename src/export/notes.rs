@@ -133,6 +133,17 @@ fn paths_summary(data: &PathsData, rec: &Streamed) -> Vec<String> {
         ));
         writing += t.seconds;
     }
+    if let Some(v) = &rec.vtk {
+        files.push(format!(
+            "{} and {} files in {}/ {} ({} sample times)",
+            super::vtk::FILE,
+            v.files - 1,
+            super::vtk::DIR,
+            human_bytes(v.bytes),
+            v.times
+        ));
+        writing += v.seconds;
+    }
     let files = if files.is_empty() {
         "no files streamed (paths.formats = [])".to_string()
     } else {

@@ -423,10 +423,15 @@ pub struct PathsSpec {
     #[serde(default)]
     pub compression: crate::export::mcap::Compression,
     /// Files streamed while the block runs, each at most once: `mcap` (`paths.mcap`, for
-    /// Foxglove) and `parquet` (`tracers.parquet`, a row per tracer and sample). Default
-    /// `["mcap"]`; `[]` streams nothing (the figures and the line's files are still made).
+    /// Foxglove), `parquet` (`tracers.parquet`, a row per tracer and sample) and `vtk`
+    /// (`paths.pvd` over `vtk/*.vtp`, for ParaView). Default `["mcap"]`; `[]` streams nothing
+    /// (the figures and the line's files are still made).
     #[serde(default = "default_formats")]
     pub formats: Vec<crate::export::Format>,
+    /// The VTK series writes every this many samples (and the last), in [1, 1e8], at most
+    /// 10,000 files. Default 10.
+    #[serde(default = "default_vtk_every")]
+    pub vtk_every: usize,
     /// The most samples (species × tracers × samples per tracer) the block may make, in
     /// [1, 1e12]. Default 5e7: about 5 GB of recording and 20 s of sampling.
     #[serde(default = "default_max_samples")]
@@ -441,6 +446,13 @@ pub struct PathsSpec {
     #[serde(default = "default_resolution")]
     pub resolution: f64,
 }
+
+fn default_vtk_every() -> usize {
+    crate::export::vtk::DEFAULT_EVERY
+}
+
+/// The most sample times a VTK series writes, a file each.
+pub const MAX_VTK_FILES: usize = 10_000;
 
 fn default_formats() -> Vec<crate::export::Format> {
     vec![crate::export::Format::Mcap]
@@ -533,7 +545,28 @@ impl PathsSpec {
                 return Err(SceneError::new(
                     format!("paths.formats[{i}]"),
                     format!("{:?}", f.name()),
-                    "must not repeat a format (each of \"mcap\", \"parquet\" at most once)",
+                    "must not repeat a format (each of \"mcap\", \"parquet\", \"vtk\" at most once)",
+                ));
+            }
+        }
+        if !(1..=100_000_000).contains(&self.vtk_every) {
+            return Err(SceneError::new(
+                "paths.vtk_every",
+                self.vtk_every,
+                "must be 1 to 100000000",
+            ));
+        }
+        if self.formats.contains(&crate::export::Format::Vtk) {
+            let samples = self.release().samples();
+            let files = (samples - 1) / self.vtk_every + 1;
+            if files > MAX_VTK_FILES {
+                return Err(SceneError::new(
+                    "paths.vtk_every",
+                    self.vtk_every,
+                    format!(
+                        "writes {files} VTK files of {samples} samples; at most {MAX_VTK_FILES}: must be at least {}",
+                        (samples - 1).div_ceil(MAX_VTK_FILES - 1).max(1)
+                    ),
                 ));
             }
         }
