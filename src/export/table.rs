@@ -93,6 +93,12 @@ pub fn bytes_needed(species: u64, tracers: u64, samples: u64) -> Option<u64> {
         .checked_add(FILE_BYTES)
 }
 
+/// What is done with each sample of a block: `(k, species, id, (x, y, z))`.
+type Visit<'a> = dyn FnMut(usize, usize, usize, &[f64; 3]) + 'a;
+
+/// Sample times whose rows are made and written at once, per column.
+const TIMES_PER_BATCH: usize = 16;
+
 /// The table being written: [`SampleSink::begin`] takes the wave and the names, every
 /// [`SampleSink::frames`] writes a row group, [`Table::finish`] the footer.
 pub struct Table<W: Write + Send> {
@@ -130,48 +136,72 @@ impl<W: Write + Seek + Send> Table<W> {
 
     fn write_block(&mut self, f: &Frames) -> Result<(), TableError> {
         let base = f.k0 - f.lead;
-        let n: usize = f.rows.iter().map(Vec::len).sum::<usize>() * f.len;
-        let mut cols = Columns::with_capacity(n);
-        for k in f.k0..f.k0 + f.len {
-            for (s, rows) in f.rows.iter().enumerate() {
-                let name = ByteArray::from(f.species[s].name());
-                for (id, row) in rows.iter().enumerate() {
-                    let Some(p) = row.get(k - base) else {
-                        continue;
-                    };
-                    cols.species.push(name.clone());
-                    cols.id.push(id as i64);
-                    cols.t.push(k as f64 * f.dt);
-                    cols.x.push(p[0]);
-                    cols.y.push(p[1]);
-                    cols.z.push(p[2]);
-                    if let Some(w) = &self.wave {
-                        cols.phi.push(w.phi(p[1], p[2]));
+        let end = f.k0 + f.len;
+        // Every sample of the times `a..b`, in row order.
+        let each = |a: usize, b: usize, visit: &mut Visit| {
+            for k in a..b {
+                for (s, rows) in f.rows.iter().enumerate() {
+                    for (id, row) in rows.iter().enumerate() {
+                        if let Some(p) = row.get(k - base) {
+                            visit(k, s, id, p);
+                        }
                     }
                 }
             }
-        }
-        if cols.id.is_empty() {
+        };
+        let mut rows = 0usize;
+        each(f.k0, end, &mut |_, _, _, _| rows += 1);
+        if rows == 0 {
             return Ok(());
         }
-        let rows = cols.id.len();
-        // Without a wave every `phi` is null: level 0 at every row, no values.
-        let phi_levels = vec![i16::from(self.wave.is_some()); rows];
+        let names: Vec<ByteArray> = f
+            .species
+            .iter()
+            .map(|s| ByteArray::from(s.name()))
+            .collect();
+        let wave = self.wave;
         let mut group = self.w.next_row_group()?;
+        // Each column is made and written a few sample times at a time, so that what the table
+        // holds is a batch of one column (and the column writer's pages), not the block.
         macro_rules! column {
-            ($ty:ty, $values:expr, $levels:expr) => {{
+            ($ty:ty, |$k:ident, $s:ident, $id:ident, $p:ident| $value:expr) => {{
                 let mut c = group.next_column()?.ok_or(TableError::NotBegun)?;
-                c.typed::<$ty>().write_batch($values, $levels, None)?;
+                let w = c.typed::<$ty>();
+                let mut values = Vec::new();
+                for a in (f.k0..end).step_by(TIMES_PER_BATCH) {
+                    values.clear();
+                    each(a, (a + TIMES_PER_BATCH).min(end), &mut |$k, $s, $id, $p| {
+                        values.push($value)
+                    });
+                    w.write_batch(&values, None, None)?;
+                }
                 c.close()?;
             }};
         }
-        column!(ByteArrayType, &cols.species, None);
-        column!(Int64Type, &cols.id, None);
-        column!(DoubleType, &cols.t, None);
-        column!(DoubleType, &cols.x, None);
-        column!(DoubleType, &cols.y, None);
-        column!(DoubleType, &cols.z, None);
-        column!(DoubleType, &cols.phi, Some(&phi_levels));
+        column!(ByteArrayType, |_k, s, _id, _p| names[s].clone());
+        column!(Int64Type, |_k, _s, id, _p| id as i64);
+        column!(DoubleType, |k, _s, _id, _p| k as f64 * f.dt);
+        column!(DoubleType, |_k, _s, _id, p| p[0]);
+        column!(DoubleType, |_k, _s, _id, p| p[1]);
+        column!(DoubleType, |_k, _s, _id, p| p[2]);
+        // `phi`: without a wave every row is null, level 0 and no value.
+        {
+            let mut c = group.next_column()?.ok_or(TableError::NotBegun)?;
+            let w = c.typed::<DoubleType>();
+            let (mut values, mut levels) = (Vec::new(), Vec::new());
+            for a in (f.k0..end).step_by(TIMES_PER_BATCH) {
+                values.clear();
+                levels.clear();
+                each(a, (a + TIMES_PER_BATCH).min(end), &mut |_, _, _, p| {
+                    levels.push(i16::from(wave.is_some()));
+                    if let Some(w) = &wave {
+                        values.push(w.phi(p[1], p[2]));
+                    }
+                });
+                w.write_batch(&values, Some(&levels), None)?;
+            }
+            c.close()?;
+        }
         group.close()?;
         self.rows += rows as u64;
         self.groups += 1;
@@ -198,31 +228,6 @@ impl<W: Write + Seek + Send> Table<W> {
                 seconds: seconds + t0.elapsed().as_secs_f64(),
             },
         ))
-    }
-}
-
-/// One row group's columns.
-struct Columns {
-    species: Vec<ByteArray>,
-    id: Vec<i64>,
-    t: Vec<f64>,
-    x: Vec<f64>,
-    y: Vec<f64>,
-    z: Vec<f64>,
-    phi: Vec<f64>,
-}
-
-impl Columns {
-    fn with_capacity(n: usize) -> Columns {
-        Columns {
-            species: Vec::with_capacity(n),
-            id: Vec::with_capacity(n),
-            t: Vec::with_capacity(n),
-            x: Vec::with_capacity(n),
-            y: Vec::with_capacity(n),
-            z: Vec::with_capacity(n),
-            phi: Vec::with_capacity(n),
-        }
     }
 }
 
