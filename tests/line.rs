@@ -304,7 +304,7 @@ fn line_fields_are_checked_and_placed() {
             "{e}"
         );
     }
-    for bad in ["0", "0.5", "1e-4", "-0.04"] {
+    for bad in ["0", "0.05", "0.2", "1e-4", "-0.04"] {
         let e = load(&format!(r#""paths":{{"resolution":{bad}}}"#)).unwrap_err();
         assert!(e.starts_with("paths.resolution"), "{bad}: {e}");
     }

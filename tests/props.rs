@@ -73,7 +73,7 @@ prop_compose! {
 
 prop_compose! {
     fn paths()(species in species(), tracers in count(1, 100_000), t_end in edge(1e-3, 4e9),
-               dt in edge(1e-9, 10.0), resolution in edge(1e-3, 0.2),
+               dt in edge(1e-9, 10.0), resolution in edge(1e-3, 0.04),
                max_tracer_time in edge(1.0, 1e12)) -> String {
         format!(
             r#""paths":{{"species":{species},"tracers":{tracers},"t_end":{},"dt":{},"resolution":{},"max_tracer_time":{},"figures":false}}"#,

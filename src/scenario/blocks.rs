@@ -441,7 +441,9 @@ pub struct PathsSpec {
     #[serde(default = "default_max_tracer_time")]
     pub max_tracer_time: f64,
     /// The largest gap left between neighbouring tracers of the refined surface before the end
-    /// time, as a share of W, in [1e-3, 0.2]; the end-time line is refined to a quarter of it.
+    /// time, as a share of W, in [1e-3, 0.04]; the end-time line is refined to a quarter of it.
+    /// Coarser than the default, the line's length bar misses whole windings (seen: 4 times its
+    /// bar at 0.2, with no gap left unresolved), so it is not offered.
     /// The released line's length and layers are resolved to it. Default 0.04.
     #[serde(default = "default_resolution")]
     pub resolution: f64,
@@ -539,7 +541,12 @@ impl PathsSpec {
                 ),
             ));
         }
-        super::within("paths.resolution", self.resolution, 1e-3, 0.2)?;
+        super::within(
+            "paths.resolution",
+            self.resolution,
+            1e-3,
+            crate::paths::MESH_GAP,
+        )?;
         for (i, f) in self.formats.iter().enumerate() {
             if self.formats[..i].contains(f) {
                 return Err(SceneError::new(
