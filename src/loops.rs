@@ -213,40 +213,68 @@ pub fn exact_until(tracer: &Tracer, y0: f64, what: Measure, t_max: f64) -> LoopR
     }
 }
 
+/// One integrated loop, of the projected system or (for the drift) the 3-D one: what
+/// [`measure_with`] and the checks of [`measure_checked`] read off it.
+struct Loop {
+    status: Status,
+    t: f64,
+    y_end: f64,
+    stats: Stats,
+    /// `Δx` over the loop, with the 3-D system.
+    dx: Option<f64>,
+    met_wave: bool,
+    extent: f64,
+    residence: Vec<(crate::wave::Region, f64)>,
+}
+
+fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) -> Loop {
+    match what {
+        Measure::PeriodAndDrift => {
+            let r = run_loop::<3, 4>(tracer, y0, settings);
+            Loop {
+                status: r.status,
+                t: r.t,
+                y_end: r.state[0],
+                stats: r.stats,
+                dx: Some(r.state[2]),
+                met_wave: r.met_wave,
+                extent: r.extent,
+                residence: r.residence,
+            }
+        }
+        Measure::Period => {
+            let r = run_loop::<2, 3>(tracer, y0, settings);
+            Loop {
+                status: r.status,
+                t: r.t,
+                y_end: r.state[0],
+                stats: r.stats,
+                dx: None,
+                met_wave: r.met_wave,
+                extent: r.extent,
+                residence: r.residence,
+            }
+        }
+    }
+}
+
 /// Measures one loop by `solver`.
 pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let settings = match solver {
         Solver::Exact { t_max } => return exact_until(tracer, y0, what, *t_max),
         Solver::Integrate(s) => s,
     };
-    // (status, end time, y at the end, statistics, Δx, seen in the wave, extent, residence)
-    let (status, t, y_end, stats, dx, seen, residence) = match what {
-        Measure::PeriodAndDrift => {
-            let r = run_loop::<3, 4>(tracer, y0, settings);
-            let dx = Some(r.state[2]);
-            (
-                r.status,
-                r.t,
-                r.state[0],
-                r.stats,
-                dx,
-                (r.met_wave, r.extent),
-                r.residence,
-            )
-        }
-        Measure::Period => {
-            let r = run_loop::<2, 3>(tracer, y0, settings);
-            (
-                r.status,
-                r.t,
-                r.state[0],
-                r.stats,
-                None,
-                (r.met_wave, r.extent),
-                r.residence,
-            )
-        }
-    };
+    let Loop {
+        status,
+        t,
+        y_end,
+        stats,
+        dx,
+        met_wave,
+        extent,
+        residence,
+    } = integrate_loop(tracer, y0, settings, what);
+    let seen = (met_wave, extent);
     let (status, reason) = earned(tracer, y0, settings, status, t, y_end, seen);
     let mut r = LoopResult::new(tracer, y0, status, stats).because(reason);
     if status == Status::Ok {
@@ -343,16 +371,6 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let (Solver::Integrate(settings), Some(period)) = (solver, r.period) else {
         return r;
     };
-    let run = |s: &Settings| match what {
-        Measure::PeriodAndDrift => {
-            let c = run_loop::<3, 4>(tracer, y0, s);
-            (c.status, c.t, c.stats, Some(c.state[2]), c.extent)
-        }
-        Measure::Period => {
-            let c = run_loop::<2, 3>(tracer, y0, s);
-            (c.status, c.t, c.stats, None, c.extent)
-        }
-    };
     let check = check_settings(settings);
     let mut checks = vec![check];
     // Next to a fan centre the run's error was seen to stall as its tolerance falls (the
@@ -370,7 +388,14 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let mut drift_bar: f64 = 0.0;
     let mut failed = Vec::new();
     for c in &checks {
-        let (status, t, stats, dx, extent) = run(c);
+        let Loop {
+            status,
+            t,
+            stats,
+            dx,
+            extent,
+            ..
+        } = integrate_loop(tracer, y0, c, what);
         r.check_rhs_evals += stats.rhs_evals;
         // A check that did not finish leaves the loop without a bar: the other check alone
         // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),

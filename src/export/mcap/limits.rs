@@ -178,16 +178,20 @@ impl Release {
 }
 
 impl PathsData {
+    /// Tracers released per species (the most of any, as the bound counts them).
+    fn tracers_per_species(&self) -> usize {
+        self.species
+            .iter()
+            .map(|s| s.starts.len())
+            .max()
+            .unwrap_or(0)
+    }
+
     /// The recording's size at most, with its scene messages (`scene` bytes in
     /// `scene_messages` messages, as encoded), or `None` when it overflows.
     pub fn file_needed(&self, scene: u64, scene_messages: u64) -> Option<u64> {
         let species: Vec<_> = self.species.iter().map(|s| s.species).collect();
-        let tracers = self
-            .species
-            .iter()
-            .map(|s| s.starts.len())
-            .max()
-            .unwrap_or(0);
+        let tracers = self.tracers_per_species();
         let stream = stream_bytes(
             &species,
             (tracers as u64, self.samples as u64, self.t_end),
@@ -214,12 +218,7 @@ impl PathsData {
             return Err(RoomError::Disk {
                 dt: self.dt,
                 species: self.species.len(),
-                tracers: self
-                    .species
-                    .iter()
-                    .map(|s| s.starts.len())
-                    .max()
-                    .unwrap_or(0),
+                tracers: self.tracers_per_species(),
                 samples: self.samples,
                 need,
                 surface: Some(scene),
