@@ -1,0 +1,173 @@
+//! Error bars: every integrated loop checked by a second run, the period's `period_error`
+//! and the `uncertain` status of a loop whose bar is too wide (see the README, "Error bars").
+
+use super::{
+    Loop, LoopResult, Measure, Observer, Solver, Tracer, conditioning, each_start, integrate_loop,
+    measure_with,
+};
+use crate::integrate::{Settings, Status};
+use crate::number::shown;
+
+/// An `ok` loop's error bar may be at most this multiple of `rtol` of its period (as the
+/// approach study allows); a wider bar makes it `uncertain`.
+pub const ERROR_BAR_MULTIPLE: f64 = 1e4;
+/// The check run's tolerances, as a share of the run's.
+pub const CHECK_TOLERANCE_SHARE: f64 = 1e-2;
+/// rk4's check: dop853-regions at this tolerance. rk4 steps blindly across the wave's jumps
+/// and its error there depends on where its steps fall, so a run at a quarter of the step
+/// left bars up to 1,800 times too small (the accuracy study, small and large grains).
+pub const RK4_CHECK_RTOL: f64 = 1e-12;
+/// At or above this `rtol` the sibling scheme checks every loop (see [`measure_checked`]).
+pub const LOOSE_RTOL: f64 = 1e-6;
+/// Rounding ulps added to every bar: what summing a period's pieces may leave.
+pub(super) const CHECK_ULPS: f64 = 100.0;
+/// Starts this close to a fan centre (A, C or their mirrors), as a share of W, are checked by
+/// the sibling scheme too (see [`measure_checked`]).
+pub const FAN_NEIGHBOURHOOD: f64 = 1e-3;
+
+/// The other Dormand-Prince pair, with the same handling of the field's boundaries: its error
+/// next to a fan centre does not share the run's.
+fn sibling(m: crate::integrate::Method) -> Option<crate::integrate::Method> {
+    use crate::integrate::Method::*;
+    match m {
+        Dop853 => Some(Dopri5),
+        Dopri5 => Some(Dop853),
+        Dop853Regions => Some(Dopri5Regions),
+        Dopri5Regions => Some(Dop853Regions),
+        Rk4 => None,
+    }
+}
+
+/// Whether `y0` lies within [`FAN_NEIGHBOURHOOD`]` W` of a fan centre or its mirror.
+fn next_to_fan_centre(tracer: &Tracer, y0: f64) -> bool {
+    let Some(w) = tracer.wave() else {
+        return false;
+    };
+    let width = tracer.cell().width;
+    [w.xi_a, w.xi_c, width - w.xi_a, width - w.xi_c]
+        .iter()
+        .any(|c| (y0 - c).abs() < FAN_NEIGHBOURHOOD * width)
+}
+
+/// The settings of a run's check: a hundredth of its tolerances; for rk4, dop853-regions at
+/// [`RK4_CHECK_RTOL`].
+pub fn check_settings(s: &Settings) -> Settings {
+    if s.method.is_fixed_step() {
+        return Settings {
+            method: crate::integrate::Method::Dop853Regions,
+            rtol: RK4_CHECK_RTOL,
+            atol: RK4_CHECK_RTOL * 1e-2,
+            ..*s
+        };
+    }
+    Settings {
+        rtol: (s.rtol * CHECK_TOLERANCE_SHARE).max(CHECK_RTOL_FLOOR),
+        atol: s.atol * CHECK_TOLERANCE_SHARE,
+        ..*s
+    }
+}
+
+/// The tightest check: below it dop853 stops on max-steps (a run at 1e-13 checked at 1e-15).
+pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
+
+/// [`measure_with`], with the period's error bar.
+///
+/// An integrated loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
+/// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
+/// on it ([`conditioning`]). Where the method keeps its tolerance proportionally the check's own
+/// error is a hundredth of the run's, so the change is the run's error within 1 %; twice it
+/// leaves room for a method that converges unevenly across the wave's shocks (the plain
+/// methods, seen up to 4.7 times beyond a single change). An `ok` loop whose bar exceeds
+/// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or whose check did not close, is `uncertain`,
+/// and keeps its period and bar. The closed form carries its quadrature's estimate.
+pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
+    let mut r = measure_with(tracer, y0, solver, what);
+    let (Solver::Integrate(settings), Some(period)) = (solver, r.period) else {
+        return r;
+    };
+    let check = check_settings(settings);
+    let mut checks = vec![check];
+    // Next to a fan centre the run's error was seen to stall as its tolerance falls (the
+    // continued fan formula (6.21)/(6.27) inside a step), and a check by the same scheme
+    // stalls with it; the sibling scheme's error there is its own. At loose tolerances, where
+    // a run is cheap, the check's own error need not be a hundredth of the run's (seen: a
+    // bar 10 times too small at rtol 1e-4, Λ = 0.05): the sibling checks those too.
+    let loose = settings.method.info().adaptive() && settings.rtol >= LOOSE_RTOL;
+    if (next_to_fan_centre(tracer, y0) || loose)
+        && let Some(m) = sibling(settings.method)
+    {
+        checks.push(Settings { method: m, ..check });
+    }
+    let mut bar: Option<f64> = None;
+    let mut drift_bar: f64 = 0.0;
+    let mut failed = Vec::new();
+    for c in &checks {
+        let Loop {
+            status,
+            t,
+            stats,
+            dx,
+            extent,
+            ..
+        } = integrate_loop(tracer, y0, c, what);
+        r.check_rhs_evals += stats.rhs_evals;
+        // A check that did not finish leaves the loop without a bar: the other check alone
+        // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),
+        // and a fallback a few times tighter than the run did the same.
+        if !(status == Status::Ok && t.is_finite() && t > 0.0) {
+            failed.push(format!(
+                "{} at rtol {} ended {}",
+                c.method.info().name,
+                shown(c.rtol),
+                status.name()
+            ));
+            break;
+        }
+        // Rounding of the start, and the run's absolute tolerance against the loop's size:
+        // a loop smaller than `atol` is not held to its tolerance by either run.
+        let rounding = (conditioning(tracer, y0, extent)
+            + settings.atol / extent.max(f64::MIN_POSITIVE)
+            + CHECK_ULPS * f64::EPSILON)
+            * period;
+        bar = Some(bar.unwrap_or(0.0).max(2.0 * (period - t).abs() + rounding));
+        if let (Some(u), Some(dx)) = (r.drift, dx) {
+            drift_bar = drift_bar.max(2.0 * (u - dx / t).abs() + rounding / period * u.abs());
+        }
+    }
+    let (Some(bar), true) = (bar, failed.is_empty()) else {
+        r.status = Status::Uncertain;
+        r.reason = Some(format!(
+            "its check did not finish ({}): no error bar",
+            failed.join("; ")
+        ));
+        return r;
+    };
+    r.period_error = Some(bar);
+    if r.drift.is_some() {
+        r.drift_error = Some(drift_bar);
+    }
+    let adaptive = settings.method.info().adaptive();
+    if adaptive && (bar.is_nan() || bar > ERROR_BAR_MULTIPLE * settings.rtol * period) {
+        r.status = Status::Uncertain;
+        r.reason = Some(format!(
+            "its error bar {} ({} of the period) is wider than {} × rtol",
+            shown(bar),
+            shown(bar / period),
+            shown(ERROR_BAR_MULTIPLE)
+        ));
+    }
+    r
+}
+
+/// [`sweep`] with every loop's error bar ([`measure_checked`]).
+pub fn sweep_checked(
+    tracer: &Tracer,
+    starts: &[f64],
+    solver: &Solver,
+    what: Measure,
+    observer: &dyn Observer,
+) -> Vec<LoopResult> {
+    each_start(starts, observer, |y0| {
+        measure_checked(tracer, y0, solver, what)
+    })
+}
