@@ -46,10 +46,19 @@ impl Cell {
         Cell { width }
     }
 
-    /// `sin(πy/W)`, the amplitude that every formula below shares.
+    /// `sin(πy/W)`, the amplitude that every formula below shares. Past the middle it is taken
+    /// from the distance to the far wall, `sin(π(W - y)/W)`, which is exact to its last bit
+    /// (Sterbenz) where `πy/W` itself would round to `ulp(π)`: a start `d` from that wall keeps
+    /// its `ψ` to an ulp instead of to `ε W/d`.
     #[inline]
     pub fn s(&self, y: f64) -> f64 {
-        (PI * y / self.width).sin()
+        let w = self.width;
+        let d = if y > 0.5 * w && y <= 2.0 * w {
+            w - y
+        } else {
+            y
+        };
+        (PI * d / w).sin()
     }
 
     /// `d/dy sin(πy/W)`.
@@ -126,7 +135,29 @@ pub struct Centred {
     pub psi: f64,
 }
 
+/// A point of a run: where it is in the cell (`y`, and `η`, `ζ` from the centre, each to the
+/// precision its own frame allows) and the vortex there, computed in the frame that keeps it
+/// exact.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct Point {
+    pub y: f64,
+    pub eta: f64,
+    pub zeta: f64,
+    pub flow: Centred,
+}
+
 impl Cell {
+    /// A point given in coordinates centred on the vortex (see [`Cell::centred`]).
+    #[inline]
+    pub fn point_centred(&self, eta: f64, zeta: f64) -> Point {
+        Point {
+            y: 0.5 * self.width + eta,
+            eta,
+            zeta,
+            flow: self.centred(eta, zeta),
+        }
+    }
+
     /// (4.16), (4.17) and (6.5) at a centred point. Near the centre they are computed without
     /// cancellation (`s = cos(πη/W)`, `z(1-z) = 1/4 - ζ²`), which is why integrators work in
     /// these coordinates: their tolerances then act relative to a loop's own size.

@@ -4,7 +4,7 @@
 //!
 //! A bulk tracer carries just the cell and never builds the wave.
 
-use crate::flow::{Cell, Sheet};
+use crate::flow::{Cell, Point, Sheet};
 use crate::wave::{Region, Wave, WaveError};
 use serde::{Deserialize, Serialize};
 
@@ -138,17 +138,20 @@ impl Tracer {
     /// The place of a point in coordinates centred on the vortex, `η = y - W/2`, `ζ = z - 1/2`.
     #[inline]
     pub fn place_centred(&self, eta: f64, zeta: f64) -> Place {
-        let sheet = if zeta >= 0.0 {
+        self.place_at(&self.cell().point_centred(eta, zeta))
+    }
+
+    /// The place of a point of a run.
+    #[inline]
+    pub fn place_at(&self, p: &Point) -> Place {
+        let sheet = if p.zeta >= 0.0 {
             Sheet::Upper
         } else {
             Sheet::Lower
         };
         let region = match self {
             Tracer::Bulk(_) => Region::PureSmall,
-            Tracer::Species(_, w) => {
-                let y = 0.5 * w.width + eta;
-                w.region_at(y, w.cell.centred(eta, zeta).psi, sheet)
-            }
+            Tracer::Species(_, w) => w.region_at(p.y, p.flow.psi, sheet),
         };
         Place { region, sheet }
     }
@@ -157,13 +160,18 @@ impl Tracer {
     /// `frozen` (continued past its region) or, for `None`, of the true region.
     #[inline]
     pub fn velocity_centred(&self, frozen: Option<Region>, eta: f64, zeta: f64) -> (f64, f64) {
-        let cell = self.cell();
-        let at = cell.centred(eta, zeta);
+        self.velocity_at(frozen, &self.cell().point_centred(eta, zeta))
+    }
+
+    /// `(dy/dt, dz/dt)` at a point of a run, (7.1)-(7.2), as [`Tracer::velocity_centred`].
+    #[inline]
+    pub fn velocity_at(&self, frozen: Option<Region>, p: &Point) -> (f64, f64) {
+        let at = p.flow;
         match self {
             Tracer::Bulk(_) => (at.v, at.w),
             Tracer::Species(sp, wave) => {
-                let y = 0.5 * cell.width + eta;
-                let region = frozen.unwrap_or_else(|| self.place_centred(eta, zeta).region);
+                let y = p.y;
+                let region = frozen.unwrap_or_else(|| self.place_at(p).region);
                 let phi = wave.phi_in(region, y, at.psi);
                 // Continuing a fan formula far past its region can leave [0, 1] or divide by 0
                 // at a fan centre; the clamp keeps the continuation finite where a rejected
@@ -171,7 +179,7 @@ impl Tracer {
                 let phi = if phi.is_finite() {
                     phi.clamp(0.0, 1.0)
                 } else {
-                    wave.phi(y, 0.5 + zeta)
+                    wave.phi(y, 0.5 + p.zeta)
                 };
                 // (7.2)
                 match sp {

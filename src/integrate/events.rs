@@ -3,10 +3,11 @@
 //! first after it), the event function becomes the independent variable and the same method at
 //! the same tolerance integrates to its zero.
 
+use super::frame::Frame;
 use super::outcome::{Stats, Status};
 use super::settings::Settings;
 use super::stepper::{Span, drive};
-use crate::flow::{Sheet, bagnold};
+use crate::flow::Sheet;
 use crate::tracer::{Place, Tracer};
 use crate::wave::{Boundary, Region};
 use ode_solvers::SVector;
@@ -87,18 +88,22 @@ pub fn event(tracer: &Tracer, c: Crossing, form: EventForm, y: f64, z: f64) -> (
     }
 }
 
-/// [`event`] at a centred point; the midline is exactly `ζ`.
+/// [`event`] at state `(a, b)` of `frame`, with its gradient in the cell's units; the midline
+/// is exactly `ζ`.
 #[inline]
-fn event_centred(
+fn event_in(
     tracer: &Tracer,
     c: Crossing,
     form: EventForm,
-    eta: f64,
-    zeta: f64,
+    frame: &Frame,
+    (a, b): (f64, f64),
 ) -> (f64, (f64, f64)) {
     match c {
-        Crossing::Midline => (zeta, (0.0, 1.0)),
-        _ => event(tracer, c, form, 0.5 * tracer.cell().width + eta, 0.5 + zeta),
+        Crossing::Midline => (frame.zeta(b), (0.0, 1.0)),
+        _ => {
+            let width = tracer.cell().width;
+            event(tracer, c, form, frame.field_y(width, a), frame.cell_z(b))
+        }
     }
 }
 
@@ -128,28 +133,36 @@ pub fn locate_plan(tracer: &Tracer, c: Crossing, y_before: f64, y_after: f64) ->
     }
 }
 
-/// The Hénon system: `d(t, η, ζ[, x])/dg = (1, η̇, ζ̇[, ẋ]) / ġ` for an event function `g`.
+/// The Hénon system: `d(t, a, b[, x])/dg = (1, ȧ, ḃ[, ẋ]) / ġ` for an event function `g`, in
+/// the units of the run's frame.
 pub(super) struct Henon<'a, const M: usize> {
     pub tracer: &'a Tracer,
     pub frozen: Option<Region>,
-    /// `η` of the state's origin: the state holds `η - origin`.
-    pub origin: f64,
+    /// Where the state is measured from.
+    pub frame: Frame,
     pub crossing: Crossing,
     pub form: EventForm,
 }
 
 impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
     fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
-        let (eta, zeta) = (self.origin + s[1], s[2]);
-        let (vy, vz) = self.tracer.velocity_centred(self.frozen, eta, zeta);
-        let (_, (gy, gz)) = event_centred(self.tracer, self.crossing, self.form, eta, zeta);
+        let p = self.frame.point(&self.tracer.cell(), s[1], s[2]);
+        let (vy, vz) = self.tracer.velocity_at(self.frozen, &p);
+        let (_, (gy, gz)) = event_in(
+            self.tracer,
+            self.crossing,
+            self.form,
+            &self.frame,
+            (s[1], s[2]),
+        );
         let gdot = gy * vy + gz * vz;
+        let (uy, uz) = self.frame.units();
         d[0] = 1.0 / gdot;
-        d[1] = vy / gdot;
-        d[2] = vz / gdot;
+        d[1] = vy / uy / gdot;
+        d[2] = vz / uz / gdot;
         if M == 4 {
             // (7.4)
-            d[3] = bagnold(0.5 + zeta) / gdot;
+            d[3] = self.frame.u(s[2]) / gdot;
         }
     }
 }
@@ -168,7 +181,7 @@ pub(super) struct Located<const N: usize> {
 pub(super) fn locate<const N: usize, const M: usize>(
     tracer: &Tracer,
     frozen: Option<Region>,
-    origin: f64,
+    frame: Frame,
     crossing: Crossing,
     before: (f64, &SVector<f64, N>),
     after: (f64, &SVector<f64, N>),
@@ -176,13 +189,18 @@ pub(super) fn locate<const N: usize, const M: usize>(
     stats: &mut Stats,
 ) -> Result<Located<N>, Status> {
     debug_assert_eq!(M, N + 1);
-    let at = 0.5 * tracer.cell().width + origin;
-    let (end, form) = locate_plan(tracer, crossing, at + before.1[0], at + after.1[0]);
+    let width = tracer.cell().width;
+    let (end, form) = locate_plan(
+        tracer,
+        crossing,
+        frame.cell_y(width, before.1[0]),
+        frame.cell_y(width, after.1[0]),
+    );
     let (t0, s0) = match end {
         End::Before => before,
         End::After => after,
     };
-    let (g0, _) = event_centred(tracer, crossing, form, origin + s0[0], s0[1]);
+    let (g0, _) = event_in(tracer, crossing, form, &frame, (s0[0], s0[1]));
     let mut ext = SVector::<f64, M>::zeros();
     ext[0] = t0;
     for i in 0..N {
@@ -191,7 +209,7 @@ pub(super) fn locate<const N: usize, const M: usize>(
     let sys = Henon::<M> {
         tracer,
         frozen,
-        origin,
+        frame,
         crossing,
         form,
     };
@@ -243,11 +261,10 @@ pub(super) struct Exit {
     pub to: Place,
 }
 
-pub(super) fn pure_exit(tracer: &Tracer, region: Region, eta: f64, zeta: f64) -> Option<Exit> {
+pub(super) fn pure_exit(tracer: &Tracer, region: Region, psi0: f64) -> Option<Exit> {
     let Tracer::Species(sp, w) = tracer else {
         return None;
     };
-    let psi0 = w.cell.centred(eta, zeta).psi;
     if psi0 >= 0.0 {
         return None;
     }

@@ -12,6 +12,7 @@
 //! (the run's state, stepped segment by segment), and here what a run hands back.
 
 pub mod events;
+mod frame;
 pub mod method;
 pub mod outcome;
 mod rhs;
@@ -33,8 +34,8 @@ pub use trace::trace;
 
 /// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
 /// centre at the origin (`η = y - W/2`, `ζ = z - 1/2`), so that tolerances act relative to a
-/// loop's own size and the midline is exactly `ζ = 0`. Results are handed back in cell
-/// coordinates.
+/// loop's own size and the midline is exactly `ζ = 0`; next to a wall, measured from the walls
+/// instead ([`frame`]). Results are handed back in cell coordinates.
 pub type State<const N: usize> = SVector<f64, N>;
 
 /// Where a run stops.
@@ -75,13 +76,14 @@ pub(crate) struct Piece<const N: usize> {
     pub state: State<N>,
     pub frozen: Option<Region>,
     pub h_max: f64,
+    /// Where the piece's states are measured from.
+    pub frame: frame::Frame,
 }
 
 /// A finished run together with what its samples are made of.
 #[derive(Debug, Clone)]
 pub struct Traced<const N: usize> {
     pub run: Run<N>,
-    frame: (f64, f64),
     pieces: Vec<Piece<N>>,
     marks: Vec<State<N>>,
 }
@@ -90,16 +92,7 @@ impl<const N: usize> Traced<N> {
     /// States at `t = j·every` up to the run's end (see [`trace`]), in cell coordinates: by
     /// cubic Hermite interpolation between steps, for figures and meshes, not for samples.
     pub fn marks(&self) -> Vec<State<N>> {
-        let (at, _) = self.frame;
-        self.marks
-            .iter()
-            .map(|s| {
-                let mut c = *s;
-                c[0] += at;
-                c[1] += 0.5;
-                c
-            })
-            .collect()
+        self.marks.clone()
     }
 
     /// The run's samples at `t = k·dt`, made on demand ([`Sampler::until`]); none lie past the
@@ -110,7 +103,7 @@ impl<const N: usize> Traced<N> {
         settings: &'a Settings,
         dt: f64,
     ) -> Sampler<'a, N> {
-        Sampler::new(tracer, settings, dt, self.frame, self.pieces, self.run.t)
+        Sampler::new(tracer, settings, dt, self.pieces, self.run.t)
     }
 }
 

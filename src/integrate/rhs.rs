@@ -1,6 +1,7 @@
-//! The right-hand side `d(η, ζ[, x])/dt` of (7.1), (7.2) and (7.4) as an `ode_solvers` system.
+//! The right-hand side of (7.1), (7.2) and (7.4) as an `ode_solvers` system, in the units of
+//! the run's frame ([`super::frame`]).
 
-use crate::flow::bagnold;
+use super::frame::Frame;
 use crate::tracer::Tracer;
 use crate::wave::Region;
 use ode_solvers::SVector;
@@ -11,21 +12,21 @@ use ode_solvers::dop_shared::System;
 pub(super) struct Rhs<'a> {
     pub tracer: &'a Tracer,
     pub frozen: Option<Region>,
-    /// `η` of the state's origin (see [`super::origin`]): the state holds `η - origin`.
-    pub origin: f64,
+    /// Where the state is measured from.
+    pub frame: Frame,
 }
 
 impl Rhs<'_> {
     #[inline]
     pub fn eval<const N: usize>(&self, s: &SVector<f64, N>, d: &mut SVector<f64, N>) {
-        let (vy, vz) = self
-            .tracer
-            .velocity_centred(self.frozen, self.origin + s[0], s[1]);
-        d[0] = vy;
-        d[1] = vz;
+        let p = self.frame.point(&self.tracer.cell(), s[0], s[1]);
+        let (vy, vz) = self.tracer.velocity_at(self.frozen, &p);
+        let (uy, uz) = self.frame.units();
+        d[0] = vy / uy;
+        d[1] = vz / uz;
         if N == 3 {
             // (7.4)
-            d[2] = bagnold(0.5 + s[1]);
+            d[2] = self.frame.u(s[1]);
         }
     }
 }

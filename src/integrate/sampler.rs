@@ -11,6 +11,7 @@
 //! rk4 has no continuous output: its samples come from its own fixed steps, each sample
 //! interval taken in whole steps of at most the step size.
 
+use super::frame::Frame;
 use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
 use super::settings::Settings;
@@ -32,9 +33,6 @@ pub struct Sampler<'a, const N: usize> {
     tracer: &'a Tracer,
     settings: &'a Settings,
     dt: f64,
-    /// Cell `y` of the state's origin, and its `η` (see [`super::origin`]).
-    at: f64,
-    origin: f64,
     pieces: Vec<Piece<N>>,
     /// Where the run ended: no sample lies past it.
     end: f64,
@@ -53,7 +51,6 @@ impl<'a, const N: usize> Sampler<'a, N> {
         tracer: &'a Tracer,
         settings: &'a Settings,
         dt: f64,
-        (at, origin): (f64, f64),
         pieces: Vec<Piece<N>>,
         end: f64,
     ) -> Self {
@@ -64,8 +61,6 @@ impl<'a, const N: usize> Sampler<'a, N> {
             tracer,
             settings,
             dt,
-            at,
-            origin,
             pieces,
             end,
             piece: 0,
@@ -92,17 +87,16 @@ impl<'a, const N: usize> Sampler<'a, N> {
         last_sample(self.end, self.dt)
     }
 
-    fn to_cell(&self, s: State<N>) -> State<N> {
-        let mut c = s;
-        c[0] += self.at;
-        c[1] += 0.5;
-        c
+    fn in_cell(&self, s: State<N>) -> State<N> {
+        self.pieces[self.piece]
+            .frame
+            .in_cell(self.tracer.cell().width, &s)
     }
 
     /// `s` in cell coordinates, if it lies in the cell (`0 <= y <= W`, `0 <= z <= 1`, within
     /// rounding) and is finite.
     fn checked(&self, s: State<N>) -> Result<State<N>, Status> {
-        let c = self.to_cell(s);
+        let c = self.in_cell(s);
         let inside = c.iter().all(|v| v.is_finite())
             && crate::flow::in_cell(c[0], c[1], self.tracer.cell().width);
         if inside { Ok(c) } else { Err(Status::LeftCell) }
@@ -112,7 +106,7 @@ impl<'a, const N: usize> Sampler<'a, N> {
         Rhs {
             tracer: self.tracer,
             frozen: self.pieces[self.piece].frozen,
-            origin: self.origin,
+            frame: self.pieces[self.piece].frame,
         }
     }
 
@@ -267,13 +261,14 @@ pub(crate) struct Marks<const N: usize> {
     pub every: f64,
     /// Index of the next mark to make.
     pub next: usize,
-    /// The marks so far, in the run's own (centred) coordinates.
+    /// The marks so far, in cell coordinates.
     pub out: Vec<State<N>>,
     /// Velocity at the last accepted state, under the formula in use.
     pub f_last: State<N>,
 }
 
 impl<const N: usize> Marks<N> {
+    /// Marks from `start`, given in cell coordinates.
     pub fn new(every: f64, start: State<N>) -> Self {
         Marks {
             every,
@@ -283,9 +278,12 @@ impl<const N: usize> Marks<N> {
         }
     }
 
-    /// Makes every mark in `(t0, t1]` from the states and velocities at both ends.
+    /// Makes every mark in `(t0, t1]` from the states and velocities at both ends, all in the
+    /// units of `frame`.
     pub fn between(
         &mut self,
+        frame: &Frame,
+        width: f64,
         (t0, s0, f0): (f64, &State<N>, &State<N>),
         (t1, s1, f1): (f64, &State<N>, &State<N>),
     ) {
@@ -301,8 +299,8 @@ impl<const N: usize> Marks<N> {
             let h10 = b * a * a;
             let h01 = b * b * (3.0 - 2.0 * b);
             let h11 = -b * b * a;
-            self.out
-                .push(s0 * h00 + f0 * (h10 * h) + s1 * h01 + f1 * (h11 * h));
+            let mark = s0 * h00 + f0 * (h10 * h) + s1 * h01 + f1 * (h11 * h);
+            self.out.push(frame.in_cell(width, &mark));
             self.next += 1;
         }
     }

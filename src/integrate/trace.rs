@@ -3,6 +3,7 @@
 //! restarted at ([`trace`]).
 
 use super::events::{self, Crossing, locate};
+use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
@@ -23,6 +24,8 @@ enum Stop {
     Boundary(Place, Crossing),
     /// Across more than one boundary in one step: retry with shorter steps.
     Ambiguous,
+    /// Near a wall, or away from one: go on measured from this frame ([`super::frame`]).
+    Reframe(Frame),
 }
 
 /// What a segment's observer keeps between accepted steps.
@@ -41,7 +44,8 @@ struct Watch<const N: usize> {
     exit: Option<events::Exit>,
     /// Whether any step end or event so far lay outside the pure regions.
     met_wave: bool,
-    /// The least and greatest `η - origin` at the step ends so far.
+    /// The least and greatest `y` at the step ends so far, measured from the run's own origin
+    /// ([`Frame::y_from_home`]).
     span: (f64, f64),
     /// States at fixed intervals, when asked for ([`Traced::marks`]).
     marks: Option<Marks<N>>,
@@ -72,7 +76,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         w.prev = w.last;
         w.last_t = t;
         w.last = *s;
-        let off = s[1];
+        let off = self.rhs.frame.zeta(s[1]);
         let side = if off > 0.0 {
             1.0
         } else if off < 0.0 {
@@ -81,10 +85,12 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
             w.side
         };
         let ends = w.side == -w.direction && side == w.direction;
-        let origin = self.rhs.origin;
-        let place = self.rhs.tracer.place_centred(origin + s[0], s[1]);
+        let frame = self.rhs.frame;
+        let cell = self.rhs.tracer.cell();
+        let place = self.rhs.tracer.place_at(&frame.point(&cell, s[0], s[1]));
         w.met_wave |= !place.region.is_pure();
-        w.span = (w.span.0.min(s[0]), w.span.1.max(s[0]));
+        let y = frame.y_from_home(cell.width, s[0]);
+        w.span = (w.span.0.min(y), w.span.1.max(y));
         if self.regions {
             if !w.place.same_formula(place) {
                 w.stop = Some(if ends {
@@ -98,9 +104,9 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
                 return true;
             }
             if let Some(exit) = w.exit {
-                let cell = self.rhs.tracer.cell();
-                let from = cell.turn_angle(origin + w.prev[0], w.prev[1]);
-                let to = cell.turn_angle(origin + s[0], s[1]);
+                let angle =
+                    |s: &State<N>| cell.turn_angle(frame.eta(cell.width, s[0]), frame.zeta(s[1]));
+                let (from, to) = (angle(&w.prev), angle(s));
                 if exit.passed(from, to) {
                     // Through a sliver of the wave and out again within one step.
                     w.stop = Some(if ends {
@@ -122,8 +128,12 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
             let mut f = State::<N>::zeros();
             self.rhs.eval(s, &mut f);
             let f0 = m.f_last;
-            m.between((w.prev_t, &w.prev, &f0), (t, s, &f));
+            m.between(&frame, cell.width, (w.prev_t, &w.prev, &f0), (t, s, &f));
             m.f_last = f;
+        }
+        if let Some(next) = frame.next(cell.width, s) {
+            w.stop = Some(Stop::Reframe(next));
+            return true;
         }
         false
     }
@@ -151,7 +161,7 @@ fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
 fn fan_cap<const N: usize>(
     tracer: &Tracer,
     frozen: Option<Region>,
-    origin: f64,
+    frame: &Frame,
     state: &State<N>,
 ) -> f64 {
     let (Some(w), Some(region)) = (tracer.wave(), frozen) else {
@@ -162,9 +172,9 @@ fn fan_cap<const N: usize>(
         Region::LowerFan => w.xi_c,
         _ => return f64::INFINITY,
     };
-    let eta = origin + state[0];
-    let (vy, vz) = tracer.velocity_centred(frozen, eta, state[1]);
-    let distance = (eta - (centre - 0.5 * w.width)).hypot(state[1]);
+    let p = frame.point(&tracer.cell(), state[0], state[1]);
+    let (vy, vz) = tracer.velocity_at(frozen, &p);
+    let distance = (p.eta - (centre - 0.5 * w.width)).hypot(p.zeta);
     let speed = vy.hypot(vz);
     if speed > 0.0 {
         0.5 * distance / speed
@@ -186,8 +196,8 @@ enum Stepped {
 struct Tracing<'a, const N: usize, const M: usize> {
     tracer: &'a Tracer,
     settings: &'a Settings,
-    /// The cell `y` of the origin and its `η` (see [`origin`]).
-    frame: (f64, f64),
+    /// Where the state is measured from now (see [`origin`] and [`Frame`]).
+    frame: Frame,
     /// Whether the run ends at the next midline crossing in the start's own direction.
     loops: bool,
     t_end: f64,
@@ -216,14 +226,17 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         goal: Goal,
         marks: Option<f64>,
     ) -> Self {
-        let (at, origin) = self::origin(tracer, y0);
-        let mut state = State::<N>::zeros();
-        state[0] = y0 - at;
+        let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0));
+        let mut start = State::<N>::zeros();
+        start[0] = y0;
+        start[1] = 0.5;
+        let state = frame.of_cell(tracer.cell().width, &start);
+        let at_start = frame.point(&tracer.cell(), state[0], state[1]);
         let (t_end, loops) = match goal {
             Goal::Loop => (settings.t_max, true),
             Goal::Until(te) => (te, false),
         };
-        let (_, vz) = tracer.velocity_centred(None, origin + state[0], 0.0);
+        let (_, vz) = tracer.velocity_at(None, &at_start);
         // The loop's end is read off the sign of z - 1/2 at step ends, so no step may span two
         // midline crossings: cap steps at a fifth of the shortest bulk loop, 2√2 W at the centre
         // (half-loops of species tracers that meet the wave are cut shorter by their events).
@@ -231,7 +244,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         Tracing {
             tracer,
             settings,
-            frame: (at, origin),
+            frame,
             loops,
             t_end,
             regions: settings.method.uses_regions() && tracer.wave().is_some(),
@@ -246,7 +259,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             stats: Stats::default(),
             pieces: Vec::new(),
             watch: Watch {
-                place: tracer.place_centred(origin + state[0], 0.0),
+                place: tracer.place_at(&at_start),
                 side: 0.0,
                 // A run to a fixed time never ends on the midline.
                 direction: if loops { vz.signum() } else { f64::NAN },
@@ -257,8 +270,11 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 stop: None,
                 exit: None,
                 met_wave: false,
-                span: (state[0], state[0]),
-                marks: marks.map(|every| Marks::new(every, state)),
+                span: {
+                    let y = frame.y_from_home(tracer.cell().width, state[0]);
+                    (y, y)
+                },
+                marks: marks.map(|every| Marks::new(every, start)),
             },
         }
     }
@@ -266,10 +282,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
     /// Whether a loop starts at a stagnation point (the vortex centre for bulk and core
     /// tracers), where it never moves.
     fn stagnant(&self) -> bool {
-        let (_, origin) = self.frame;
-        let (_, vz) = self
-            .tracer
-            .velocity_centred(None, origin + self.state[0], 0.0);
+        let p = self
+            .frame
+            .point(&self.tracer.cell(), self.state[0], self.state[1]);
+        let (_, vz) = self.tracer.velocity_at(None, &p);
         self.loops && (vz.abs() <= 1e-12 || !vz.is_finite())
     }
 
@@ -295,16 +311,17 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         if self.stats.steps >= self.settings.max_steps {
             return Stepped::Stopped(Status::MaxSteps);
         }
-        let (tracer, settings, (_, origin)) = (self.tracer, self.settings, self.frame);
+        let (tracer, settings, frame) = (self.tracer, self.settings, self.frame);
         let (t, state) = (self.t, self.state);
         let frozen = self.regions.then_some(self.watch.place.region);
-        let cap = fan_cap(tracer, frozen, origin, &state);
+        let cap = fan_cap(tracer, frozen, &frame, &state);
         if self.new_piece {
             self.pieces.push(Piece {
                 t,
                 state,
                 frozen,
                 h_max: self.h_limit.min(cap),
+                frame,
             });
             self.new_piece = false;
         }
@@ -315,7 +332,8 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         watch.last = state;
         watch.stop = None;
         watch.exit = if self.regions {
-            events::pure_exit(tracer, watch.place.region, origin + state[0], state[1])
+            let psi0 = frame.point(&tracer.cell(), state[0], state[1]).flow.psi;
+            events::pure_exit(tracer, watch.place.region, psi0)
         } else {
             None
         };
@@ -323,7 +341,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         let rhs = Rhs {
             tracer,
             frozen,
-            origin,
+            frame,
         };
         if let Some(m) = watch.marks.as_mut() {
             rhs.eval(&state, &mut m.f_last);
@@ -371,7 +389,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 let located = match locate::<N, M>(
                     tracer,
                     frozen,
-                    origin,
+                    frame,
                     crossing,
                     (prev.0, &prev.1),
                     (last.0, &last.1),
@@ -386,7 +404,12 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     let mut f = State::<N>::zeros();
                     rhs.eval(&located.state, &mut f);
                     let f0 = m.f_last;
-                    m.between((prev.0, &prev.1, &f0), (located.t, &located.state, &f));
+                    m.between(
+                        &frame,
+                        tracer.cell().width,
+                        (prev.0, &prev.1, &f0),
+                        (located.t, &located.state, &f),
+                    );
                 }
                 let Some(to) = to else {
                     return self.stop_at(Status::Ok, (located.t, located.state));
@@ -397,6 +420,14 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 self.h = last_step;
                 self.h_cap = self.h_limit;
                 self.retries = 0;
+                self.new_piece = true;
+            }
+            Some(Stop::Reframe(next)) => {
+                // A change of origin only: the formula, the place and the step size go on.
+                self.t = last.0;
+                self.state = frame.rebase(tracer.cell().width, &next, &last.1);
+                self.frame = next;
+                self.h = last_step;
                 self.new_piece = true;
             }
             Some(Stop::Ambiguous) => {
@@ -415,10 +446,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
 
     /// The finished run, ended with `status` where it stands, in cell coordinates.
     fn finish(self, status: Status) -> Traced<N> {
-        let (at, _) = self.frame;
-        let mut state = self.state;
-        state[0] += at;
-        state[1] += 0.5;
+        let state = self.frame.in_cell(self.tracer.cell().width, &self.state);
         let (met_wave, span) = self.watch.seen();
         let ends = self.pieces.iter().skip(1).map(|p| p.t).chain([self.t]);
         let residence = self
@@ -438,7 +466,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 extent: span.1 - span.0,
                 residence,
             },
-            frame: self.frame,
             pieces: self.pieces,
             marks: self.watch.marks.map(|m| m.out).unwrap_or_default(),
         }
@@ -478,6 +505,12 @@ mod tests {
     use events::{EventForm, Henon};
     use ode_solvers::SVector;
 
+    /// A frame centred 0.1 right of the vortex centre.
+    fn test_frame(tracer: &Tracer) -> Frame {
+        let at = 0.5 * tracer.cell().width + 0.1;
+        Frame::start(&tracer.cell(), at, (at, 0.1))
+    }
+
     /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`
     /// are 0 instead of 1), which is harmless only while no right-hand side reads its independent
     /// variable. This fails if one starts to: the segment, the Hénon system and the plain
@@ -506,7 +539,7 @@ mod tests {
                 let rhs = Rhs {
                     tracer: &tracer,
                     frozen,
-                    origin: 0.1,
+                    frame: test_frame(&tracer),
                 };
                 let mut d0 = State::<3>::zeros();
                 rhs.system(0.0, &s, &mut d0);
@@ -527,7 +560,7 @@ mod tests {
                 let h = Henon::<4> {
                     tracer: &tracer,
                     frozen: Some(Region::UpperFan),
-                    origin: 0.1,
+                    frame: test_frame(&tracer),
                     crossing: match sp {
                         Species::Bulk => Crossing::Midline,
                         _ => Crossing::Wave(Boundary::ShockBc),

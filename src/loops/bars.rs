@@ -25,6 +25,9 @@ pub(super) const CHECK_ULPS: f64 = 100.0;
 /// the sibling scheme too (see [`measure_checked`]).
 pub const FAN_NEIGHBOURHOOD: f64 = 1e-3;
 
+/// How far from the start, in its ulps, the sibling check next to a fan centre starts.
+pub const FAN_START_ULPS: f64 = 16.0;
+
 /// The other Dormand-Prince pair, with the same handling of the field's boundaries: its error
 /// next to a fan centre does not share the run's.
 fn sibling(m: crate::integrate::Method) -> Option<crate::integrate::Method> {
@@ -93,15 +96,32 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     // a run is cheap, the check's own error need not be a hundredth of the run's (seen: a
     // bar 10 times too small at rtol 1e-4, Λ = 0.05): the sibling checks those too.
     let loose = settings.method.info().adaptive() && settings.rtol >= LOOSE_RTOL;
-    if (next_to_fan_centre(tracer, y0) || loose)
+    let fan = next_to_fan_centre(tracer, y0);
+    if (fan || loose)
         && let Some(m) = sibling(settings.method)
     {
         checks.push(Settings { method: m, ..check });
     }
+    // Next to a fan centre the period hangs on the start's last bits: the fan formulas
+    // (6.21)/(6.27) divide by the distance to A or C. Seen: an ulp of `sin(πy/W)` moved the
+    // closed-form period 1e-9 right of A (30:70) by 8e-12 of itself, four times the checks'
+    // change. The sibling check starts [`FAN_START_ULPS`] ulps away, so that its change
+    // carries what rounding of the start does.
+    let starts: Vec<f64> = checks
+        .iter()
+        .enumerate()
+        .map(|(i, _)| {
+            if fan && i > 0 {
+                y0 + FAN_START_ULPS * y0.abs() * f64::EPSILON
+            } else {
+                y0
+            }
+        })
+        .collect();
     let mut bar: Option<f64> = None;
     let mut drift_bar: f64 = 0.0;
     let mut failed = Vec::new();
-    for c in &checks {
+    for (c, &from) in checks.iter().zip(&starts) {
         let Loop {
             status,
             t,
@@ -109,7 +129,7 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             dx,
             extent,
             ..
-        } = integrate_loop(tracer, y0, c, what);
+        } = integrate_loop(tracer, from, c, what);
         r.check_rhs_evals += stats.rhs_evals;
         // A check that did not finish leaves the loop without a bar: the other check alone
         // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),

@@ -369,11 +369,7 @@ fn earned(
         return (Status::MissedWave, Some(why.into()));
     }
     if settings.method.info().adaptive() {
-        let width = tracer.cell().width;
-        let wall = y0.min(width - y0);
-        // What the start's own rounding already allows next to a wall (its `ulp/d`).
-        let input = START_ROUNDING_ULPS * y0.abs() * f64::EPSILON / wall;
-        let allowed = (CONDITIONING_SHARE * settings.rtol).max(input);
+        let allowed = CONDITIONING_SHARE * settings.rtol;
         let rounding = conditioning(tracer, y0, extent);
         if rounding > allowed {
             let why = format!(
@@ -383,16 +379,18 @@ fn earned(
             );
             return (Status::IllConditioned, Some(why));
         }
-        // A loop through the wave that starts next to a wall: the tolerance acts on the
-        // distance from the vortex centre, `W/2`, while the period depends on the distance `d`
-        // from the wall, so a position error of `rtol W/2` is `rtol W/(2d)` relative; about a
-        // tenth of that was seen to reach the period (3e-3 to 3.5e-2 of it for dop853 and
-        // dopri5, against the exact reference, small grains 1e-6 and 1e-7 from the wall in
-        // 90:10 and 70:30 cells). Bulk loops there stayed within their tolerance.
-        if met_wave && WALL_SHARE * settings.rtol * 0.5 * width / wall > allowed {
+        // A loop through the wave that starts next to a wall is integrated from the wall, but
+        // the wave's boundaries next to the base and the surface are still located from the
+        // centre: its error still grows like `rtol W/d`, by a share of 2e-3 at most (dopri5-
+        // regions, small grains 5.4e-8 W from the wall, 90:10, Λ = 2; 2.3e-4 for dop853-regions
+        // 1e-8 W away at 30:70), against 0.1 when the whole run was measured from the centre.
+        let width = tracer.cell().width;
+        let wall = y0.min(width - y0);
+        if met_wave && WALL_SHARE * settings.rtol * width / wall > allowed {
             let why = format!(
-                "a loop through the wave starting {} from a wall: its tolerance, which acts on \
-                 the distance from the centre, may put more than the {} allowed on its period",
+                "a loop through the wave starting {} from a wall, where the wave's boundaries \
+                 are located to the centre's precision: its tolerance may put more than the {} \
+                 allowed on its period",
                 shown(wall),
                 shown(allowed)
             );
@@ -423,16 +421,10 @@ fn earned(
 /// flagged: the allowance is `10⁴ rtol`.
 const CONDITIONING_SHARE: f64 = 1e4;
 
-/// Ulps of its start that rounding alone may put on a loop next to a wall, relative to its
-/// distance from the wall: a start `d` from the wall is known to `ulp(y0)/d` at best, and 100
-/// ulps covered what the approach study saw there.
-const START_ROUNDING_ULPS: f64 = 100.0;
-
-/// The share of a position error `rtol W/2`, relative to the distance `d` from the wall, seen
-/// to reach the period of a loop through the wave that starts next to a wall: 3e-3 to 3.5e-2
-/// for dop853 and dopri5 against the exact reference (small grains 1e-6 and 1e-7 from the
-/// wall in 90:10 and 70:30 cells), rounded up to a tenth.
-const WALL_SHARE: f64 = 0.1;
+/// The share of `rtol W/d` seen to reach the period of a loop through the wave that starts
+/// `d` from a wall (2e-3 at most, see [`earned`]), rounded up: such loops within
+/// `WALL_SHARE / CONDITIONING_SHARE = 1e-6` of `W` from a wall are flagged.
+const WALL_SHARE: f64 = 1e-2;
 
 /// A loop under this share of `W` across is small: next to a fan centre its steps reach the
 /// singular point of the continued fan formula.
@@ -444,19 +436,16 @@ const SMALL_LOOP: f64 = 1e-3;
 const NEAR_FAN_CENTRE: f64 = 1e-2;
 
 /// The relative error that rounding alone may put on the period of a loop from `y0` reaching
-/// `extent` across the cell, the larger of two estimates, each measured against the exact
-/// reference (errors came out below both at every tolerance of every method):
-/// - a loop that shrinks onto a fan centre (figure 15) is computed from differences of positions
-///   and of `ψ` that lose digits in proportion (the fan formulas (6.21), (6.27) divide by the
-///   distance to A or C): about `1000 ulp(y)/extent`;
-/// - next to a wall, `sin(πy/W)` of (4.16)-(4.17) is evaluated at a point known only to
-///   `ulp(W)`: about `ε W/d` at a distance `d` from the wall.
+/// `extent` across the cell. A loop that shrinks onto a fan centre (figure 15) is computed from
+/// differences of positions and of `ψ` that lose digits in proportion (the fan formulas (6.21),
+/// (6.27) divide by the distance to A or C): about `1000 ulp(y)/extent`, measured against the
+/// exact reference (errors came out below it at every tolerance of every method). Next to a
+/// wall nothing is lost: the run measures from the wall ([`crate::integrate`]'s frames), where
+/// the start is exact, and `sin(πy/W)` is evaluated from the distance itself.
 pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
-    let tiny_loop = 1e3 * ulp / extent.max(f64::MIN_POSITIVE);
-    let wall = f64::EPSILON * width / y0.min(width - y0).max(f64::MIN_POSITIVE);
-    tiny_loop.max(wall)
+    1e3 * ulp / extent.max(f64::MIN_POSITIVE)
 }
 
 /// Measures every start in parallel; the results come back in the order of `starts`, and each

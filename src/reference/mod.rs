@@ -13,7 +13,7 @@ mod small;
 mod spans;
 mod streamline;
 
-pub use streamline::{piece_region, streamline_by_region, time_by_zone};
+pub use streamline::{bulk_period, piece_region, streamline_by_region, time_by_zone};
 
 use crate::flow::Sheet;
 use crate::integrate::Status;

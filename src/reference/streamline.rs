@@ -16,8 +16,17 @@ pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
     };
     let psi0 = cell.psi_mid(y0);
     // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
-    let half_span =
-        |sheet| turning_pair(cell, Frame::Cell, sheet, 0.0, (left, half), (right, half));
+    // The time on each is half the closed-form period (the streamline is symmetric about the
+    // midline); the quadrature gives the downslope advance.
+    let half_span = |sheet| {
+        let span = turning_pair(cell, Frame::Cell, sheet, 0.0, (left, half), (right, half));
+        let period = bulk_period(cell, y0);
+        Span {
+            time: 0.5 * period,
+            time_error: BULK_PERIOD_ULPS * f64::EPSILON * period,
+            ..span
+        }
+    };
     let pieces = vec![
         piece(
             "streamline-upper",
@@ -43,6 +52,33 @@ pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
         crossings: None,
         pieces,
     }
+}
+
+/// Rounding ulps of [`bulk_period`]: a few operations and an AGM that converges
+/// quadratically, each correct to an ulp (against 40-digit arithmetic it was within 4).
+const BULK_PERIOD_ULPS: f64 = 16.0;
+
+/// The period of the bulk streamline through `(y0, 1/2)` (A3), in closed form. Along
+/// `ψ = -s0/4` (`s0 = sin(πy0/W)`), `|v| = √(s² - s0 s)`, and with `S = sin(πξ/W)` the period
+/// `2∫dξ/|v|` is `(4W/π)∫_{s0}^{1} dS/√((1-S)(1+S)S(S-s0))`, a complete elliptic integral:
+/// `T = 8W/(π√(1+s0)) K(m)`, `m = (1-s0)/(1+s0)` (Gradshteyn and Ryzhik 3.147.4), and
+/// `K(m) = π/(2 AGM(1, √(1-m)))`. `1 - m = 2s0/(1+s0)` is formed without cancellation, so the
+/// period keeps its digits next to the walls, where it grows like `(4W/π) ln(8/s0)` and a
+/// quadrature of the log-singular integrand does not (it was seen 1.4e-6 off 1e-12 from the
+/// wall). At the centre it is `2√2 W`.
+pub fn bulk_period(cell: &Cell, y0: f64) -> f64 {
+    let s0 = cell.s(y0);
+    let (mut a, mut b) = (1.0_f64, (2.0 * s0 / (1.0 + s0)).sqrt());
+    // Quadratic convergence from `b >= 1e-160` takes under 12 rounds; the cap only guards
+    // against rounding that never settles.
+    for _ in 0..64 {
+        if (a - b).abs() <= 2.0 * f64::EPSILON * a {
+            break;
+        }
+        (a, b) = (0.5 * (a + b), (a * b).sqrt());
+    }
+    let agm = 0.5 * (a + b);
+    4.0 * cell.width / ((1.0 + s0).sqrt() * agm)
 }
 
 /// The bulk loop through `(y0, 1/2)`, the streamline `ψ = ψ_m(y0)` (A3), cut where it crosses

@@ -1,0 +1,303 @@
+//! Where a run's state is measured from: the vortex centre (or a fan centre), or, for a loop
+//! that starts next to a wall, the nearest wall and the base or the surface, switched as the
+//! tracer goes round (see the README, "Loops by the walls").
+//!
+//! A loop that starts `d` from a side wall hugs the whole cell boundary: both walls, the base
+//! and the surface, each at a distance of about `d`. Measured from the centre, `y - W/2` and
+//! `z - 1/2` hold such a distance only to `ulp(W/2)`, and the integrators' tolerances act on
+//! `W/2` rather than on `d`, while the period (logarithmic in `d`, figure 15) needs `d` itself
+//! to the tolerance. Measured from the wall, in units of the start's own distance, the state
+//! keeps `d` to its last bit, `sin(πy/W)` and `z(1 - z)` of (4.16)-(4.17) are evaluated from the
+//! distances without cancellation, and the tolerances act relative to the distances.
+
+use super::State;
+use crate::flow::{Cell, Centred, Point, bagnold};
+
+/// Where one coordinate is measured from.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) enum Axis {
+    /// From `at` in the cell, whose offset from the cell's middle is `off`: the state holds
+    /// `coordinate - at`, unscaled.
+    Centre { at: f64, off: f64 },
+    /// From the low wall (`y = 0`, or the base `z = 0`), in units of the frame's scale.
+    Low,
+    /// From the high wall (`y = W`, or the surface `z = 1`), in units of the frame's scale.
+    High,
+}
+
+/// The origin of each coordinate of a state, and the unit of the wall-relative ones.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(crate) struct Frame {
+    pub y: Axis,
+    pub z: Axis,
+    /// The unit of a wall-relative coordinate: a power of two at most the start's distance
+    /// from its wall, so that the conversion of the start is exact.
+    pub scale: f64,
+    /// Whether the run switches to wall-relative coordinates near the walls.
+    pub walls: bool,
+    /// The run's own centred `y` axis, which it returns to away from the walls.
+    pub home: Axis,
+}
+
+/// A start closer to a side wall than this share of `W` is integrated in wall-relative
+/// coordinates wherever it passes near the cell's boundary. Farther out, `ulp(W/2)/d` and
+/// `rtol W/(2d)` stay below 1e-14 and 50 rtol, which the centred frame meets.
+pub const WALL_FRAME_REACH: f64 = 1e-2;
+
+/// A coordinate switches to its wall's frame closer than this share of its span (`W`, or the
+/// depth 1) to the wall, and back to the centred frame farther than [`LEAVE`]: the gap keeps a
+/// tracer from switching back and forth along a stretch that runs at the threshold.
+const ENTER: f64 = 0.2;
+const LEAVE: f64 = 0.3;
+
+impl Axis {
+    /// The coordinate in the cell, for a state value `a` on an axis of length `span`.
+    #[inline]
+    fn cell(self, a: f64, span: f64, scale: f64) -> f64 {
+        match self {
+            Axis::Centre { at, .. } => at + a,
+            Axis::Low => a * scale,
+            Axis::High => span + a * scale,
+        }
+    }
+
+    /// The coordinate measured from the cell's middle.
+    #[inline]
+    fn centred(self, a: f64, span: f64, scale: f64) -> f64 {
+        match self {
+            Axis::Centre { off, .. } => off + a,
+            Axis::Low => a * scale - 0.5 * span,
+            Axis::High => 0.5 * span + a * scale,
+        }
+    }
+
+    /// The state value of cell coordinate `c` on this axis.
+    #[inline]
+    fn of(self, c: f64, span: f64, scale: f64) -> f64 {
+        match self {
+            Axis::Centre { at, .. } => c - at,
+            Axis::Low => c / scale,
+            Axis::High => (c - span) / scale,
+        }
+    }
+
+    /// How much one unit of the state value is in the cell.
+    #[inline]
+    fn unit(self, scale: f64) -> f64 {
+        match self {
+            Axis::Centre { .. } => 1.0,
+            _ => scale,
+        }
+    }
+
+    /// The axis a coordinate `c` (in the cell) should be measured on, if not this one.
+    fn next(self, c: f64, span: f64, centre: Axis) -> Option<Axis> {
+        let enter = ENTER * span;
+        let leave = LEAVE * span;
+        match self {
+            Axis::Centre { .. } if c < enter => Some(Axis::Low),
+            Axis::Centre { .. } if c > span - enter => Some(Axis::High),
+            Axis::Low if c > leave => Some(centre),
+            Axis::High if c < span - leave => Some(centre),
+            _ => None,
+        }
+    }
+}
+
+impl Frame {
+    /// The frame of a run from `y0`: measured from `at` (`off = at - W/2`; the vortex centre,
+    /// or a fan centre), and from the start's wall when it lies within [`WALL_FRAME_REACH`].
+    pub fn start(cell: &Cell, y0: f64, (at, off): (f64, f64)) -> Frame {
+        let w = cell.width;
+        let d = y0.min(w - y0);
+        let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
+        let scale = if walls {
+            // The largest power of two not above d: dividing by it is exact.
+            2f64.powi(d.log2().floor() as i32)
+        } else {
+            1.0
+        };
+        let home = Axis::Centre { at, off };
+        let centre = Frame {
+            y: home,
+            z: Axis::Centre { at: 0.5, off: 0.0 },
+            scale,
+            walls,
+            home,
+        };
+        let y = if walls {
+            if y0 < 0.5 * w { Axis::Low } else { Axis::High }
+        } else {
+            centre.y
+        };
+        Frame { y, ..centre }
+    }
+
+    /// The state of cell coordinates `(y, z[, x])` in this frame.
+    pub fn of_cell<const N: usize>(&self, width: f64, c: &State<N>) -> State<N> {
+        let mut s = *c;
+        s[0] = self.y.of(c[0], width, self.scale);
+        s[1] = self.z.of(c[1], 1.0, self.scale);
+        s
+    }
+
+    /// State `s` of this frame in frame `to`. Only the coordinates whose axis changes go
+    /// through the cell: through it, a distance of `1e-12` from the surface would keep only
+    /// `ulp(1)` of itself.
+    pub fn rebase<const N: usize>(&self, width: f64, to: &Frame, s: &State<N>) -> State<N> {
+        let mut out = *s;
+        if to.y != self.y {
+            out[0] = to.y.of(self.cell_y(width, s[0]), width, to.scale);
+        }
+        if to.z != self.z {
+            out[1] = to.z.of(self.cell_z(s[1]), 1.0, to.scale);
+        }
+        out
+    }
+
+    /// A state of this frame in cell coordinates `(y, z[, x])`.
+    pub fn in_cell<const N: usize>(&self, width: f64, s: &State<N>) -> State<N> {
+        let mut c = *s;
+        c[0] = self.cell_y(width, s[0]);
+        c[1] = self.cell_z(s[1]);
+        c
+    }
+
+    #[inline]
+    pub fn cell_y(&self, width: f64, a: f64) -> f64 {
+        self.y.cell(a, width, self.scale)
+    }
+
+    #[inline]
+    pub fn cell_z(&self, b: f64) -> f64 {
+        self.z.cell(b, 1.0, self.scale)
+    }
+
+    /// The `y` the field is evaluated at: `W/2 + η` on a centred axis, as every formula of the
+    /// centred frame takes it.
+    #[inline]
+    pub fn field_y(&self, width: f64, a: f64) -> f64 {
+        match self.y {
+            Axis::Centre { .. } => 0.5 * width + self.eta(width, a),
+            _ => self.cell_y(width, a),
+        }
+    }
+
+    /// `η = y - W/2`.
+    #[inline]
+    pub fn eta(&self, width: f64, a: f64) -> f64 {
+        self.y.centred(a, width, self.scale)
+    }
+
+    /// `ζ = z - 1/2`; exactly the state's own on the centred axis.
+    #[inline]
+    pub fn zeta(&self, b: f64) -> f64 {
+        self.z.centred(b, 1.0, self.scale)
+    }
+
+    /// The cell units of one unit of each state coordinate, `(y, z)`.
+    #[inline]
+    pub fn units(&self) -> (f64, f64) {
+        (self.y.unit(self.scale), self.z.unit(self.scale))
+    }
+
+    /// The flow (4.16)-(4.17), (6.5) at state `(a, b)`: from the centred coordinates where the
+    /// axes are centred (as [`Cell::centred`]), and from the wall distances where they are
+    /// not, `sin(πd/W)` and `e(1 - e)` at a distance `d` from a side wall and `e` from the base
+    /// or the surface.
+    #[inline]
+    pub fn point(&self, cell: &Cell, a: f64, b: f64) -> Point {
+        let w = cell.width;
+        let eta = self.eta(w, a);
+        let zeta = self.zeta(b);
+        let y = self.field_y(w, a);
+        if let (Axis::Centre { .. }, Axis::Centre { .. }) = (self.y, self.z) {
+            return Point {
+                y,
+                eta,
+                zeta,
+                flow: cell.centred(eta, zeta),
+            };
+        }
+        let k = std::f64::consts::PI / w;
+        let (s, ds) = match self.y {
+            Axis::Centre { .. } => {
+                let (sn, cs) = (k * eta).sin_cos();
+                (cs, -k * sn)
+            }
+            Axis::Low => {
+                let (sn, cs) = (k * a * self.scale).sin_cos();
+                (sn, k * cs)
+            }
+            Axis::High => {
+                let (sn, cs) = (-k * a * self.scale).sin_cos();
+                (sn, -k * cs)
+            }
+        };
+        // `z(1 - z)` and `2z - 1`.
+        let (q, two_zeta) = match self.z {
+            Axis::Centre { .. } => (0.25 - zeta * zeta, 2.0 * zeta),
+            Axis::Low => {
+                let e = b * self.scale;
+                (e * (1.0 - e), 2.0 * e - 1.0)
+            }
+            Axis::High => {
+                let e = -b * self.scale;
+                (e * (1.0 - e), 1.0 - 2.0 * e)
+            }
+        };
+        Point {
+            y,
+            eta,
+            zeta,
+            flow: Centred {
+                s,
+                v: two_zeta * s,
+                w: ds * q,
+                psi: -s * q,
+            },
+        }
+    }
+
+    /// The Bagnold speed (7.4) at state height `b`; from the depth below the surface when it is
+    /// measured there.
+    #[inline]
+    pub fn u(&self, b: f64) -> f64 {
+        match self.z {
+            Axis::High => {
+                let e = (-b * self.scale).max(0.0);
+                1.0 - e * e.sqrt()
+            }
+            _ => bagnold(self.cell_z(b)),
+        }
+    }
+
+    /// The frame state `s` should be measured in, when it is not this one.
+    pub fn next<const N: usize>(&self, width: f64, s: &State<N>) -> Option<Frame> {
+        if !self.walls {
+            return None;
+        }
+        let centre_z = Axis::Centre { at: 0.5, off: 0.0 };
+        let y = self.y.next(self.cell_y(width, s[0]), width, self.home);
+        let z = self.z.next(self.cell_z(s[1]), 1.0, centre_z);
+        if y.is_none() && z.is_none() {
+            return None;
+        }
+        Some(Frame {
+            y: y.unwrap_or(self.y),
+            z: z.unwrap_or(self.z),
+            ..*self
+        })
+    }
+
+    /// The `y` of state value `a` relative to the run's own origin, as its span is kept: the
+    /// state value itself on its own centred axis.
+    #[inline]
+    pub fn y_from_home(&self, width: f64, a: f64) -> f64 {
+        match (self.y, self.home) {
+            (Axis::Centre { .. }, _) => a,
+            (_, Axis::Centre { at, .. }) => self.cell_y(width, a) - at,
+            _ => self.cell_y(width, a),
+        }
+    }
+}
