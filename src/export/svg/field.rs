@@ -1,6 +1,6 @@
 //! Figures 11 and 12(b): `φ^s` over the cell, one panel per `Λ`.
 
-use super::render;
+use super::{Area, font, mesh, px, render, tick_size, titled};
 use crate::export::palette::{EYE, LEAD, SHOCK, phi_colour};
 use crate::export::svg::PlotError;
 use crate::field::{FieldData, Panel, PanelData};
@@ -8,28 +8,23 @@ use crate::wave::Boundary;
 use plotters::prelude::*;
 use plotters::style::text_anchor;
 
-fn draw_panel<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-    data: &PanelData,
-    width: f64,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_panel(area: &Area<'_>, data: &PanelData, width: f64) -> Result<(), super::DrawError> {
     // The caption stands clear of the cell's top, where B sits on the surface.
-    let area = area.titled(&data.label, ("sans-serif", 20))?;
+    let area = titled(area, &data.label, 20)?;
     let mut chart = ChartBuilder::on(&area)
-        .margin(10)
-        .margin_top(14)
-        .x_label_area_size(38)
-        .y_label_area_size(42)
+        .margin(px(10))
+        .margin_top(px(14))
+        .x_label_area_size(px(38))
+        .y_label_area_size(px(42))
         .build_cartesian_2d(0.0..width, 0.0..1.0)?;
-    chart
-        .configure_mesh()
+    mesh(&mut chart)
         .disable_mesh()
         .x_desc("ỹ")
         .y_desc("z̃")
         .x_labels(8)
         .y_labels(6)
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style(font(13))
+        .axis_desc_style(font(17))
         .draw()?;
     match &data.panel {
         Panel::Flat { small_fraction, .. } => {
@@ -62,7 +57,12 @@ fn draw_panel<DB: DrawingBackend>(
                         chart.draw_series(LineSeries::new(pts, LEAD.stroke_width(2)))?;
                     }
                     Boundary::EyeUpper | Boundary::EyeLower => {
-                        chart.draw_series(DashedLineSeries::new(pts, 6, 4, EYE.stroke_width(2)))?;
+                        chart.draw_series(DashedLineSeries::new(
+                            pts,
+                            px(6),
+                            px(4),
+                            EYE.stroke_width(2),
+                        ))?;
                     }
                 }
             }
@@ -74,7 +74,7 @@ fn draw_panel<DB: DrawingBackend>(
                 } else {
                     0.07
                 };
-                chart.draw_series([Circle::new((y, z), 4, BLACK.filled())])?;
+                chart.draw_series([Circle::new((y, z), px(4), BLACK.filled())])?;
                 // A, left of C on the midline, is labelled on its left and C on its right, so
                 // the two stay apart where they close up (large Λ).
                 let (dy, h) = if name == 'A' {
@@ -82,8 +82,7 @@ fn draw_panel<DB: DrawingBackend>(
                 } else {
                     (0.02, text_anchor::HPos::Left)
                 };
-                let style = ("sans-serif", 18)
-                    .into_font()
+                let style = font(18)
                     .color(&BLACK)
                     .pos(text_anchor::Pos::new(h, text_anchor::VPos::Top));
                 chart.draw_series([Text::new(name.to_string(), (y + dy, z + dz), style)])?;
@@ -93,23 +92,22 @@ fn draw_panel<DB: DrawingBackend>(
     Ok(())
 }
 
-fn draw_colour_bar<DB: DrawingBackend>(
-    area: &DrawingArea<DB, plotters::coord::Shift>,
-) -> Result<(), DrawingAreaErrorKind<DB::ErrorType>> {
+fn draw_colour_bar(area: &Area<'_>) -> Result<(), super::DrawError> {
     let mut chart = ChartBuilder::on(area)
-        .margin_top(40)
-        .margin_bottom(48)
-        .margin_right(46)
+        .margin_top(px(40))
+        .margin_bottom(px(48))
+        .margin_right(px(46))
         .y_label_area_size(0)
-        .right_y_label_area_size(50)
+        .right_y_label_area_size(px(50))
         .build_cartesian_2d(0.0..1.0, 0.0..1.0)?
         .set_secondary_coord(0.0..1.0, 0.0..1.0);
     chart
         .configure_secondary_axes()
+        .set_all_tick_mark_size(tick_size())
         .y_desc("φˢ")
         .y_labels(6)
-        .label_style(("sans-serif", 13))
-        .axis_desc_style(("sans-serif", 17))
+        .label_style(font(13))
+        .axis_desc_style(font(17))
         .draw()?;
     let n = 128;
     chart.draw_series((0..n).map(|k| {
@@ -131,8 +129,8 @@ pub fn field_svg(data: &FieldData, title: &str) -> Result<String, PlotError> {
         "field",
         (pw * cols as u32 + bar, ph * rows as u32 + head),
         |root| {
-            let root = root.titled(title, ("sans-serif", 20))?;
-            let (main, bar_area) = root.split_horizontally(pw * cols as u32);
+            let root = titled(root, title, 20)?;
+            let (main, bar_area) = root.split_horizontally(px(pw * cols as u32));
             for (area, panel) in main.split_evenly((rows, cols)).iter().zip(&data.panels) {
                 draw_panel(area, panel, data.width)?;
             }

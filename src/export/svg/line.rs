@@ -1,7 +1,7 @@
 //! The released line's charts: its downslope spread against its ballistic limit, its length
 //! (the stretching of the filo pastry) and its layers, per species, against time.
 
-use super::{draw_legend, legend_mark, render};
+use super::{Legend, font, legend_mark, mesh, px, render, titled};
 use crate::export::palette::species_colour;
 use crate::export::svg::PlotError;
 use crate::line::{LineTime, SpeciesLine};
@@ -67,17 +67,18 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
         LineChart::Layers => ("layers", "layers: crossings of the probe ỹ = const"),
     };
     render(name, (900, 560), |root| {
-        let root = root.titled(title, ("sans-serif", 18))?;
+        let root = titled(root, title, 18)?;
         let x = 0.0..t_end;
         macro_rules! draw {
             ($chart:expr) => {{
                 let mut c = $chart;
-                c.configure_mesh()
+                let mut legend = Legend::default();
+                mesh(&mut c)
                     .disable_mesh()
                     .x_desc("t̃ (rotation units 1/Ω)")
                     .y_desc(y_desc)
-                    .label_style(("sans-serif", 14))
-                    .axis_desc_style(("sans-serif", 16))
+                    .label_style(font(14))
+                    .axis_desc_style(font(16))
                     .draw()?;
                 for l in lines {
                     let colour = species_colour(l.species);
@@ -90,34 +91,40 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
                             format!("{} (probe ỹ = {:.3})", l.species.name(), l.probe_y)
                         }
                     };
-                    c.draw_series(LineSeries::new(
-                        series(l, chart, false),
-                        colour.stroke_width(2),
-                    ))?
-                    .label(label)
-                    .legend(legend_mark(colour));
+                    legend.add(
+                        c.draw_series(LineSeries::new(
+                            series(l, chart, false),
+                            colour.stroke_width(2),
+                        ))?,
+                        label,
+                        legend_mark(colour),
+                    );
                     if chart == LineChart::Stretching {
-                        c.draw_series(DashedLineSeries::new(
-                            series(l, chart, true),
-                            6,
-                            4,
-                            colour.stroke_width(1),
-                        ))?
-                        .label(format!("{} L, 3-D (dashed)", l.species.name()))
-                        .legend(legend_mark(colour));
+                        legend.add(
+                            c.draw_series(DashedLineSeries::new(
+                                series(l, chart, true),
+                                px(6),
+                                px(4),
+                                colour.stroke_width(1),
+                            ))?,
+                            format!("{} L, 3-D (dashed)", l.species.name()),
+                            legend_mark(colour),
+                        );
                     }
                     if let (LineChart::Dispersion, Some(limit)) = (chart, l.ballistic_limit) {
-                        c.draw_series(DashedLineSeries::new(
-                            [(0.0, limit), (t_end, limit)],
-                            6,
-                            4,
-                            colour.stroke_width(1),
-                        ))?
-                        .label(format!(
-                            "{} ballistic limit σ_U = {limit:.4e} (dashed)",
-                            l.species.name()
-                        ))
-                        .legend(legend_mark(colour));
+                        legend.add(
+                            c.draw_series(DashedLineSeries::new(
+                                [(0.0, limit), (t_end, limit)],
+                                px(6),
+                                px(4),
+                                colour.stroke_width(1),
+                            ))?,
+                            format!(
+                                "{} ballistic limit σ_U = {limit:.4e} (dashed)",
+                                l.species.name()
+                            ),
+                            legend_mark(colour),
+                        );
                     }
                 }
                 let corner = if chart == LineChart::Dispersion {
@@ -125,12 +132,14 @@ pub fn line_svg(lines: &[SpeciesLine], chart: LineChart, title: &str) -> Result<
                 } else {
                     SeriesLabelPosition::UpperLeft
                 };
-                draw_legend(&mut c, 13, corner)?;
+                legend.draw(&mut c, 13, corner)?;
             }};
         }
         let builder = |root| {
             let mut b = ChartBuilder::on(root);
-            b.margin(14).x_label_area_size(44).y_label_area_size(70);
+            b.margin(px(14))
+                .x_label_area_size(px(44))
+                .y_label_area_size(px(70));
             b
         };
         if chart == LineChart::Stretching && lo.is_finite() && hi > lo {

@@ -1,6 +1,6 @@
 //! Figure 15 and the drift beside it: a loop quantity against the start `ỹ`.
 
-use super::{draw_legend, legend_mark, render};
+use super::{Legend, captioned, font, legend_mark, mesh, px, render};
 use crate::export::palette::{GUIDE, species_colour};
 use crate::export::svg::PlotError;
 use crate::loops::LoopsData;
@@ -85,14 +85,12 @@ pub fn loops_svg(
         LoopQuantity::Drift => 1.0,
     };
     render("loops", (900, 560), |root| {
-        let mut chart = ChartBuilder::on(root)
-            .caption(title, ("sans-serif", 20))
-            .margin(14)
-            .x_label_area_size(44)
-            .y_label_area_size(56)
+        let area = captioned(root, 14, title, 20)?;
+        let mut chart = ChartBuilder::on(&area)
+            .x_label_area_size(px(44))
+            .y_label_area_size(px(56))
             .build_cartesian_2d(0.0..data.width, 0.0..top)?;
-        chart
-            .configure_mesh()
+        mesh(&mut chart)
             .disable_mesh()
             .x_desc("ỹ (start on z̃ = 1/2)")
             .y_desc(match quantity {
@@ -101,27 +99,24 @@ pub fn loops_svg(
                     "mean downslope speed Δx̃/T̃ (units of u*, the surface speed of (7.4))"
                 }
             })
-            .label_style(("sans-serif", 14))
-            .axis_desc_style(("sans-serif", 17))
+            .label_style(font(14))
+            .axis_desc_style(font(17))
             .draw()?;
         if let Some(w) = &data.wave {
             for (x, name) in [(w.xi_a, "ỹ_A"), (w.xi_c, "ỹ_C")] {
                 chart.draw_series(DashedLineSeries::new(
                     [(x, 0.0), (x, top)],
-                    8,
-                    6,
+                    px(8),
+                    px(6),
                     GUIDE.stroke_width(1),
                 ))?;
-                chart.draw_series([Text::new(
-                    name,
-                    (x + 0.01, top * 0.97),
-                    ("sans-serif", 15).into_font(),
-                )])?;
+                chart.draw_series([Text::new(name, (x + 0.01, top * 0.97), font(15))])?;
             }
         }
         for seg in dot_dash(0.5 * data.width, 0.0, top) {
             chart.draw_series(LineSeries::new(seg, GUIDE.stroke_width(1)))?;
         }
+        let mut legend = Legend::default();
         for sp in Species::ALL {
             let mut pts: Vec<(f64, Option<f64>)> = data
                 .results
@@ -145,11 +140,11 @@ pub fn loops_svg(
             for (i, run) in clipped_runs(&pts, top).into_iter().enumerate() {
                 let series = chart.draw_series(LineSeries::new(run, colour.stroke_width(2)))?;
                 if i == 0 {
-                    series.label(sp.name()).legend(legend_mark(colour));
+                    legend.add(series, sp.name(), legend_mark(colour));
                 }
             }
         }
-        draw_legend(&mut chart, 15, SeriesLabelPosition::Coordinate(110, 30))?;
+        legend.draw(&mut chart, 15, SeriesLabelPosition::Coordinate(110, 30))?;
         Ok(())
     })
 }

@@ -1,7 +1,7 @@
 //! The mixing charts: the recirculation-time distribution, residence by region against the
 //! start (a companion of figure 15), and every measure over a family of `Λ` or of mixes.
 
-use super::{draw_legend, legend_mark, render};
+use super::{Legend, captioned, font, legend_mark, mesh, px, render, titled};
 use crate::export::palette::{GUIDE, region_colour, species_colour};
 use crate::export::svg::PlotError;
 use crate::mixing::{FlowMixing, MixingData, RegionKey};
@@ -25,18 +25,18 @@ pub fn recirculation_svg(d: &MixingData, title: &str) -> Result<String, PlotErro
         (lo, hi, top) = (1.0, 10.0, 1.0);
     }
     render("recirculation", (1200, 520), |root| {
-        let root = root.titled(title, ("sans-serif", 20))?;
+        let root = titled(root, title, 20)?;
         let panels = root.split_evenly((1, 2));
         for (i, panel) in panels.iter().enumerate() {
             let cumulative = i == 1;
             let y_top = if cumulative { 1.0 } else { 1.1 * top };
             let mut chart = ChartBuilder::on(panel)
-                .margin(14)
-                .x_label_area_size(44)
-                .y_label_area_size(60)
+                .margin(px(14))
+                .x_label_area_size(px(44))
+                .y_label_area_size(px(60))
                 .build_cartesian_2d((lo..hi).log_scale(), 0.0..y_top)?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .disable_mesh()
                 .x_desc("loop period t̃ (log scale)")
                 .y_desc(if cumulative {
@@ -44,8 +44,8 @@ pub fn recirculation_svg(d: &MixingData, title: &str) -> Result<String, PlotErro
                 } else {
                     "flux-weighted density per decade"
                 })
-                .label_style(("sans-serif", 14))
-                .axis_desc_style(("sans-serif", 16))
+                .label_style(font(14))
+                .axis_desc_style(font(16))
                 .draw()?;
             for s in &species {
                 let r = s.rtd.as_ref().expect("filtered");
@@ -63,20 +63,21 @@ pub fn recirculation_svg(d: &MixingData, title: &str) -> Result<String, PlotErro
                         .flat_map(|(w, &p)| [(w[0], p), (w[1], p)])
                         .collect()
                 };
-                chart
-                    .draw_series(LineSeries::new(pts, colour.stroke_width(2)))?
-                    .label(format!(
+                legend.add(
+                    chart.draw_series(LineSeries::new(pts, colour.stroke_width(2)))?,
+                    format!(
                         "{} (τ = {:.4})",
                         s.species.name(),
                         s.mean_recirculation_time
-                    ))
-                    .legend(legend_mark(colour));
+                    ),
+                    legend_mark(colour),
+                );
                 let tau = s.mean_recirculation_time;
                 if tau > lo && tau < hi {
                     chart.draw_series(DashedLineSeries::new(
                         [(tau, 0.0), (tau, y_top)],
-                        6,
-                        5,
+                        px(6),
+                        px(5),
                         colour.stroke_width(1),
                     ))?;
                 }
@@ -86,7 +87,7 @@ pub fn recirculation_svg(d: &MixingData, title: &str) -> Result<String, PlotErro
             } else {
                 SeriesLabelPosition::UpperRight
             };
-            draw_legend(&mut chart, 14, position)?;
+            legend.draw(&mut chart, 14, position)?;
         }
         Ok(())
     })
@@ -98,29 +99,28 @@ pub fn residence_svg(d: &MixingData, title: &str) -> Result<String, PlotError> {
     let width = d.flow.flow.width;
     let n = d.residence.len().max(1);
     render("residence", (900, 300 * n as u32 + 40), |root| {
-        let root = root.titled(title, ("sans-serif", 20))?;
+        let root = titled(root, title, 20)?;
         let panels = root.split_evenly((n, 1));
         for (panel, res) in panels.iter().zip(&d.residence) {
-            let mut chart = ChartBuilder::on(panel)
-                .caption(res.species.name(), ("sans-serif", 16))
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(56)
+            let area = captioned(panel, 10, res.species.name(), 16)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(36))
+                .y_label_area_size(px(56))
                 .build_cartesian_2d(0.0..width, 0.0..1.0)?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .disable_mesh()
                 .x_desc("ỹ0 (start on z̃ = 1/2)")
                 .y_desc("share of the period")
-                .label_style(("sans-serif", 13))
-                .axis_desc_style(("sans-serif", 15))
+                .label_style(font(13))
+                .axis_desc_style(font(15))
                 .draw()?;
             if let Some(w) = &d.flow.wave {
                 for x in [w.xi_a, w.xi_c] {
                     chart.draw_series(DashedLineSeries::new(
                         [(x, 0.0), (x, 1.0)],
-                        8,
-                        6,
+                        px(8),
+                        px(6),
                         GUIDE.stroke_width(1),
                     ))?;
                 }
@@ -141,13 +141,12 @@ pub fn residence_svg(d: &MixingData, title: &str) -> Result<String, PlotError> {
                 for run in runs.into_iter().filter(|r| !r.is_empty()) {
                     let s = chart.draw_series(LineSeries::new(run, colour.stroke_width(2)))?;
                     if first {
-                        s.label(key.name().replace('_', " "))
-                            .legend(legend_mark(colour));
+                        legend.add(s, key.name().replace('_', " "), legend_mark(colour));
                         first = false;
                     }
                 }
             }
-            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperRight)?;
+            legend.draw(&mut chart, 12, SeriesLabelPosition::UpperRight)?;
         }
         Ok(())
     })
@@ -254,7 +253,7 @@ pub fn family_svg(
         ),
     ];
     render("mixing-family", (1200, 900), |root| {
-        let root = root.titled(title, ("sans-serif", 20))?;
+        let root = titled(root, title, 20)?;
         let areas = root.split_evenly((2, 2));
         for (area, (caption, series)) in areas.iter().zip(&panels) {
             let (mut y0, mut y1) = (f64::INFINITY, f64::NEG_INFINITY);
@@ -273,37 +272,37 @@ pub fn family_svg(
             macro_rules! draw {
                 ($chart:expr) => {{
                     let mut chart = $chart;
-                    chart
-                        .configure_mesh()
+                    let mut legend = Legend::default();
+                    mesh(&mut chart)
                         .disable_mesh()
                         .x_desc(x_desc)
-                        .label_style(("sans-serif", 12))
-                        .axis_desc_style(("sans-serif", 14))
+                        .label_style(font(12))
+                        .axis_desc_style(font(14))
                         .draw()?;
                     for (name, colour, pts) in series {
-                        chart
-                            .draw_series(LineSeries::new(pts.clone(), colour.stroke_width(2)))?
-                            .label(name.clone())
-                            .legend(legend_mark(*colour));
-                        chart
-                            .draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+                        legend.add(
+                            chart.draw_series(LineSeries::new(
+                                pts.clone(),
+                                colour.stroke_width(2),
+                            ))?,
+                            name.clone(),
+                            legend_mark(*colour),
+                        );
+                        chart.draw_series(
+                            pts.iter().map(|&p| Circle::new(p, px(3), colour.filled())),
+                        )?;
                     }
-                    draw_legend(&mut chart, 12, SeriesLabelPosition::UpperRight)?;
+                    legend.draw(&mut chart, 12, SeriesLabelPosition::UpperRight)?;
                 }};
             }
-            let builder = |a| {
-                let mut b = ChartBuilder::on(a);
-                b.caption(*caption, ("sans-serif", 15))
-                    .margin(10)
-                    .x_label_area_size(36)
-                    .y_label_area_size(64);
-                b
-            };
+            let area = captioned(area, 10, caption, 15)?;
+            let mut builder = ChartBuilder::on(&area);
+            builder.x_label_area_size(px(36)).y_label_area_size(px(64));
             match axis {
                 FamilyAxis::Lambda => {
-                    draw!(builder(area).build_cartesian_2d((lo..hi).log_scale(), y0..y1)?)
+                    draw!(builder.build_cartesian_2d((lo..hi).log_scale(), y0..y1)?)
                 }
-                FamilyAxis::Mix => draw!(builder(area).build_cartesian_2d(lo..hi, y0..y1)?),
+                FamilyAxis::Mix => draw!(builder.build_cartesian_2d(lo..hi, y0..y1)?),
             }
         }
         Ok(())

@@ -1,6 +1,6 @@
 //! Figures 13/16 (the swept surface in perspective) and 14/17 (the paths down the vortex axis).
 
-use super::render;
+use super::{Area, captioned, font, mesh, px, render, tick_size};
 use crate::export::palette::{END_LINE, HIGHLIGHT, RELEASE, phi_colour};
 use crate::export::svg::PlotError;
 use crate::paths::{PathsData, thinned};
@@ -11,22 +11,21 @@ use plotters::prelude::*;
 pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError> {
     let n = data.species.len().max(1);
     render("paths-axis", (520 * n as u32, 380), |root| {
-        let (top, body) = root.split_vertically(50);
+        let (top, body) = root.split_vertically(px(50));
         title_and_key(&top, title, data.t_end)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
-            let mut chart = ChartBuilder::on(area)
-                .caption(format!("{} paths", sp.species.name()), ("sans-serif", 16))
-                .margin(10)
-                .x_label_area_size(36)
-                .y_label_area_size(40)
+            let caption = format!("{} paths", sp.species.name());
+            let area = captioned(area, 10, &caption, 16)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(36))
+                .y_label_area_size(px(40))
                 .build_cartesian_2d(0.0..data.width, 0.0..1.0)?;
-            chart
-                .configure_mesh()
+            mesh(&mut chart)
                 .disable_mesh()
                 .x_desc("ỹ")
                 .y_desc("z̃")
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 15))
+                .label_style(font(12))
+                .axis_desc_style(font(15))
                 .draw()?;
             match &data.wave {
                 Some(w) => {
@@ -61,20 +60,18 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
 
 /// The figure's title and, beneath it, what its lines are: the release line (orange), the
 /// released tracers at the end time (red), the five highlighted paths.
-fn title_and_key(
-    top: &DrawingArea<SVGBackend<'_>, plotters::coord::Shift>,
-    title: &str,
-    t_end: f64,
-) -> Result<(), super::DrawError> {
+fn title_and_key(top: &Area<'_>, title: &str, t_end: f64) -> Result<(), super::DrawError> {
     let (w, _) = top.dim_in_pixel();
-    let centred = TextStyle::from(("sans-serif", 18).into_font()).pos(
-        plotters::style::text_anchor::Pos::new(
-            plotters::style::text_anchor::HPos::Center,
-            plotters::style::text_anchor::VPos::Top,
-        ),
-    );
-    top.draw(&Text::new(title.to_string(), (w as i32 / 2, 4), centred))?;
-    let font = ("sans-serif", 13).into_font();
+    let centred = TextStyle::from(font(18)).pos(plotters::style::text_anchor::Pos::new(
+        plotters::style::text_anchor::HPos::Center,
+        plotters::style::text_anchor::VPos::Top,
+    ));
+    top.draw(&Text::new(
+        title.to_string(),
+        (w as i32 / 2, px(4)),
+        centred,
+    ))?;
+    let key = font(13);
     let entries: [(&[RGBColor], String); 3] = [
         (&[RELEASE], "release line, x̃ = 0, z̃ = 1/2 at t̃ = 0".into()),
         (&[END_LINE], format!("the same tracers at t̃ = {t_end}")),
@@ -83,21 +80,21 @@ fn title_and_key(
     // Centred as a whole: about 7 pixels a character and 30 a mark.
     let width: i32 = entries
         .iter()
-        .map(|(c, t)| 30 + 8 * c.len() as i32 + 7 * t.chars().count() as i32)
+        .map(|(c, t)| px(30 + 8 * c.len() as i32 + 7 * t.chars().count() as i32))
         .sum();
     let mut x = (w as i32 - width) / 2;
-    let y = 36;
+    let y = px(36);
     for (colours, text) in entries {
         for c in colours {
             top.draw(&PathElement::new(
-                vec![(x, y), (x + 8, y)],
+                vec![(x, y), (x + px(8), y)],
                 c.stroke_width(3),
             ))?;
-            x += 8;
+            x += px(8);
         }
-        x += 6;
-        top.draw(&Text::new(text.clone(), (x, y - 7), font.clone()))?;
-        x += 24 + 7 * text.chars().count() as i32;
+        x += px(6);
+        top.draw(&Text::new(text.clone(), (x, y - px(7)), key.clone()))?;
+        x += px(24 + 7 * text.chars().count() as i32);
     }
     Ok(())
 }
@@ -123,20 +120,20 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
         })
         .fold(1.0, f64::max);
     render("paths-3d", (560 * n as u32, 520), |root| {
-        let (top, body) = root.split_vertically(50);
+        let (top, body) = root.split_vertically(px(50));
         title_and_key(&top, title, data.t_end)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
+            let caption = format!(
+                "{}: x̃ downslope in u*/Ω (Λ times (7.3b)'s u*H/q), ỹ across, z̃ up",
+                sp.species.name()
+            );
+            let area = captioned(area, 12, &caption, 15)?;
             // Plotters' 3-D y axis is vertical: (x̃, z̃, ỹ).
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!(
-                        "{}: x̃ downslope in u*/Ω (Λ times (7.3b)'s u*H/q), ỹ across, z̃ up",
-                        sp.species.name()
-                    ),
-                    ("sans-serif", 15),
-                )
-                .margin(12)
-                .build_cartesian_3d(0.0..x_max, 0.0..1.0, 0.0..data.width)?;
+            let mut chart = ChartBuilder::on(&area).build_cartesian_3d(
+                0.0..x_max,
+                0.0..1.0,
+                0.0..data.width,
+            )?;
             chart.with_projection(|mut pb| {
                 pb.yaw = 0.55;
                 pb.pitch = 0.35;
@@ -145,7 +142,8 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
             });
             chart
                 .configure_axes()
-                .label_style(("sans-serif", 11))
+                .tick_size(tick_size())
+                .label_style(font(11))
                 .light_grid_style(RGBColor(230, 230, 230))
                 .max_light_lines(3)
                 .draw()?;
@@ -185,7 +183,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
             }
             // Lines lie on the surface they sweep: pulled a little towards the viewer they win
             // over the faces they lie on, and still hide behind faces well in front of them.
-            let bias = 25;
+            let bias = px(25);
             let mut line = |pts: Vec<P3>, colour: RGBColor, width: u32| {
                 for w in pts.windows(2) {
                     items.push((depth(w) - bias, Item::Segment(w[0], w[1], colour, width)));

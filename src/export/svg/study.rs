@@ -1,7 +1,7 @@
 //! The accuracy-cost study: work against precision, where each method fails, and cost along the
 //! sweep.
 
-use super::{draw_legend, legend_mark, render};
+use super::{Legend, captioned, font, legend_mark, mesh, px, render};
 use crate::export::palette::{GUIDE, method_style};
 use crate::export::svg::PlotError;
 use crate::integrate::{Method, Status};
@@ -39,14 +39,13 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
             .iter()
             .zip(&species)
         {
-            let mut chart = ChartBuilder::on(area)
-                .caption(format!("{} tracers", sp.name()), ("sans-serif", 18))
-                .margin(12)
-                .x_label_area_size(42)
-                .y_label_area_size(62)
+            let area = captioned(area, 12, &format!("{} tracers", sp.name()), 18)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(42))
+                .y_label_area_size(px(62))
                 .build_cartesian_2d((xlo..xhi).log_scale(), (floor..1.0).log_scale())?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .x_desc(if by_time {
                     "µs per loop"
                 } else {
@@ -55,8 +54,8 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 .y_desc("median relative error of the period")
                 .x_label_formatter(&|v| format!("{v:.0e}"))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
+                .label_style(font(12))
+                .axis_desc_style(font(14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
             for m in Method::ALL {
@@ -74,14 +73,14 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 let (colour, dashed) = method_style(m);
                 let style = colour.stroke_width(2);
                 let series = if dashed {
-                    chart.draw_series(DashedLineSeries::new(pts.clone(), 7, 4, style))
+                    chart.draw_series(DashedLineSeries::new(pts.clone(), px(7), px(4), style))
                 } else {
                     chart.draw_series(LineSeries::new(pts.clone(), style))
                 }?;
-                series.label(m.name()).legend(legend_mark(colour));
-                chart.draw_series(pts.iter().map(|&p| Circle::new(p, 3, colour.filled())))?;
+                legend.add(series, m.name(), legend_mark(colour));
+                chart.draw_series(pts.iter().map(|&p| Circle::new(p, px(3), colour.filled())))?;
             }
-            draw_legend(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
+            legend.draw(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     })
@@ -117,22 +116,21 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                 .zip(&species)
             {
                 let (area_x, area_y) = area.get_base_pixel();
-                let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("where each method fails: {} tracers (red: no result; orange: error > 100 × rtol, rk4: > 10 × its median)", sp.name()),
-                    ("sans-serif", 15),
-                )
-                .margin(8)
-                .x_label_area_size(36)
-                .y_label_area_size(LABEL_AREA)
-                .build_cartesian_2d(0.0..data.width, 0.0..rows)?;
-                chart
-                    .configure_mesh()
+                let caption = format!(
+                    "where each method fails: {} tracers (red: no result; orange: error > 100 × rtol, rk4: > 10 × its median)",
+                    sp.name()
+                );
+                let chart_area = captioned(area, 8, &caption, 15)?;
+                let mut chart = ChartBuilder::on(&chart_area)
+                    .x_label_area_size(px(36))
+                    .y_label_area_size(px(LABEL_AREA))
+                    .build_cartesian_2d(0.0..data.width, 0.0..rows)?;
+                mesh(&mut chart)
                     .disable_mesh()
                     .disable_y_axis()
                     .x_desc("ỹ (start on z̃ = 1/2)")
                     .x_label_formatter(&|v| format!("{v:.1}"))
-                    .label_style(("sans-serif", 12))
+                    .label_style(font(12))
                     .draw()?;
                 for (k, (m, tol)) in configs.iter().enumerate() {
                     let y = rows - k as f64 - 0.5;
@@ -141,11 +139,11 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                     } else {
                         format!("{} {tol:.0e}", m.name())
                     };
-                    let (px, py) = chart.backend_coord(&(0.0, y + 0.35));
+                    let (x, y_at) = chart.backend_coord(&(0.0, y + 0.35));
                     area.draw(&Text::new(
                         label,
-                        (px - LABEL_AREA as i32 + 4 - area_x, py - area_y),
-                        ("sans-serif", 9).into_font(),
+                        (x - px(LABEL_AREA as i32 - 4) - area_x, y_at - area_y),
+                        font(9),
                     ))?;
                     if k % 2 == 0 {
                         chart.draw_series([Rectangle::new(
@@ -177,8 +175,8 @@ pub fn stability_svg(data: &StudyData) -> Result<String, PlotError> {
                     for &x in pts {
                         chart.draw_series(DashedLineSeries::new(
                             [(x, 0.0), (x, rows)],
-                            4,
-                            4,
+                            px(4),
+                            px(4),
                             GUIDE.stroke_width(1),
                         ))?;
                     }
@@ -214,22 +212,19 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
             .iter()
             .zip(&species)
         {
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("{} tracers, rtol {rtol:.0e}", sp.name()),
-                    ("sans-serif", 17),
-                )
-                .margin(12)
-                .x_label_area_size(40)
-                .y_label_area_size(58)
+            let caption = format!("{} tracers, rtol {rtol:.0e}", sp.name());
+            let area = captioned(area, 12, &caption, 17)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(40))
+                .y_label_area_size(px(58))
                 .build_cartesian_2d(0.0..data.width, (50.0..hi).log_scale())?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .x_desc("ỹ (start on z̃ = 1/2)")
                 .y_desc("RHS evaluations per loop")
                 .y_label_formatter(&|v| format!("{v:.0}"))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
+                .label_style(font(12))
+                .axis_desc_style(font(14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
             for r in rows.iter().filter(|r| r.species == *sp) {
@@ -242,13 +237,13 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                     .collect();
                 let style = colour.stroke_width(2);
                 let series = if dashed {
-                    chart.draw_series(DashedLineSeries::new(pts, 7, 4, style))
+                    chart.draw_series(DashedLineSeries::new(pts, px(7), px(4), style))
                 } else {
                     chart.draw_series(LineSeries::new(pts, style))
                 }?;
-                series.label(r.method.name()).legend(legend_mark(colour));
+                legend.add(series, r.method.name(), legend_mark(colour));
             }
-            draw_legend(&mut chart, 12, SeriesLabelPosition::UpperMiddle)?;
+            legend.draw(&mut chart, 12, SeriesLabelPosition::UpperMiddle)?;
         }
         Ok(())
     })
@@ -286,23 +281,19 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
             .iter()
             .zip(&species)
         {
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("{} tracers: approach", sp.name()),
-                    ("sans-serif", 18),
-                )
-                .margin(12)
-                .x_label_area_size(42)
-                .y_label_area_size(62)
+            let area = captioned(area, 12, &format!("{} tracers: approach", sp.name()), 18)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(42))
+                .y_label_area_size(px(62))
                 .build_cartesian_2d((1e-12..0.2).log_scale(), (floor..10.0).log_scale())?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .x_desc("distance of the start from its point")
                 .y_desc("relative error of the period")
                 .x_label_formatter(&|v| format!("{v:.0e}"))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
+                .label_style(font(12))
+                .axis_desc_style(font(14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
             for &(m, tol) in &chosen {
@@ -318,35 +309,35 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                 } else {
                     format!("{} {tol:.0e}", m.name())
                 };
-                chart
-                    .draw_series(
-                        pts.iter()
-                            .filter(|(p, _)| !p.silently_wrong)
-                            .map(|(p, r)| Circle::new((p.start.distance, *r), 3, colour.filled())),
-                    )?
-                    .label(label)
-                    .legend(legend_mark(colour));
-                chart.draw_series(
-                    pts.iter().filter(|(p, _)| p.silently_wrong).map(|(p, r)| {
-                        Cross::new((p.start.distance, *r), 5, colour.stroke_width(2))
-                    }),
-                )?;
+                legend.add(
+                    chart.draw_series(pts.iter().filter(|(p, _)| !p.silently_wrong).map(
+                        |(p, r)| Circle::new((p.start.distance, *r), px(3), colour.filled()),
+                    ))?,
+                    label,
+                    legend_mark(colour),
+                );
+                chart.draw_series(pts.iter().filter(|(p, _)| p.silently_wrong).map(|(p, r)| {
+                    Cross::new((p.start.distance, *r), px(5), colour.stroke_width(2))
+                }))?;
             }
             // What the marks mean, in black beneath the methods.
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label("ok, within its allowance")
-                .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label("ok, beyond it: silently wrong")
-                .legend(|(x, y)| Cross::new((x + 10, y), 5, BLACK.stroke_width(2)));
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label("flagged (not ok): not drawn")
-                .legend(|(x, y)| PathElement::new(vec![(x, y)], WHITE));
+            legend.add(
+                chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?,
+                "ok, within its allowance",
+                |(x, y)| Circle::new((x + px(10), y), px(3), BLACK.filled()),
+            );
+            legend.add(
+                chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?,
+                "ok, beyond it: silently wrong",
+                |(x, y)| Cross::new((x + px(10), y), px(5), BLACK.stroke_width(2)),
+            );
+            legend.add(
+                chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?,
+                "flagged (not ok): not drawn",
+                |(x, y)| PathElement::new(vec![(x, y)], WHITE),
+            );
             // Lower left: no start comes that close with so small an error.
-            draw_legend(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
+            legend.draw(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
         }
         Ok(())
     })
@@ -366,34 +357,32 @@ pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
             .iter()
             .zip(&species)
         {
-            let mut chart = ChartBuilder::on(area)
-                .caption(
-                    format!("{} tracers: error bar against error", sp.name()),
-                    ("sans-serif", 17),
-                )
-                .margin(12)
-                .x_label_area_size(42)
-                .y_label_area_size(62)
+            let caption = format!("{} tracers: error bar against error", sp.name());
+            let area = captioned(area, 12, &caption, 17)?;
+            let mut chart = ChartBuilder::on(&area)
+                .x_label_area_size(px(42))
+                .y_label_area_size(px(62))
                 .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
-            chart
-                .configure_mesh()
+            let mut legend = Legend::default();
+            mesh(&mut chart)
                 .x_desc("true error of the period (closed form)")
                 .y_desc("period_error, the bar")
                 .x_label_formatter(&|v| format!("{v:.0e}"))
                 .y_label_formatter(&|v| format!("{v:.0e}"))
-                .label_style(("sans-serif", 12))
-                .axis_desc_style(("sans-serif", 14))
+                .label_style(font(12))
+                .axis_desc_style(font(14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
-            chart
-                .draw_series(DashedLineSeries::new(
+            legend.add(
+                chart.draw_series(DashedLineSeries::new(
                     [(lo, lo), (hi, hi)],
-                    6,
-                    4,
+                    px(6),
+                    px(4),
                     BLACK.stroke_width(1),
-                ))?
-                .label("bar = error")
-                .legend(legend_mark(BLACK));
+                ))?,
+                "bar = error",
+                legend_mark(BLACK),
+            );
             for m in Method::ALL {
                 let (colour, _) = method_style(m);
                 let pts: Vec<(f64, f64, bool)> = data
@@ -408,28 +397,36 @@ pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
                         ))
                     })
                     .collect();
-                chart
-                    .draw_series(
+                legend.add(
+                    chart.draw_series(
                         pts.iter()
                             .filter(|p| p.2)
-                            .map(|p| Circle::new((p.0, p.1), 3, colour.filled())),
-                    )?
-                    .label(m.name())
-                    .legend(legend_mark(colour));
+                            .map(|p| Circle::new((p.0, p.1), px(3), colour.filled())),
+                    )?,
+                    m.name(),
+                    legend_mark(colour),
+                );
                 chart.draw_series(pts.iter().filter(|p| !p.2).map(|p| {
                     EmptyElement::at((p.0, p.1))
-                        + Rectangle::new([(-3, -3), (3, 3)], colour.stroke_width(1))
+                        + Rectangle::new([(-px(3), -px(3)), (px(3), px(3))], colour.stroke_width(1))
                 }))?;
             }
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label("approach starts")
-                .legend(|(x, y)| Circle::new((x + 10, y), 3, BLACK.filled()));
-            chart
-                .draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?
-                .label("sweep (squares)")
-                .legend(|(x, y)| Rectangle::new([(x + 8, y - 2), (x + 12, y + 2)], BLACK.filled()));
-            draw_legend(&mut chart, 11, SeriesLabelPosition::UpperLeft)?;
+            legend.add(
+                chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?,
+                "approach starts",
+                |(x, y)| Circle::new((x + px(10), y), px(3), BLACK.filled()),
+            );
+            legend.add(
+                chart.draw_series(std::iter::empty::<Circle<(f64, f64), i32>>())?,
+                "sweep (squares)",
+                |(x, y)| {
+                    Rectangle::new(
+                        [(x + px(8), y - px(2)), (x + px(12), y + px(2))],
+                        BLACK.filled(),
+                    )
+                },
+            );
+            legend.draw(&mut chart, 11, SeriesLabelPosition::UpperLeft)?;
         }
         Ok(())
     })
