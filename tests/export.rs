@@ -3,6 +3,7 @@
 //! series it must draw.
 
 use stripes::export::csv;
+use stripes::export::svg::{LoopQuantity, loops_svg};
 use stripes::integrate::{Method, Settings, Status};
 use stripes::loops::{LoopResult, LoopsData, Solver};
 use stripes::observe::Silent;
@@ -151,16 +152,56 @@ struct Svg {
     polygons: usize,
 }
 
+/// Drawing units per pixel of an SVG: its root's `viewBox` over its `width` and `height`, the
+/// same both ways. Plotters puts every point on a whole drawing unit, so at 1:1 curves climb in
+/// whole-pixel stairs; it must be at least 4, a whole number, and the size whole pixels.
+fn scale(name: &str, root: roxmltree::Node) -> f64 {
+    let size = |a: &str| -> f64 {
+        let v = root
+            .attribute(a)
+            .unwrap_or_else(|| panic!("{name}: no {a}"));
+        v.parse::<u32>()
+            .unwrap_or_else(|_| panic!("{name}: {a} = {v:?}, not whole pixels")) as f64
+    };
+    let (w, h) = (size("width"), size("height"));
+    assert!(w > 100.0 && h > 100.0, "{name}: {w} x {h}");
+    let view: Vec<f64> = root
+        .attribute("viewBox")
+        .unwrap_or_else(|| panic!("{name}: no viewBox"))
+        .split_whitespace()
+        .map(|v| v.parse().unwrap())
+        .collect();
+    let s = view[2] / w;
+    assert_eq!(
+        view,
+        [0.0, 0.0, s * w, s * h],
+        "{name}: viewBox for {w} x {h}"
+    );
+    assert!(
+        s >= 4.0 && s.fract() == 0.0,
+        "{name}: {s} drawing units a pixel"
+    );
+    s
+}
+
 fn parse(name: &str, bytes: &[u8]) -> Svg {
     let text = std::str::from_utf8(bytes).unwrap();
     let doc = roxmltree::Document::parse(text).unwrap_or_else(|e| panic!("{name}: {e}"));
     let root = doc.root_element();
     assert_eq!(root.tag_name().name(), "svg", "{name}");
-    for a in ["width", "height"] {
-        let v: f64 = root.attribute(a).unwrap().parse().unwrap();
-        assert!(v > 100.0, "{name}: {a} = {v}");
-    }
+    let s = scale(name, root);
     let all: Vec<_> = doc.descendants().filter(|n| n.is_element()).collect();
+    // Text stays readable: each font is one of the figures' sizes in pixels (9 to 20; plotters
+    // writes `font-size` as the size over 1.24), scaled like the rest of the drawing.
+    for t in all.iter().filter(|n| n.tag_name().name() == "text") {
+        let size: f64 = t.attribute("font-size").unwrap().parse().unwrap();
+        let pixels = size * 1.24 / s;
+        assert!(
+            (pixels - pixels.round()).abs() < 1e-9 && (9.0..=20.0).contains(&pixels),
+            "{name}: {:?} in a font of {pixels} pixels",
+            t.text()
+        );
+    }
     let attr = |k: &str| -> Vec<String> {
         all.iter()
             .filter_map(|n| n.attribute(k))
@@ -185,6 +226,33 @@ fn parse(name: &str, bytes: &[u8]) -> Svg {
             .filter(|n| n.tag_name().name() == "polygon")
             .count(),
     }
+}
+
+/// The points of each polyline stroked in `colour` (`#RRGGBB`), in pixels of the figure, but
+/// for legend marks (two points).
+fn curves(bytes: &[u8], colour: &str) -> Vec<Vec<(f64, f64)>> {
+    let doc = roxmltree::Document::parse(std::str::from_utf8(bytes).unwrap()).unwrap();
+    let s = scale("curves", doc.root_element());
+    doc.descendants()
+        .filter(|n| n.tag_name().name() == "polyline" && n.attribute("stroke") == Some(colour))
+        .map(|n| {
+            n.attribute("points")
+                .unwrap()
+                .split_whitespace()
+                .map(|p| {
+                    let (x, y) = p.split_once(',').unwrap();
+                    (x.parse::<f64>().unwrap() / s, y.parse::<f64>().unwrap() / s)
+                })
+                .collect::<Vec<_>>()
+        })
+        .filter(|c| c.len() > 2)
+        .collect()
+}
+
+/// The share of the coordinates of `curves` that fall between whole pixels.
+fn between_pixels(curves: &[Vec<(f64, f64)>]) -> f64 {
+    let all: Vec<f64> = curves.iter().flatten().flat_map(|p| [p.0, p.1]).collect();
+    all.iter().filter(|v| v.fract() != 0.0).count() as f64 / all.len() as f64
 }
 
 fn has(colours: &[String], hex: &str) -> bool {
@@ -231,6 +299,12 @@ fn field_and_loop_figures_parse_and_draw_their_series() {
                 for p in ["ỹ_A", "ỹ_C", "bulk", "small", "large"] {
                     assert!(s.texts.iter().any(|t| t == p), "{name}: {p}");
                 }
+                // The curves are drawn between whole pixels, not on them.
+                let share = between_pixels(&curves(bytes, "#1F5ADC"));
+                assert!(
+                    share > 0.5,
+                    "{name}: {share} of the bulk curve between pixels"
+                );
             }
             "loops.csv" => {
                 let text = std::str::from_utf8(bytes).unwrap();
@@ -558,7 +632,7 @@ fn scene_json_writes_the_values_used() {
     assert_eq!(v["field"]["lambdas"][0], 1.5);
 }
 
-/// A text of an SVG: its content, where it is anchored, how.
+/// A text of an SVG: its content, where it is anchored (in pixels of the figure), how.
 struct Placed {
     text: String,
     x: f64,
@@ -570,10 +644,12 @@ struct Placed {
 fn placed_texts(bytes: &[u8]) -> Vec<Placed> {
     let text = std::str::from_utf8(bytes).unwrap();
     let doc = roxmltree::Document::parse(text).unwrap();
+    let s = scale("texts", doc.root_element());
     let num = |n: &roxmltree::Node, k: &str| {
         n.attribute(k)
-            .and_then(|v| v.parse().ok())
+            .and_then(|v| v.parse::<f64>().ok())
             .unwrap_or(f64::NAN)
+            / s
     };
     doc.descendants()
         .filter(|n| n.tag_name().name() == "text")
@@ -620,11 +696,12 @@ fn figures_explain_themselves() {
     // Each panel's caption ends above the highest point of its wave (B, on the surface).
     let doc_text = std::str::from_utf8(file("field.svg")).unwrap();
     let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let s = scale("field.svg", doc.root_element());
     let circles: Vec<(f64, f64)> = doc
         .descendants()
         .filter(|n| n.tag_name().name() == "circle")
         .map(|n| {
-            let g = |k| n.attribute(k).unwrap().parse::<f64>().unwrap();
+            let g = |k| n.attribute(k).unwrap().parse::<f64>().unwrap() / s;
             (g("cx"), g("cy") - g("r"))
         })
         .collect();
@@ -659,6 +736,7 @@ fn figures_explain_themselves() {
     let zero = s.iter().find(|t| t.text == "0.0").expect("a tick at 0").x;
     let doc_text = std::str::from_utf8(file("stability.svg")).unwrap();
     let doc = roxmltree::Document::parse(doc_text).unwrap();
+    let per_pixel = scale("stability.svg", doc.root_element());
     let left = doc
         .descendants()
         .filter(|n| n.tag_name().name() == "polyline")
@@ -666,7 +744,7 @@ fn figures_explain_themselves() {
             n.attribute("points")
                 .unwrap()
                 .split_whitespace()
-                .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap())
+                .map(|p| p.split(',').next().unwrap().parse::<f64>().unwrap() / per_pixel)
                 .collect::<Vec<_>>()
         })
         .fold(f64::INFINITY, f64::min);
@@ -679,5 +757,122 @@ fn figures_explain_themselves() {
         s.iter()
             .filter(|t| t.text.starts_with("rk4 h="))
             .all(|t| t.x < zero)
+    );
+}
+
+/// Every figure the exporters write keeps its size in pixels, over a grid finer than them.
+#[test]
+fn every_figure_keeps_its_size_in_pixels() {
+    let out = files(
+        r#"{"name":"t","flow":{"lambda":1.5,"width":1.85,"mix":"30:70"},
+            "field":{"lambdas":["inf",1.5],"grid":[8,6]},
+            "loops":{"starts":12,"drift":true},
+            "study":{"starts":10,"rk4_steps":[0.05],"rtols":[1e-4,1e-10],"approach":true},
+            "paths":{"tracers":8,"t_end":2,"dt":0.1},
+            "mixing":{"residence_starts":24,"rtd_samples":8,"rtd_bins":10,
+                      "lambdas":["inf",1.5],"mixes":["40:60","30:70"]}}"#,
+    );
+    // The sizes the figure code asks for: three species, two field panels side by side, and
+    // nine rows (rk4 at one step, four methods at two tolerances) to a stability panel.
+    let stability = 3 * (9 * 9 + 90);
+    let sizes: [(&str, (u32, u32)); 18] = [
+        ("field.svg", (2 * 560 + 110, 340 + 34)),
+        ("loops.svg", (900, 560)),
+        ("drift.svg", (900, 560)),
+        ("work-precision-evals.svg", (3 * 470, 470)),
+        ("work-precision-time.svg", (3 * 470, 470)),
+        ("stability.svg", (900, stability)),
+        ("cost-along-y.svg", (3 * 470, 420)),
+        ("approach.svg", (3 * 470, 470)),
+        ("error-bars.svg", (3 * 470, 500)),
+        ("recirculation.svg", (1200, 520)),
+        ("residence.svg", (900, 3 * 300 + 40)),
+        ("mixing-vs-lambda.svg", (1200, 900)),
+        ("mixing-vs-mix.svg", (1200, 900)),
+        ("dispersion.svg", (900, 560)),
+        ("stretching.svg", (900, 560)),
+        ("layers.svg", (900, 560)),
+        ("paths-3d.svg", (3 * 560, 520)),
+        ("paths-axis.svg", (3 * 520, 380)),
+    ];
+    let svgs: Vec<&(String, Vec<u8>)> = out.iter().filter(|f| f.0.ends_with(".svg")).collect();
+    let mut names: Vec<&str> = svgs.iter().map(|f| f.0.as_str()).collect();
+    let mut expected: Vec<&str> = sizes.iter().map(|s| s.0).collect();
+    names.sort();
+    expected.sort();
+    assert_eq!(names, expected, "the figures written");
+    for (name, bytes) in svgs {
+        parse(name, bytes);
+        let doc = roxmltree::Document::parse(std::str::from_utf8(bytes).unwrap()).unwrap();
+        let root = doc.root_element();
+        let size = |a| root.attribute(a).unwrap().parse::<u32>().unwrap();
+        let intended = sizes.iter().find(|s| s.0 == name).unwrap().1;
+        assert_eq!((size("width"), size("height")), intended, "{name}");
+        assert_eq!(
+            scale(name, root),
+            f64::from(stripes::export::svg::SCALE),
+            "{name}"
+        );
+    }
+}
+
+/// A smooth series is drawn where its values fall, between pixels: periods rising by a quarter
+/// to a half pixel from one start to the next are drawn one above the other, none level with the
+/// one before (on whole pixels they would climb in stairs, every other point level), and each
+/// within a quarter pixel of the straight map of its value (on whole pixels, up to a half).
+#[test]
+fn curves_are_drawn_between_pixels_without_stairs() {
+    let n = 300;
+    let results: Vec<LoopResult> = (0..n)
+        .map(|i| {
+            let y0 = 0.05 + 1.75 * i as f64 / (n - 1) as f64;
+            let period = 3.0 + 2.5 * y0 + 0.3 * (3.0 * y0).sin();
+            result(Species::Bulk, y0, Some(period), Status::Ok)
+        })
+        .collect();
+    let data = LoopsData {
+        lambda: 1.5,
+        width: 1.85,
+        small_fraction: 0.7,
+        wave: None,
+        solver: Solver::Exact { t_max: 500.0 },
+        period_axis_max: 16.0,
+        results,
+    };
+    let svg = loops_svg(&data, "periods", LoopQuantity::Period).unwrap();
+    let bulk = curves(svg.as_bytes(), "#1F5ADC");
+    assert_eq!(bulk.len(), 1, "one bulk curve");
+    let pts = &bulk[0];
+    assert_eq!(pts.len(), n);
+    let share = between_pixels(&bulk);
+    assert!(share > 0.5, "{share} of the points between pixels");
+    // The drawn height against the period: a straight line, fitted by least squares.
+    let periods: Vec<f64> = data.results.iter().map(|r| r.period.unwrap()).collect();
+    let mean = |v: &[f64]| v.iter().sum::<f64>() / v.len() as f64;
+    let ys: Vec<f64> = pts.iter().map(|p| p.1).collect();
+    let (mp, my) = (mean(&periods), mean(&ys));
+    let slope = periods
+        .iter()
+        .zip(&ys)
+        .map(|(p, y)| (p - mp) * (y - my))
+        .sum::<f64>()
+        / periods.iter().map(|p| (p - mp).powi(2)).sum::<f64>();
+    // The periods rise from one start to the next by less than a pixel (the y axis points
+    // down), so that on whole pixels some would stay level.
+    let rises: Vec<f64> = periods.windows(2).map(|w| -slope * (w[1] - w[0])).collect();
+    let (lo, hi) = rises
+        .iter()
+        .fold((f64::INFINITY, 0.0f64), |(a, b), &r| (a.min(r), b.max(r)));
+    assert!(lo > 0.25 && hi < 1.0, "rises of {lo} to {hi} pixels");
+    let level = pts.windows(2).filter(|w| w[1].1 >= w[0].1).count();
+    assert_eq!(level, 0, "{level} of {} steps drawn level", n - 1);
+    let off = periods
+        .iter()
+        .zip(&ys)
+        .map(|(p, y)| (y - my - slope * (p - mp)).abs())
+        .fold(0.0, f64::max);
+    assert!(
+        off < 0.25,
+        "a point {off} pixels from where its period falls"
     );
 }
