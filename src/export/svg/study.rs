@@ -1,7 +1,7 @@
 //! The accuracy-cost study: work against precision, where each method fails, and cost along the
 //! sweep.
 
-use super::{Legend, captioned, font, legend_mark, mesh, px, render};
+use super::{Area, DrawError, Legend, captioned, font, legend_mark, mesh, px, render};
 use crate::export::palette::{GUIDE, method_style};
 use crate::export::svg::PlotError;
 use crate::integrate::{Method, Status};
@@ -12,6 +12,25 @@ use plotters::prelude::*;
 /// The species, in order, that `has` says there is data for: one panel each.
 fn species_with(has: impl Fn(Species) -> bool) -> Vec<Species> {
     Species::ALL.into_iter().filter(|s| has(*s)).collect()
+}
+
+/// A figure of one panel per species, side by side, each 470 pixels wide and `height` high,
+/// captioned `caption(species)` at `caption_size`; `draw` fills a panel's area.
+fn species_panels(
+    figure: &str,
+    height: u32,
+    species: &[Species],
+    (caption, caption_size): (impl Fn(Species) -> String, u32),
+    mut draw: impl FnMut(&Area<'_>, Species) -> Result<(), DrawError>,
+) -> Result<String, PlotError> {
+    let n = species.len().max(1);
+    render(figure, (470 * n as u32, height), |root| {
+        for (area, &sp) in root.split_evenly((1, n)).iter().zip(species) {
+            let area = captioned(area, 12, &caption(sp), caption_size)?;
+            draw(&area, sp)?;
+        }
+        Ok(())
+    })
 }
 
 /// Work-precision chart (as in DiffEqDevTools): median relative error against cost, log-log,
@@ -32,15 +51,13 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
         xs.iter().cloned().fold(f64::INFINITY, f64::min) / 1.5,
         xs.iter().cloned().fold(0.0, f64::max) * 1.5,
     );
-    let n = species.len().max(1) as u32;
-    render("work-precision", (470 * n, 470), |root| {
-        for (area, sp) in root
-            .split_evenly((1, species.len().max(1)))
-            .iter()
-            .zip(&species)
-        {
-            let area = captioned(area, 12, &format!("{} tracers", sp.name()), 18)?;
-            let mut chart = ChartBuilder::on(&area)
+    species_panels(
+        "work-precision",
+        470,
+        &species,
+        (|sp: Species| format!("{} tracers", sp.name()), 18),
+        |area, sp| {
+            let mut chart = ChartBuilder::on(area)
                 .x_label_area_size(px(42))
                 .y_label_area_size(px(62))
                 .build_cartesian_2d((xlo..xhi).log_scale(), (floor..1.0).log_scale())?;
@@ -62,7 +79,7 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 let mut pts: Vec<(f64, f64)> = data
                     .rows
                     .iter()
-                    .filter(|r| r.species == *sp && r.method == m)
+                    .filter(|r| r.species == sp && r.method == m)
                     .filter_map(|r| r.median_rel_error.map(|err| (cost(r), err.max(floor))))
                     .filter(|p| p.0 > 0.0)
                     .collect();
@@ -81,9 +98,9 @@ pub fn work_precision_svg(data: &StudyData, by_time: bool) -> Result<String, Plo
                 chart.draw_series(pts.iter().map(|&p| Circle::new(p, px(3), colour.filled())))?;
             }
             legend.draw(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )
 }
 
 /// The width in pixels of the stability chart's row labels, left of its axis.
@@ -205,16 +222,16 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
         .flat_map(|r| r.points.iter().map(|p| p.rhs_evals as f64))
         .fold(10.0, f64::max)
         * 1.5;
-    let n = species.len().max(1) as u32;
-    render("cost", (470 * n, 420), |root| {
-        for (area, sp) in root
-            .split_evenly((1, species.len().max(1)))
-            .iter()
-            .zip(&species)
-        {
-            let caption = format!("{} tracers, rtol {rtol:.0e}", sp.name());
-            let area = captioned(area, 12, &caption, 17)?;
-            let mut chart = ChartBuilder::on(&area)
+    species_panels(
+        "cost",
+        420,
+        &species,
+        (
+            |sp: Species| format!("{} tracers, rtol {rtol:.0e}", sp.name()),
+            17,
+        ),
+        |area, sp| {
+            let mut chart = ChartBuilder::on(area)
                 .x_label_area_size(px(40))
                 .y_label_area_size(px(58))
                 .build_cartesian_2d(0.0..data.width, (50.0..hi).log_scale())?;
@@ -227,7 +244,7 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                 .axis_desc_style(font(14))
                 .light_line_style(RGBColor(235, 235, 235))
                 .draw()?;
-            for r in rows.iter().filter(|r| r.species == *sp) {
+            for r in rows.iter().filter(|r| r.species == sp) {
                 let (colour, dashed) = method_style(r.method);
                 let pts: Vec<(f64, f64)> = r
                     .points
@@ -244,9 +261,9 @@ pub fn cost_along_y_svg(data: &StudyData, rtol: f64) -> Result<String, PlotError
                 legend.add(series, r.method.name(), legend_mark(colour));
             }
             legend.draw(&mut chart, 12, SeriesLabelPosition::UpperMiddle)?;
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )
 }
 
 /// The approach study (where methods fail): relative error of the period against the distance
@@ -274,15 +291,13 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
         })
         .collect();
     let floor = 1e-17;
-    let n = species.len().max(1) as u32;
-    render("approach", (470 * n, 470), |root| {
-        for (area, sp) in root
-            .split_evenly((1, species.len().max(1)))
-            .iter()
-            .zip(&species)
-        {
-            let area = captioned(area, 12, &format!("{} tracers: approach", sp.name()), 18)?;
-            let mut chart = ChartBuilder::on(&area)
+    species_panels(
+        "approach",
+        470,
+        &species,
+        (|sp: Species| format!("{} tracers: approach", sp.name()), 18),
+        |area, sp| {
+            let mut chart = ChartBuilder::on(area)
                 .x_label_area_size(px(42))
                 .y_label_area_size(px(62))
                 .build_cartesian_2d((1e-12..0.2).log_scale(), (floor..10.0).log_scale())?;
@@ -301,7 +316,7 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
                 let pts: Vec<_> = data
                     .approach
                     .iter()
-                    .filter(|p| p.species == *sp && p.method == m && p.tolerance == tol)
+                    .filter(|p| p.species == sp && p.method == m && p.tolerance == tol)
                     .filter_map(|p| p.rel_error.map(|r| (p, r.max(floor))))
                     .collect();
                 let label = if m.is_fixed_step() {
@@ -338,9 +353,9 @@ pub fn approach_svg(data: &StudyData) -> Result<String, PlotError> {
             );
             // Lower left: no start comes that close with so small an error.
             legend.draw(&mut chart, 12, SeriesLabelPosition::LowerLeft)?;
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )
 }
 
 /// `error-bars.svg`: per species, every method's error bar against its true error at
@@ -350,16 +365,16 @@ pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
     let species = species_with(|s| data.error_bars.iter().any(|p| p.species == s));
     let floor = 1e-18;
     let (lo, hi) = (1e-18, 1.0);
-    let n = species.len().max(1) as u32;
-    render("error-bars", (470 * n, 500), |root| {
-        for (area, sp) in root
-            .split_evenly((1, species.len().max(1)))
-            .iter()
-            .zip(&species)
-        {
-            let caption = format!("{} tracers: error bar against error", sp.name());
-            let area = captioned(area, 12, &caption, 17)?;
-            let mut chart = ChartBuilder::on(&area)
+    species_panels(
+        "error-bars",
+        500,
+        &species,
+        (
+            |sp: Species| format!("{} tracers: error bar against error", sp.name()),
+            17,
+        ),
+        |area, sp| {
+            let mut chart = ChartBuilder::on(area)
                 .x_label_area_size(px(42))
                 .y_label_area_size(px(62))
                 .build_cartesian_2d((lo..hi).log_scale(), (lo..hi).log_scale())?;
@@ -388,7 +403,7 @@ pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
                 let pts: Vec<(f64, f64, bool)> = data
                     .error_bars
                     .iter()
-                    .filter(|p| p.species == *sp && p.method == m && p.status == Status::Ok)
+                    .filter(|p| p.species == sp && p.method == m && p.status == Status::Ok)
                     .filter_map(|p| {
                         Some((
                             p.error?.clamp(floor, hi),
@@ -427,7 +442,7 @@ pub fn error_bars_svg(data: &StudyData) -> Result<String, PlotError> {
                 },
             );
             legend.draw(&mut chart, 11, SeriesLabelPosition::UpperLeft)?;
-        }
-        Ok(())
-    })
+            Ok(())
+        },
+    )
 }
