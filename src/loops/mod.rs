@@ -235,31 +235,23 @@ struct Loop {
 
 fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) -> Loop {
     match what {
-        Measure::PeriodAndDrift => {
-            let r = run_loop::<3, 4>(tracer, y0, settings);
-            Loop {
-                status: r.status,
-                t: r.t,
-                y_end: r.state[0],
-                stats: r.stats,
-                dx: Some(r.state[2]),
-                met_wave: r.met_wave,
-                extent: r.extent,
-                residence: r.residence,
-            }
-        }
-        Measure::Period => {
-            let r = run_loop::<2, 3>(tracer, y0, settings);
-            Loop {
-                status: r.status,
-                t: r.t,
-                y_end: r.state[0],
-                stats: r.stats,
-                dx: None,
-                met_wave: r.met_wave,
-                extent: r.extent,
-                residence: r.residence,
-            }
+        Measure::PeriodAndDrift => Loop::of(run_loop::<3, 4>(tracer, y0, settings)),
+        Measure::Period => Loop::of(run_loop::<2, 3>(tracer, y0, settings)),
+    }
+}
+
+impl Loop {
+    /// What a loop's run leaves to measure; `Δx` when it ran the 3-D system.
+    fn of<const N: usize>(r: crate::integrate::Run<N>) -> Loop {
+        Loop {
+            status: r.status,
+            t: r.t,
+            y_end: r.state[0],
+            stats: r.stats,
+            dx: (N == 3).then(|| r.state[2]),
+            met_wave: r.met_wave,
+            extent: r.extent,
+            residence: r.residence,
         }
     }
 }
