@@ -111,11 +111,14 @@ impl Frame {
         let w = cell.width;
         let d = y0.min(w - y0);
         let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
-        let scale = if walls {
-            // The largest power of two not above d: dividing by it is exact.
-            2f64.powi(d.log2().floor() as i32)
-        } else {
+        // The largest power of two not above d (its exponent bits alone), so that dividing by
+        // it is exact; for a subnormal d, the least normal power, by which division is exact too.
+        let scale = if !walls {
             1.0
+        } else if d >= f64::MIN_POSITIVE {
+            f64::from_bits(d.to_bits() & 0x7ff0_0000_0000_0000)
+        } else {
+            f64::MIN_POSITIVE
         };
         let home = Axis::Centre { at, off };
         let centre = Frame {
