@@ -102,7 +102,7 @@ pub fn preflight(
 
 /// The bytes `tracers.parquet` and the VTK series take at most, before the surface (0 when not
 /// asked for), `None` on overflow.
-fn table_needed(spec: &crate::scenario::blocks::PathsSpec) -> Option<u64> {
+fn table_needed(spec: &crate::scenario::PathsSpec) -> Option<u64> {
     let release = spec.release();
     let (species, tracers, samples) = (
         release.species.len() as u64,
@@ -203,7 +203,7 @@ pub fn run_scene(
 fn record_paths(
     scene: &Scene,
     flow: &crate::flow::Flow,
-    spec: &crate::scenario::blocks::PathsSpec,
+    spec: &crate::scenario::PathsSpec,
     (memory_available, disk_available): (u64, Option<u64>),
     observer: &dyn Observer,
     dir: &std::path::Path,

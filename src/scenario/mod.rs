@@ -5,9 +5,11 @@
 
 pub mod blocks;
 pub mod mixing;
+pub mod paths;
 
-pub use blocks::{FieldSpec, IntegrationSpec, LambdaSpec, LoopsSpec, PathsSpec, StudySpec};
+pub use blocks::{FieldSpec, IntegrationSpec, LambdaSpec, LoopsSpec, StudySpec};
 pub use mixing::MixingSpec;
+pub use paths::PathsSpec;
 
 use crate::flow::Flow;
 use serde::{Deserialize, Serialize};
