@@ -630,17 +630,18 @@ fn every_status_but_ok_carries_its_reason() {
                     })
                     .collect()
             } else {
-                let mut lines = out.lines();
-                let header: Vec<&str> = lines.next().unwrap().split(',').collect();
-                let at = header.iter().position(|h| *h == "reason").unwrap();
-                assert_eq!(header[at - 1], "status");
-                lines
-                    .map(|l| {
-                        let cells = csv_cells(l);
-                        assert_eq!(cells.len(), header.len(), "{l}");
-                        let reason = cells[at].clone();
+                // The `csv` crate refuses a row of another length than the header.
+                let mut reader = csv::Reader::from_reader(out.as_bytes());
+                let header = reader.headers().unwrap().clone();
+                let at = header.iter().position(|h| h == "reason").unwrap();
+                assert_eq!(&header[at - 1], "status");
+                reader
+                    .records()
+                    .map(|r| {
+                        let cells = r.unwrap_or_else(|e| panic!("{e}: {out}"));
+                        let reason = cells[at].to_string();
                         (
-                            cells[at - 1].clone(),
+                            cells[at - 1].to_string(),
                             (!reason.is_empty()).then_some(reason),
                         )
                     })
@@ -668,25 +669,6 @@ fn every_status_but_ok_carries_its_reason() {
     assert!(reason_of("fan centre (A)"), "{seen:?}");
     assert!(reason_of("longer than t_max = 1"), "{seen:?}");
     assert!(reason_of("no loop closed by t_max = 1"), "{seen:?}");
-}
-
-/// The cells of one CSV line, with RFC 4180 quotes.
-fn csv_cells(line: &str) -> Vec<String> {
-    let (mut cells, mut cell, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(ch) = chars.next() {
-        match (ch, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => cells.push(std::mem::take(&mut cell)),
-            (ch, _) => cell.push(ch),
-        }
-    }
-    cells.push(cell);
-    cells
 }
 
 /// A fenced block of the README that follows the example marker `name`.

@@ -7,32 +7,22 @@ use std::collections::BTreeMap;
 
 const ROOT: &str = env!("CARGO_MANIFEST_DIR");
 
-/// A CSV file as rows of named cells (RFC 4180 quotes).
+/// A CSV file as rows of named cells, read by the `csv` crate (RFC 4180, every row as long as
+/// the header).
 fn csv(path: &str) -> Vec<BTreeMap<String, String>> {
-    let text = std::fs::read_to_string(format!("{ROOT}/{path}")).unwrap();
-    let mut lines = text.lines();
-    let header = cells(lines.next().unwrap());
-    lines
-        .map(|l| header.iter().cloned().zip(cells(l)).collect())
+    let mut reader = csv::Reader::from_path(format!("{ROOT}/{path}")).unwrap();
+    let header: Vec<String> = reader.headers().unwrap().iter().map(String::from).collect();
+    reader
+        .records()
+        .map(|r| {
+            let r = r.unwrap_or_else(|e| panic!("{path}: {e}"));
+            header
+                .iter()
+                .cloned()
+                .zip(r.iter().map(String::from))
+                .collect()
+        })
         .collect()
-}
-
-fn cells(line: &str) -> Vec<String> {
-    let (mut out, mut cell, mut quoted) = (Vec::new(), String::new(), false);
-    let mut chars = line.chars().peekable();
-    while let Some(ch) = chars.next() {
-        match (ch, quoted) {
-            ('"', true) if chars.peek() == Some(&'"') => {
-                cell.push('"');
-                chars.next();
-            }
-            ('"', _) => quoted = !quoted,
-            (',', false) => out.push(std::mem::take(&mut cell)),
-            (ch, _) => cell.push(ch),
-        }
-    }
-    out.push(cell);
-    out
 }
 
 fn num(row: &BTreeMap<String, String>, k: &str) -> f64 {
