@@ -159,7 +159,7 @@ impl Frame {
     }
 
     /// A state of this frame in cell coordinates `(y, z[, x])`.
-    pub fn in_cell<const N: usize>(&self, width: f64, s: &State<N>) -> State<N> {
+    pub fn cell_state<const N: usize>(&self, width: f64, s: &State<N>) -> State<N> {
         let mut c = *s;
         c[0] = self.cell_y(width, s[0]);
         c[1] = self.cell_z(s[1]);

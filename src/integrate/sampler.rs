@@ -87,16 +87,16 @@ impl<'a, const N: usize> Sampler<'a, N> {
         last_sample(self.end, self.dt)
     }
 
-    fn in_cell(&self, s: State<N>) -> State<N> {
+    fn cell_state(&self, s: State<N>) -> State<N> {
         self.pieces[self.piece]
             .frame
-            .in_cell(self.tracer.cell().width, &s)
+            .cell_state(self.tracer.cell().width, &s)
     }
 
     /// `s` in cell coordinates, if it lies in the cell (`0 <= y <= W`, `0 <= z <= 1`, within
     /// rounding) and is finite.
     fn checked(&self, s: State<N>) -> Result<State<N>, Status> {
-        let c = self.in_cell(s);
+        let c = self.cell_state(s);
         let inside = c.iter().all(|v| v.is_finite())
             && crate::flow::in_cell(c[0], c[1], self.tracer.cell().width);
         if inside { Ok(c) } else { Err(Status::LeftCell) }
@@ -300,7 +300,7 @@ impl<const N: usize> Marks<N> {
             let h01 = b * b * (3.0 - 2.0 * b);
             let h11 = -b * b * a;
             let mark = s0 * h00 + f0 * (h10 * h) + s1 * h01 + f1 * (h11 * h);
-            self.out.push(frame.in_cell(width, &mark));
+            self.out.push(frame.cell_state(width, &mark));
             self.next += 1;
         }
     }

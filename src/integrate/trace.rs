@@ -446,7 +446,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
 
     /// The finished run, ended with `status` where it stands, in cell coordinates.
     fn finish(self, status: Status) -> Traced<N> {
-        let state = self.frame.in_cell(self.tracer.cell().width, &self.state);
+        let state = self.frame.cell_state(self.tracer.cell().width, &self.state);
         let (met_wave, span) = self.watch.seen();
         let ends = self.pieces.iter().skip(1).map(|p| p.t).chain([self.t]);
         let residence = self
