@@ -125,7 +125,7 @@ pub fn run<const N: usize, const M: usize>(
     goal: Goal,
     dt: Option<f64>,
 ) -> Run<N> {
-    let traced = trace::<N, M>(tracer, y0, settings, goal, None);
+    let traced = trace::traced::<N, M>(tracer, y0, settings, goal, None, dt.is_some());
     let Some(dt) = dt else {
         return traced.run;
     };

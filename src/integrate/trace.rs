@@ -214,7 +214,15 @@ struct Tracing<'a, const N: usize, const M: usize> {
     t: f64,
     state: State<N>,
     stats: Stats,
+    /// Whether the pieces are kept for samples: a loop measured without them would otherwise
+    /// hold one per boundary crossing (seen: two million for small grains chattering across a
+    /// boundary 1e-9 W from the wall at rtol 1e-4, over 200 MB).
+    keep_pieces: bool,
     pieces: Vec<Piece<N>>,
+    /// Where the present piece started and the formula it is frozen in.
+    piece_start: (f64, Option<Region>),
+    /// The time of each finished piece with its frozen formula ([`Run::residence`]).
+    residence: Vec<(Region, f64)>,
     watch: Watch<N>,
 }
 
@@ -225,6 +233,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         settings: &'a Settings,
         goal: Goal,
         marks: Option<f64>,
+        keep_pieces: bool,
     ) -> Self {
         let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0));
         let mut start = State::<N>::zeros();
@@ -257,7 +266,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             t: 0.0,
             state,
             stats: Stats::default(),
+            keep_pieces,
             pieces: Vec::new(),
+            piece_start: (0.0, None),
+            residence: Vec::new(),
             watch: Watch {
                 place: tracer.place_at(&at_start),
                 side: 0.0,
@@ -316,13 +328,17 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         let frozen = self.regions.then_some(self.watch.place.region);
         let cap = fan_cap(tracer, frozen, &frame, &state);
         if self.new_piece {
-            self.pieces.push(Piece {
-                t,
-                state,
-                frozen,
-                h_max: self.h_limit.min(cap),
-                frame,
-            });
+            self.close_piece(t);
+            self.piece_start = (t, frozen);
+            if self.keep_pieces {
+                self.pieces.push(Piece {
+                    t,
+                    state,
+                    frozen,
+                    h_max: self.h_limit.min(cap),
+                    frame,
+                });
+            }
             self.new_piece = false;
         }
         let watch = &mut self.watch;
@@ -444,17 +460,20 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         Stepped::On
     }
 
+    /// Counts the present piece's time, up to `end`, in its frozen formula's residence.
+    fn close_piece(&mut self, end: f64) {
+        if let (t0, Some(region)) = self.piece_start {
+            self.residence.push((region, end - t0));
+        }
+        self.piece_start = (end, None);
+    }
+
     /// The finished run, ended with `status` where it stands, in cell coordinates.
-    fn finish(self, status: Status) -> Traced<N> {
+    fn finish(mut self, status: Status) -> Traced<N> {
         let state = self.frame.cell_state(self.tracer.cell().width, &self.state);
         let (met_wave, span) = self.watch.seen();
-        let ends = self.pieces.iter().skip(1).map(|p| p.t).chain([self.t]);
-        let residence = self
-            .pieces
-            .iter()
-            .zip(ends)
-            .filter_map(|(p, end)| p.frozen.map(|r| (r, end - p.t)))
-            .collect();
+        self.close_piece(self.t);
+        let residence = self.residence;
         Traced {
             run: Run {
                 status,
@@ -482,9 +501,22 @@ pub fn trace<const N: usize, const M: usize>(
     goal: Goal,
     marks: Option<f64>,
 ) -> Traced<N> {
+    traced::<N, M>(tracer, y0, settings, goal, marks, true)
+}
+
+/// [`trace`], keeping the pieces for samples only when `keep_pieces`; without them the
+/// [`Traced`] has no samples to give.
+pub(super) fn traced<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    marks: Option<f64>,
+    keep_pieces: bool,
+) -> Traced<N> {
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
-    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks);
+    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, keep_pieces);
     if run.stagnant() {
         // Not a mark either: a stagnant start made none.
         run.watch.marks = None;
