@@ -101,10 +101,11 @@ fn bulk_loops_next_to_either_wall_are_ok_and_right_to_the_tolerance() {
 
 /// Small grains next to the left wall and large grains next to the right one pass through the
 /// wave. Where the closed form reaches (down to 1e-5 W here) they are `ok` and inside their
-/// bar at the defaults. Closer, the wave's boundaries next to the base and the surface are not
-/// yet computed in wall-relative form (README, "Loops by the walls"): whatever is `ok` there
-/// must agree with a run of the other scheme at rtol 1e-13 to within its bar, and the rest
-/// must say why it is not `ok`.
+/// bar at the defaults. Closer, whatever is `ok` must agree with a run of the other scheme at
+/// rtol 1e-13 to within its bar. Within 1e-6 W they run along the fans' edges at about their
+/// own distance (README, "Loops by the walls"), and are `ill-conditioned` before any work: no
+/// start ends on what the integrator met (`stiffness`, `max-steps` and `step-underflow` did,
+/// at 1e-7 to 1e-12 W, when the `y` next to A and C was measured from the vortex centre).
 #[test]
 fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
     for mix in [0.7, 0.5] {
@@ -116,7 +117,7 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
                 _ => WIDTH - d * WIDTH,
             };
             let settings = Settings::default();
-            for &d in &DISTANCES[..8] {
+            for &d in &DISTANCES {
                 let y0 = at(d);
                 let what = format!("{sp:?} {mix}, {d} W from the wall");
                 let r = measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
@@ -144,7 +145,19 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
                         let o = other.period.expect("the tight run closes");
                         assert!((t - o).abs() <= bar, "{what}: {t} ± {bar:e}, tight run {o}");
                     }
-                    (None, _) => assert!(r.reason.is_some(), "{what}: no reason"),
+                    (None, s) => {
+                        assert_eq!(s, Status::IllConditioned, "{what}: {:?}", r.reason);
+                        assert!(r.reason.is_some(), "{what}: no reason");
+                    }
+                }
+                if r.status != Status::Ok {
+                    assert!(d < 1e-6, "{what}: {:?} {:?}", r.status, r.reason);
+                    assert_eq!(r.rhs_evals, 0, "{what}: flagged after the work");
+                }
+                // Measured from A or C while passing next to it, the run at 1e-6 W costs
+                // 2,500-4,400 right-hand sides (7,700-8,300 measured from the vortex centre).
+                if d == 1e-6 {
+                    assert!(r.rhs_evals < 5_000, "{what}: {} evaluations", r.rhs_evals);
                 }
                 if d >= 1e-5 {
                     assert!(truth.is_some(), "{what}: the closed form no longer reaches");

@@ -37,6 +37,9 @@ pub(crate) struct Frame {
     pub walls: bool,
     /// The run's own centred `y` axis, which it returns to away from the walls.
     pub home: Axis,
+    /// The cell `y` of the fan centres A and C (both on the midline), which the run's `y` is
+    /// measured from while it passes close to one ([`FAN_ENTER`]); `None` for bulk grains.
+    pub fans: Option<[f64; 2]>,
 }
 
 /// A start closer to a side wall than this share of `W` is integrated in wall-relative
@@ -49,6 +52,18 @@ pub const WALL_FRAME_REACH: f64 = 1e-2;
 /// tracer from switching back and forth along a stretch that runs at the threshold.
 const ENTER: f64 = 0.2;
 const LEAVE: f64 = 0.3;
+
+/// A run's `y` is measured from a fan centre (A or C) while the tracer is closer to it than
+/// this share of the centre's own distance from the vortex centre, and from its own origin (or
+/// a wall) again farther than [`FAN_LEAVE`] of it. Next to a fan centre the field changes on
+/// the scale of the distance to it (the fans (6.21), (6.27) are functions of the angle about
+/// A or C), while a `y` measured from the vortex centre keeps that distance only to the
+/// tolerances acting on `|ξ - W/2|`. A loop that starts `d` from a side wall passes both: small
+/// grains by the left wall cross the midline again about `0.75 d` left of C, large grains by
+/// the right wall the same distance right of A, so that measured from the centre their
+/// periods were off by `10³-10⁴ rtol` at `d = 1e-6 W`, growing like `1/d`.
+pub const FAN_ENTER: f64 = 0.1;
+const FAN_LEAVE: f64 = 0.2;
 
 impl Axis {
     /// The coordinate in the cell, for a state value `a` on an axis of length `span`.
@@ -107,7 +122,7 @@ impl Axis {
 impl Frame {
     /// The frame of a run from `y0`: measured from `at` (`off = at - W/2`; the vortex centre,
     /// or a fan centre), and from the start's wall when it lies within [`WALL_FRAME_REACH`].
-    pub fn start(cell: &Cell, y0: f64, (at, off): (f64, f64)) -> Frame {
+    pub fn start(cell: &Cell, y0: f64, (at, off): (f64, f64), fans: Option<[f64; 2]>) -> Frame {
         let w = cell.width;
         let d = y0.min(w - y0);
         let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
@@ -127,6 +142,7 @@ impl Frame {
             scale,
             walls,
             home,
+            fans,
         };
         let y = if walls {
             if y0 < 0.5 * w { Axis::Low } else { Axis::High }
@@ -275,14 +291,63 @@ impl Frame {
         }
     }
 
+    /// The `y` axis measured from fan centre `f` (at `y = f` in the cell).
+    fn fan_axis(width: f64, f: f64) -> Axis {
+        Axis::Centre {
+            at: f,
+            off: f - 0.5 * width,
+        }
+    }
+
+    /// The fan centre whose axis `y` should be measured on at cell `y` and `ζ`, if any: the one
+    /// the run is measured from already while it stays within [`FAN_LEAVE`], or one it came
+    /// within [`FAN_ENTER`] of.
+    fn fan_near(&self, width: f64, y: f64, zeta: f64) -> Option<Axis> {
+        let fans = self.fans?;
+        let reach = |f: f64| (f - 0.5 * width).abs();
+        let dist = |f: f64| (y - f).hypot(zeta);
+        let on = fans
+            .iter()
+            .find(|&&f| self.y == Self::fan_axis(width, f) && self.y != self.home);
+        if let Some(&f) = on
+            && dist(f) < FAN_LEAVE * reach(f)
+        {
+            return Some(self.y);
+        }
+        fans.iter()
+            .find(|&&f| dist(f) < FAN_ENTER * reach(f))
+            .map(|&f| Self::fan_axis(width, f))
+    }
+
     /// The frame state `s` should be measured in, when it is not this one.
     pub fn next<const N: usize>(&self, width: f64, s: &State<N>) -> Option<Frame> {
-        if !self.walls {
+        if !self.walls && self.fans.is_none() {
             return None;
         }
-        let centre_z = Axis::Centre { at: 0.5, off: 0.0 };
-        let y = self.y.next(self.cell_y(width, s[0]), width, self.home);
-        let z = self.z.next(self.cell_z(s[1]), 1.0, centre_z);
+        let cell_y = self.cell_y(width, s[0]);
+        let on_fan = self.y != self.home && matches!(self.y, Axis::Centre { .. });
+        let y = match self.fan_near(width, cell_y, self.zeta(s[1])) {
+            Some(fan) => (fan != self.y).then_some(fan),
+            // Away from a fan centre again: the axis the walls rule would pick from the home.
+            None if on_fan => {
+                let back = if self.walls {
+                    self.home
+                        .next(cell_y, width, self.home)
+                        .unwrap_or(self.home)
+                } else {
+                    self.home
+                };
+                Some(back)
+            }
+            None if self.walls => self.y.next(cell_y, width, self.home),
+            None => None,
+        };
+        let z = if self.walls {
+            let centre_z = Axis::Centre { at: 0.5, off: 0.0 };
+            self.z.next(self.cell_z(s[1]), 1.0, centre_z)
+        } else {
+            None
+        };
         if y.is_none() && z.is_none() {
             return None;
         }
@@ -298,9 +363,85 @@ impl Frame {
     #[inline]
     pub fn y_from_home(&self, width: f64, a: f64) -> f64 {
         match (self.y, self.home) {
-            (Axis::Centre { .. }, _) => a,
+            (y, home) if y == home => a,
             (_, Axis::Centre { at, .. }) => self.cell_y(width, a) - at,
             _ => self.cell_y(width, a),
         }
+    }
+}
+
+#[cfg(test)]
+mod tests {
+    use super::*;
+
+    const W: f64 = 1.85;
+    /// A and C of the 30:70 wave at Λ = 3/2 (`stripes wave`).
+    const FANS: [f64; 2] = [0.9974967602555002, 1.5030509911798233];
+
+    fn at(frame: &Frame, y: f64, zeta: f64) -> State<2> {
+        frame.of_cell(W, &State::<2>::new(y, 0.5 + zeta))
+    }
+
+    #[test]
+    fn y_is_measured_from_a_fan_centre_while_passing_next_to_it() {
+        let cell = Cell::new(W);
+        let home = Frame::start(&cell, 0.3, (0.5 * W, 0.0), Some(FANS));
+        let c = FANS[1];
+        let reach = c - 0.5 * W;
+        // Far from both fan centres, nothing changes.
+        assert_eq!(home.next(W, &at(&home, c - 0.5 * reach, 0.0)), None);
+        // Within FAN_ENTER of C, y is measured from C.
+        let near = at(&home, c, -0.09 * reach);
+        let fan = home.next(W, &near).expect("switches next to C");
+        assert_eq!(
+            fan.y,
+            Axis::Centre {
+                at: c,
+                off: c - 0.5 * W
+            }
+        );
+        assert_eq!(fan.z, home.z);
+        // Between FAN_ENTER and FAN_LEAVE it stays (hysteresis), and beyond it goes home.
+        assert_eq!(fan.next(W, &at(&fan, c + 0.15 * reach, 0.0)), None);
+        let back = fan
+            .next(W, &at(&fan, c + 0.25 * reach, 0.0))
+            .expect("leaves C");
+        assert_eq!(back.y, home.y);
+        // The span is kept from the home origin on either axis.
+        let s = at(&fan, c + 0.01, 0.0);
+        assert!((fan.y_from_home(W, s[0]) - (c + 0.01 - 0.5 * W)).abs() < 1e-15);
+        // Bulk runs (no fans) and frames away from the walls never switch.
+        let bulk = Frame::start(&cell, 0.3, (0.5 * W, 0.0), None);
+        assert_eq!(bulk.next(W, &at(&bulk, c, 0.0)), None);
+    }
+
+    #[test]
+    fn next_to_a_wall_the_fan_centre_takes_y_and_gives_it_back_to_the_wall() {
+        let cell = Cell::new(W);
+        // A start 1e-8 W from the right wall: y from that wall, next to C (which lies within
+        // 0.2 W of that wall) from C, then from the wall again.
+        let y0 = W - 1e-8 * W;
+        let home = Frame::start(&cell, y0, (0.5 * W, 0.0), Some(FANS));
+        assert_eq!(home.y, Axis::High);
+        let c = FANS[1];
+        // The fan centre wins while close to it...
+        let fan = home
+            .next(W, &at(&home, c, 1e-4))
+            .expect("switches next to C");
+        assert_eq!(
+            fan.y,
+            Axis::Centre {
+                at: c,
+                off: c - 0.5 * W
+            }
+        );
+        // ...and leaving it, still next to the wall, y goes back to the wall's frame.
+        let back = fan.next(W, &at(&fan, W - 0.05, 0.0)).expect("leaves C");
+        assert_eq!(back.y, Axis::High);
+        // Leaving it towards the middle, to the home axis.
+        let back = fan
+            .next(W, &at(&fan, c - 0.3 * (c - 0.5 * W), 0.0))
+            .expect("leaves C");
+        assert_eq!(back.y, home.home);
     }
 }

@@ -235,7 +235,8 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         marks: Option<f64>,
         keep_pieces: bool,
     ) -> Self {
-        let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0));
+        let fans = tracer.wave().map(|w| [w.xi_a, w.xi_c]);
+        let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0), fans);
         let mut start = State::<N>::zeros();
         start[0] = y0;
         start[1] = 0.5;
@@ -540,7 +541,7 @@ mod tests {
     /// A frame centred 0.1 right of the vortex centre.
     fn test_frame(tracer: &Tracer) -> Frame {
         let at = 0.5 * tracer.cell().width + 0.1;
-        Frame::start(&tracer.cell(), at, (at, 0.1))
+        Frame::start(&tracer.cell(), at, (at, 0.1), None)
     }
 
     /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`

@@ -262,6 +262,10 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         Solver::Exact { t_max } => return exact_until(tracer, y0, what, *t_max),
         Solver::Integrate(s) => s,
     };
+    if let Some(why) = along_the_fans(tracer, y0, settings) {
+        return LoopResult::new(tracer, y0, Status::IllConditioned, Stats::default())
+            .because(Some(why));
+    }
     let Loop {
         status,
         t,
@@ -371,23 +375,6 @@ fn earned(
             );
             return (Status::IllConditioned, Some(why));
         }
-        // A loop through the wave that starts next to a wall is integrated from the wall, but
-        // the wave's boundaries next to the base and the surface are still located from the
-        // centre: its error still grows like `rtol W/d`, by a share of 2e-3 at most (dopri5-
-        // regions, small grains 5.4e-8 W from the wall, 90:10, Λ = 2; 2.3e-4 for dop853-regions
-        // 1e-8 W away at 30:70), against 0.1 when the whole run was measured from the centre.
-        let width = tracer.cell().width;
-        let wall = y0.min(width - y0);
-        if met_wave && WALL_SHARE * settings.rtol * width / wall > allowed {
-            let why = format!(
-                "a loop through the wave starting {} from a wall, where the wave's boundaries \
-                 are located to the centre's precision: its tolerance may put more than the {} \
-                 allowed on its period",
-                shown(wall),
-                shown(allowed)
-            );
-            return (Status::IllConditioned, Some(why));
-        }
         // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
         // centre passes where the fan formula (6.21) or (6.27), continued across a step, is
         // singular: there the embedded error estimate of dop853 was seen to pass steps that
@@ -413,9 +400,40 @@ fn earned(
 /// flagged: the allowance is `10⁴ rtol`.
 const CONDITIONING_SHARE: f64 = 1e4;
 
+/// Why a loop through the wave that starts next to a wall is not integrated, if it is not.
+///
+/// Such a loop runs along the edges of the fans at about its own distance `d` from them: small
+/// grains by the left wall from the foot of the upper fan at the surface down to C and on to
+/// the foot of the lower fan at the base (crossing the midline about `0.75 d` left of C), large
+/// grains by the right wall the same way through A. Those edges lie in the cell's interior,
+/// where no frame measures a distance from them: the tolerances act on coordinates of order 1,
+/// so the period's error grows like `rtol W/d`. Measured (dop853-regions at rtol 1e-10 against
+/// rtol 1e-13): 3e-4 of `rtol W/d` at `1e-5` and `1e-6 W` for small grains at 30:70, the
+/// error made half in each fan; 2e-3 for dopri5-regions, small grains `5.4e-8 W` from the wall
+/// at 90:10, Λ = 2 (found by `tests/trust.rs`). With [`WALL_SHARE`] of it allowed, the loops
+/// within `WALL_SHARE / CONDITIONING_SHARE = 1e-6 W` of their wall are flagged before any work
+/// (they cost up to 15 million right-hand sides at `1e-12 W`).
+fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<String> {
+    let allowed = CONDITIONING_SHARE * settings.rtol;
+    let width = tracer.cell().width;
+    let wall = y0.min(width - y0);
+    let flagged = settings.method.info().adaptive()
+        && tracer.wave().is_some()
+        && tracer.loop_meets_wave(y0)
+        && WALL_SHARE * settings.rtol * width / wall > allowed;
+    flagged.then(|| {
+        format!(
+            "a loop through the wave starting {} from a wall runs along the fans' edges at \
+             about that distance, where its tolerance acts on distances of order 1: it may put \
+             more than the {} allowed on its period",
+            shown(wall),
+            shown(allowed)
+        )
+    })
+}
+
 /// The share of `rtol W/d` seen to reach the period of a loop through the wave that starts
-/// `d` from a wall (2e-3 at most, see [`earned`]), rounded up: such loops within
-/// `WALL_SHARE / CONDITIONING_SHARE = 1e-6` of `W` from a wall are flagged.
+/// `d` from a wall (2e-3 at most, see [`along_the_fans`]), rounded up.
 const WALL_SHARE: f64 = 1e-2;
 
 /// A loop under this share of `W` across is small: next to a fan centre its steps reach the
