@@ -2,7 +2,7 @@
 //! of appendices A and B on grids that reach the singular and grazing points and the walls
 //! (`study::approach_starts`: 1e-1 … 1e-12 from each), and on evenly spaced sweeps.
 
-use stripes::integrate::{Method, Settings, Status};
+use stripes::integrate::{Method, Settings, Status, run_loop};
 use stripes::loops::{LoopResult, Measure, Solver, exact, measure_checked};
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
@@ -222,9 +222,11 @@ fn the_study_reports_honest_bars_for_every_method() {
 
 /// Why the sibling scheme checks next to a fan centre: there dop853-regions' error stalls as
 /// its tolerance falls (small grains at `ξ_A + 1e-9`, 30:70), so a check by the same scheme
-/// cannot see it; and the case that started this (large grains 6e-8 beyond `ỹ_C` at 50:50,
-/// off by 1.4e-5 relative at the defaults against its closed-form loop, 0.0018430369) is
-/// `uncertain` with a bar that covers its error.
+/// cannot see it. And the case that started this, large grains 6e-8 beyond `ỹ_C` at 50:50, a
+/// loop 1.3e-7 across: it was off by 1.4e-5 relative at the defaults, `atol / extent`, and
+/// `uncertain`. Run again in units of its own size it is `ok`, within its bar of the issue's
+/// closed-form value (0.0018430369) and within 100 rtol of dopri5-regions at rtol 1e-13 (whose
+/// `atol` is set below any loop's size).
 #[test]
 fn next_to_a_fan_centre_the_error_stalls_and_the_bar_still_covers_it() {
     let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
@@ -267,8 +269,25 @@ fn next_to_a_fan_centre_the_error_stalls_and_the_bar_still_covers_it() {
         &Solver::Integrate(Settings::default()),
         Measure::Period,
     );
-    assert_eq!(r.status, Status::Uncertain, "{:?}", r.reason);
+    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
     let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
     assert!((t - 0.0018430369).abs() <= bar, "{t} ± {bar}");
-    assert!(bar > 1e4 * 1e-10 * t);
+    let tight = Settings {
+        method: Method::Dopri5Regions,
+        rtol: 1e-13,
+        atol: 1e-20,
+        ..Settings::default()
+    };
+    let other = run_loop::<2, 3>(&large, 1.2179343432964291, &tight);
+    assert_eq!(other.status, Status::Ok);
+    assert!(
+        (t - other.t).abs() <= bar,
+        "{t} ± {bar}, dopri5 {}",
+        other.t
+    );
+    assert!(
+        (t - other.t).abs() <= 100.0 * 1e-10 * t,
+        "{t} against dopri5 {}",
+        other.t
+    );
 }

@@ -370,10 +370,6 @@ fn approach_shares_and_silent_errors() {
             g.2 = g.2.min(num(r, "allowed"));
         }
     }
-    assert!(
-        !groups.is_empty(),
-        "the passage describes silent errors that exist"
-    );
     let said: Vec<String> = groups
         .iter()
         .map(|((k, tol, d), (points, err, allowed))| {
@@ -387,14 +383,15 @@ fn approach_shares_and_silent_errors() {
             )
         })
         .collect();
-    check(
-        &readme,
-        "silent",
-        &format!(
+    let passage = if said.is_empty() {
+        "Nor is it at any other tolerance of the study (rtol 1e-3 ... 1e-13, both mixes).".into()
+    } else {
+        format!(
             "Its remaining silently wrong results are at looser tolerance: {}.",
             said.join("; ")
-        ),
-    );
+        )
+    };
+    check(&readme, "silent", &passage);
 }
 
 /// The blind-stepping example, computed afresh.

@@ -17,8 +17,9 @@ use crate::flow::{Cell, Centred, Point, bagnold};
 #[derive(Debug, Clone, Copy, PartialEq)]
 pub(crate) enum Axis {
     /// From `at` in the cell, whose offset from the cell's middle is `off`: the state holds
-    /// `coordinate - at`, unscaled.
-    Centre { at: f64, off: f64 },
+    /// `(coordinate - at) / unit`: the unit is 1, but for a small loop's second run (see
+    /// [`Frame::start`]).
+    Centre { at: f64, off: f64, unit: f64 },
     /// From the low wall (`y = 0`, or the base `z = 0`), in units of the frame's scale.
     Low,
     /// From the high wall (`y = W`, or the surface `z = 1`), in units of the frame's scale.
@@ -65,12 +66,22 @@ const LEAVE: f64 = 0.3;
 pub const FAN_ENTER: f64 = 0.1;
 const FAN_LEAVE: f64 = 0.2;
 
+/// The largest power of two not above `d > 0` (its exponent bits alone), so that dividing by
+/// it is exact; for a subnormal `d`, the least normal power, by which division is exact too.
+pub fn power_of_two_at_most(d: f64) -> f64 {
+    if d >= f64::MIN_POSITIVE {
+        f64::from_bits(d.to_bits() & 0x7ff0_0000_0000_0000)
+    } else {
+        f64::MIN_POSITIVE
+    }
+}
+
 impl Axis {
     /// The coordinate in the cell, for a state value `a` on an axis of length `span`.
     #[inline]
     fn cell(self, a: f64, span: f64, scale: f64) -> f64 {
         match self {
-            Axis::Centre { at, .. } => at + a,
+            Axis::Centre { at, unit, .. } => at + a * unit,
             Axis::Low => a * scale,
             Axis::High => span + a * scale,
         }
@@ -80,7 +91,7 @@ impl Axis {
     #[inline]
     fn centred(self, a: f64, span: f64, scale: f64) -> f64 {
         match self {
-            Axis::Centre { off, .. } => off + a,
+            Axis::Centre { off, unit, .. } => off + a * unit,
             Axis::Low => a * scale - 0.5 * span,
             Axis::High => 0.5 * span + a * scale,
         }
@@ -90,7 +101,7 @@ impl Axis {
     #[inline]
     fn of(self, c: f64, span: f64, scale: f64) -> f64 {
         match self {
-            Axis::Centre { at, .. } => c - at,
+            Axis::Centre { at, unit, .. } => (c - at) / unit,
             Axis::Low => c / scale,
             Axis::High => (c - span) / scale,
         }
@@ -98,9 +109,9 @@ impl Axis {
 
     /// How much one unit of the state value is in the cell.
     #[inline]
-    fn unit(self, scale: f64) -> f64 {
+    pub fn unit(self, scale: f64) -> f64 {
         match self {
-            Axis::Centre { .. } => 1.0,
+            Axis::Centre { unit, .. } => unit,
             _ => scale,
         }
     }
@@ -122,23 +133,30 @@ impl Axis {
 impl Frame {
     /// The frame of a run from `y0`: measured from `at` (`off = at - W/2`; the vortex centre,
     /// or a fan centre), and from the start's wall when it lies within [`WALL_FRAME_REACH`].
-    pub fn start(cell: &Cell, y0: f64, (at, off): (f64, f64), fans: Option<[f64; 2]>) -> Frame {
+    ///
+    /// Measured from its origin, both coordinates are in units of `unit` (a power of two: 1, but
+    /// for a small loop's second run in units of its own size, see
+    /// [`crate::integrate::run_loop_in`]), so that `atol` acts relative to that size, as it does
+    /// next to a wall.
+    pub fn start(
+        cell: &Cell,
+        y0: f64,
+        (at, off): (f64, f64),
+        fans: Option<[f64; 2]>,
+        unit: f64,
+    ) -> Frame {
         let w = cell.width;
         let d = y0.min(w - y0);
         let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
-        // The largest power of two not above d (its exponent bits alone), so that dividing by
-        // it is exact; for a subnormal d, the least normal power, by which division is exact too.
-        let scale = if !walls {
-            1.0
-        } else if d >= f64::MIN_POSITIVE {
-            f64::from_bits(d.to_bits() & 0x7ff0_0000_0000_0000)
-        } else {
-            f64::MIN_POSITIVE
-        };
-        let home = Axis::Centre { at, off };
+        let scale = if walls { power_of_two_at_most(d) } else { 1.0 };
+        let home = Axis::Centre { at, off, unit };
         let centre = Frame {
             y: home,
-            z: Axis::Centre { at: 0.5, off: 0.0 },
+            z: Axis::Centre {
+                at: 0.5,
+                off: 0.0,
+                unit,
+            },
             scale,
             walls,
             home,
@@ -291,68 +309,92 @@ impl Frame {
         }
     }
 
-    /// The `y` axis measured from fan centre `f` (at `y = f` in the cell).
-    fn fan_axis(width: f64, f: f64) -> Axis {
-        Axis::Centre {
-            at: f,
-            off: f - 0.5 * width,
+    /// The `y` axis measured from fan centre `f` (at `y = f` in the cell): the run's own when
+    /// it is measured from `f`, else unscaled.
+    fn fan_axis(&self, width: f64, f: f64) -> Axis {
+        match self.home {
+            Axis::Centre { at, .. } if at == f => self.home,
+            _ => Axis::Centre {
+                at: f,
+                off: f - 0.5 * width,
+                unit: 1.0,
+            },
         }
     }
 
-    /// The fan centre whose axis `y` should be measured on at cell `y` and `ζ`, if any: the one
-    /// the run is measured from already while it stays within [`FAN_LEAVE`], or one it came
-    /// within [`FAN_ENTER`] of.
-    fn fan_near(&self, width: f64, y: f64, zeta: f64) -> Option<Axis> {
-        let fans = self.fans?;
-        let reach = |f: f64| (f - 0.5 * width).abs();
-        let dist = |f: f64| (y - f).hypot(zeta);
-        let on = fans
-            .iter()
-            .find(|&&f| self.y == Self::fan_axis(width, f) && self.y != self.home);
-        if let Some(&f) = on
-            && dist(f) < FAN_LEAVE * reach(f)
-        {
-            return Some(self.y);
-        }
-        fans.iter()
-            .find(|&&f| dist(f) < FAN_ENTER * reach(f))
-            .map(|&f| Self::fan_axis(width, f))
+    /// The `y` axis a run at cell `y` and `ζ` should be measured on, if not its present one.
+    ///
+    /// Next to a fan centre (within [`FAN_ENTER`] of its distance from the vortex centre, and
+    /// until it is farther than [`FAN_LEAVE`]) that is the fan centre's axis, unscaled, unless
+    /// the run is measured from that centre already; leaving it, the run goes back to its home
+    /// or a wall's axis.
+    fn next_y(&self, width: f64, y: f64, zeta: f64) -> Option<Axis> {
+        let fans = self.fans.unwrap_or([f64::NAN; 2]);
+        let centre_at = match self.y {
+            Axis::Centre { at, .. } => Some(at),
+            _ => None,
+        };
+        // On a fan centre's axis, the run stays on it until FAN_LEAVE.
+        let near = fans.iter().copied().find(|&f| {
+            let share = if self.y == self.fan_axis(width, f) {
+                FAN_LEAVE
+            } else {
+                FAN_ENTER
+            };
+            (y - f).hypot(zeta) < share * (f - 0.5 * width).abs()
+        });
+        let want = match near {
+            Some(f) => self.fan_axis(width, f),
+            None if centre_at.is_some_and(|at| fans.contains(&at)) && self.y != self.home => {
+                if self.walls {
+                    self.home.next(y, width, self.home).unwrap_or(self.home)
+                } else {
+                    self.home
+                }
+            }
+            None if self.walls => return self.y.next(y, width, self.home),
+            None => return None,
+        };
+        (want != self.y).then_some(want)
     }
 
-    /// The frame state `s` should be measured in, when it is not this one.
+    /// The frame state `s` should be measured in, when it is not this one. The midline's axis
+    /// keeps the unit of the `y` axis when that is the run's own home, and is unscaled
+    /// otherwise.
     pub fn next<const N: usize>(&self, width: f64, s: &State<N>) -> Option<Frame> {
         if !self.walls && self.fans.is_none() {
             return None;
         }
-        let cell_y = self.cell_y(width, s[0]);
-        let on_fan = self.y != self.home && matches!(self.y, Axis::Centre { .. });
-        let y = match self.fan_near(width, cell_y, self.zeta(s[1])) {
-            Some(fan) => (fan != self.y).then_some(fan),
-            // Away from a fan centre again: the axis the walls rule would pick from the home.
-            None if on_fan => {
-                let back = if self.walls {
-                    self.home
-                        .next(cell_y, width, self.home)
-                        .unwrap_or(self.home)
-                } else {
-                    self.home
-                };
-                Some(back)
-            }
-            None if self.walls => self.y.next(cell_y, width, self.home),
-            None => None,
-        };
-        let z = if self.walls {
-            let centre_z = Axis::Centre { at: 0.5, off: 0.0 };
+        let y = self.next_y(width, self.cell_y(width, s[0]), self.zeta(s[1]));
+        let mut z = if self.walls {
+            let centre_z = Axis::Centre {
+                at: 0.5,
+                off: 0.0,
+                unit: 1.0,
+            };
             self.z.next(self.cell_z(s[1]), 1.0, centre_z)
         } else {
             None
         };
+        let new_y = y.unwrap_or(self.y);
+        if let Axis::Centre { .. } = z.unwrap_or(self.z) {
+            let unit = if new_y == self.home {
+                self.home.unit(1.0)
+            } else {
+                1.0
+            };
+            let want = Axis::Centre {
+                at: 0.5,
+                off: 0.0,
+                unit,
+            };
+            z = (want != self.z).then_some(want);
+        }
         if y.is_none() && z.is_none() {
             return None;
         }
         Some(Frame {
-            y: y.unwrap_or(self.y),
+            y: new_y,
             z: z.unwrap_or(self.z),
             ..*self
         })
@@ -363,7 +405,7 @@ impl Frame {
     #[inline]
     pub fn y_from_home(&self, width: f64, a: f64) -> f64 {
         match (self.y, self.home) {
-            (y, home) if y == home => a,
+            (y, home) if y == home => a * home.unit(1.0),
             (_, Axis::Centre { at, .. }) => self.cell_y(width, a) - at,
             _ => self.cell_y(width, a),
         }
@@ -385,7 +427,7 @@ mod tests {
     #[test]
     fn y_is_measured_from_a_fan_centre_while_passing_next_to_it() {
         let cell = Cell::new(W);
-        let home = Frame::start(&cell, 0.3, (0.5 * W, 0.0), Some(FANS));
+        let home = Frame::start(&cell, 0.3, (0.5 * W, 0.0), Some(FANS), 1.0);
         let c = FANS[1];
         let reach = c - 0.5 * W;
         // Far from both fan centres, nothing changes.
@@ -397,7 +439,8 @@ mod tests {
             fan.y,
             Axis::Centre {
                 at: c,
-                off: c - 0.5 * W
+                off: c - 0.5 * W,
+                unit: 1.0,
             }
         );
         assert_eq!(fan.z, home.z);
@@ -410,8 +453,20 @@ mod tests {
         // The span is kept from the home origin on either axis.
         let s = at(&fan, c + 0.01, 0.0);
         assert!((fan.y_from_home(W, s[0]) - (c + 0.01 - 0.5 * W)).abs() < 1e-15);
+        // A small loop's second run from next to C, in units of a power of two at most its
+        // size: the start converts exactly, and the run keeps its axis next to C.
+        let y0 = c + 3e-8;
+        let own = Frame::start(&cell, y0, (c, c - 0.5 * W), Some(FANS), 2f64.powi(-25));
+        assert_eq!(own.y.unit(1.0), 2f64.powi(-25));
+        assert_eq!(own.z.unit(1.0), 2f64.powi(-25));
+        let s = at(&own, y0, 0.0);
+        assert_eq!(s[0] * 2f64.powi(-25), y0 - c);
+        assert_eq!(own.next(W, &s), None);
+        assert_eq!(own.y_from_home(W, s[0]), y0 - c);
+        // Measured from C already, it keeps its axis farther out too.
+        assert_eq!(own.next(W, &at(&own, c - 0.25 * reach, 0.0)), None);
         // Bulk runs (no fans) and frames away from the walls never switch.
-        let bulk = Frame::start(&cell, 0.3, (0.5 * W, 0.0), None);
+        let bulk = Frame::start(&cell, 0.3, (0.5 * W, 0.0), None, 1.0);
         assert_eq!(bulk.next(W, &at(&bulk, c, 0.0)), None);
     }
 
@@ -421,7 +476,7 @@ mod tests {
         // A start 1e-8 W from the right wall: y from that wall, next to C (which lies within
         // 0.2 W of that wall) from C, then from the wall again.
         let y0 = W - 1e-8 * W;
-        let home = Frame::start(&cell, y0, (0.5 * W, 0.0), Some(FANS));
+        let home = Frame::start(&cell, y0, (0.5 * W, 0.0), Some(FANS), 1.0);
         assert_eq!(home.y, Axis::High);
         let c = FANS[1];
         // The fan centre wins while close to it...
@@ -432,7 +487,8 @@ mod tests {
             fan.y,
             Axis::Centre {
                 at: c,
-                off: c - 0.5 * W
+                off: c - 0.5 * W,
+                unit: 1.0,
             }
         );
         // ...and leaving it, still next to the wall, y goes back to the wall's frame.

@@ -28,6 +28,7 @@ pub use settings::{Settings, SettingsError};
 
 use crate::tracer::Tracer;
 use crate::wave::Region;
+pub use frame::power_of_two_at_most;
 use ode_solvers::SVector;
 pub use sampler::{Sampler, last_sample};
 pub use trace::trace;
@@ -116,6 +117,18 @@ pub fn run_loop<const N: usize, const M: usize>(
     run::<N, M>(tracer, y0, settings, Goal::Loop, None)
 }
 
+/// [`run_loop`] with the state measured from its origin in units of `unit`, a power of two:
+/// for a loop so small that `atol` (which acts on the state) would hold it to less than
+/// `rtol` of its size, run again in units of its size.
+pub fn run_loop_in<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    unit: f64,
+) -> Run<N> {
+    trace::traced::<N, M>(tracer, y0, settings, Goal::Loop, None, false, unit).run
+}
+
 /// Runs `tracer` from `(y0, 1/2)` (and `x = 0` when `N = 3`) to `goal`, sampling every `dt` when
 /// asked. `M` must be `N + 1`.
 pub fn run<const N: usize, const M: usize>(
@@ -125,7 +138,7 @@ pub fn run<const N: usize, const M: usize>(
     goal: Goal,
     dt: Option<f64>,
 ) -> Run<N> {
-    let traced = trace::traced::<N, M>(tracer, y0, settings, goal, None, dt.is_some());
+    let traced = trace::traced::<N, M>(tracer, y0, settings, goal, None, dt.is_some(), 1.0);
     let Some(dt) = dt else {
         return traced.run;
     };

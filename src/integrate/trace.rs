@@ -234,9 +234,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         goal: Goal,
         marks: Option<f64>,
         keep_pieces: bool,
+        unit: f64,
     ) -> Self {
         let fans = tracer.wave().map(|w| [w.xi_a, w.xi_c]);
-        let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0), fans);
+        let frame = Frame::start(&tracer.cell(), y0, self::origin(tracer, y0), fans, unit);
         let mut start = State::<N>::zeros();
         start[0] = y0;
         start[1] = 0.5;
@@ -502,11 +503,12 @@ pub fn trace<const N: usize, const M: usize>(
     goal: Goal,
     marks: Option<f64>,
 ) -> Traced<N> {
-    traced::<N, M>(tracer, y0, settings, goal, marks, true)
+    traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
 }
 
 /// [`trace`], keeping the pieces for samples only when `keep_pieces`; without them the
-/// [`Traced`] has no samples to give.
+/// [`Traced`] has no samples to give. The state is measured from its origin in units of `unit`
+/// ([`Frame::start`]).
 pub(super) fn traced<const N: usize, const M: usize>(
     tracer: &Tracer,
     y0: f64,
@@ -514,10 +516,11 @@ pub(super) fn traced<const N: usize, const M: usize>(
     goal: Goal,
     marks: Option<f64>,
     keep_pieces: bool,
+    unit: f64,
 ) -> Traced<N> {
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
-    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, keep_pieces);
+    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, keep_pieces, unit);
     if run.stagnant() {
         // Not a mark either: a stagnant start made none.
         run.watch.marks = None;
@@ -541,7 +544,7 @@ mod tests {
     /// A frame centred 0.1 right of the vortex centre.
     fn test_frame(tracer: &Tracer) -> Frame {
         let at = 0.5 * tracer.cell().width + 0.1;
-        Frame::start(&tracer.cell(), at, (at, 0.1), None)
+        Frame::start(&tracer.cell(), at, (at, 0.1), None, 1.0)
     }
 
     /// ode_solvers 0.6.2's Dop853 evaluates its last two stages at the wrong time (`c12`, `c13`

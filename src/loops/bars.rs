@@ -128,6 +128,7 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             stats,
             dx,
             extent,
+            unit,
             ..
         } = integrate_loop(tracer, from, c, what);
         r.check_rhs_evals += stats.rhs_evals;
@@ -144,9 +145,11 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             break;
         }
         // Rounding of the start, and the run's absolute tolerance against the loop's size:
-        // a loop smaller than `atol` is not held to its tolerance by either run.
+        // a loop smaller than `atol` (in the units its state is measured in, which the check
+        // picks as the run does: both tolerances are a hundredth of the run's) is not held to
+        // its tolerance by either run.
         let rounding = (conditioning(tracer, y0, extent)
-            + settings.atol / extent.max(f64::MIN_POSITIVE)
+            + settings.atol * unit / extent.max(f64::MIN_POSITIVE)
             + CHECK_ULPS * f64::EPSILON)
             * period;
         bar = Some(bar.unwrap_or(0.0).max(2.0 * (period - t).abs() + rounding));

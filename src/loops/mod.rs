@@ -2,7 +2,7 @@
 //! the midline in the same direction, integrated or exact, for sweeps of starts run in parallel.
 
 use crate::flow::Flow;
-use crate::integrate::{Method, Settings, Stats, Status, run_loop};
+use crate::integrate::{Method, Settings, Stats, Status, power_of_two_at_most, run_loop_in};
 use crate::number::shown;
 use crate::observe::Observer;
 use crate::tracer::{Species, StartError, Tracer};
@@ -222,6 +222,8 @@ pub fn exact_until(tracer: &Tracer, y0: f64, what: Measure, t_max: f64) -> LoopR
 /// One integrated loop, of the projected system or (for the drift) the 3-D one: what
 /// [`measure_with`] and the checks of [`measure_checked`] read off it.
 struct Loop {
+    /// The cell length of one unit of the run's state about its origin ([`integrate_loop`]).
+    unit: f64,
     status: Status,
     t: f64,
     y_end: f64,
@@ -233,17 +235,48 @@ struct Loop {
     residence: Vec<(crate::wave::Region, f64)>,
 }
 
+///
+/// A loop so small that `atol` held it to less than its `rtol` (`atol > rtol · extent`) is run
+/// again with its state in units of a power of two at most its extent, where `atol` acts
+/// relative to the loop's own size as `rtol` does: next to a fan centre such loops were off by
+/// `atol / extent` (large grains 6e-8 beyond `ỹ_C` at 50:50, a loop `1.3e-7` across: 1.4e-5 at
+/// rtol 1e-10; 2.7e-9 run again). Not where
+/// rounding alone would leave the loop `ill-conditioned` anyway ([`conditioning`]): there the
+/// velocity, a difference of terms of order 1 next to a stagnation point, is too noisy for
+/// the tolerance, and the second run stopped on `max-steps` after 2 million steps. The second
+/// run gets at most a hundred times the first's steps; if it does not come back `ok`, the
+/// first stands. Its work is counted with the first's.
 fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) -> Loop {
-    match what {
-        Measure::PeriodAndDrift => Loop::of(run_loop::<3, 4>(tracer, y0, settings)),
-        Measure::Period => Loop::of(run_loop::<2, 3>(tracer, y0, settings)),
+    let run = |settings: &Settings, unit: f64| match what {
+        Measure::PeriodAndDrift => Loop::of(run_loop_in::<3, 4>(tracer, y0, settings, unit), unit),
+        Measure::Period => Loop::of(run_loop_in::<2, 3>(tracer, y0, settings, unit), unit),
+    };
+    let first = run(settings, 1.0);
+    let extent = first.extent;
+    let small = extent > 0.0 && settings.atol > settings.rtol * extent;
+    let reachable = conditioning(tracer, y0, extent) <= CONDITIONING_SHARE * settings.rtol;
+    if first.status != Status::Ok || !settings.method.info().adaptive() || !small || !reachable {
+        return first;
     }
+    let budget = Settings {
+        max_steps: settings.max_steps.min(100 * first.stats.steps.max(100)),
+        ..*settings
+    };
+    let mut second = run(&budget, power_of_two_at_most(extent));
+    second.stats += first.stats;
+    if second.status != Status::Ok {
+        let mut first = first;
+        first.stats = second.stats;
+        return first;
+    }
+    second
 }
 
 impl Loop {
     /// What a loop's run leaves to measure; `Δx` when it ran the 3-D system.
-    fn of<const N: usize>(r: crate::integrate::Run<N>) -> Loop {
+    fn of<const N: usize>(r: crate::integrate::Run<N>, unit: f64) -> Loop {
         Loop {
+            unit,
             status: r.status,
             t: r.t,
             y_end: r.state[0],
@@ -275,6 +308,7 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
         met_wave,
         extent,
         residence,
+        ..
     } = integrate_loop(tracer, y0, settings, what);
     let seen = (met_wave, extent);
     let (status, reason) = earned(tracer, y0, settings, status, t, y_end, seen);
@@ -375,23 +409,6 @@ fn earned(
             );
             return (Status::IllConditioned, Some(why));
         }
-        // A small loop (under 1e-3 W across) that starts within 1 % of its size from a fan
-        // centre passes where the fan formula (6.21) or (6.27), continued across a step, is
-        // singular: there the embedded error estimate of dop853 was seen to pass steps that
-        // left the period 10⁴ times its tolerance off (50:50, small grains 1e-7 right of A;
-        // dopri5 and the exact reference agree there).
-        if let Some(w) = tracer.wave() {
-            let to_centre = (y0 - w.xi_a).abs().min((y0 - w.xi_c).abs());
-            if to_centre < NEAR_FAN_CENTRE * extent && extent < SMALL_LOOP * w.width {
-                let why = format!(
-                    "a loop {} across starting {} from a fan centre, where dop853's error \
-                     estimate was seen to be fooled",
-                    shown(extent),
-                    shown(to_centre)
-                );
-                return (Status::IllConditioned, Some(why));
-            }
-        }
     }
     (Status::Ok, None)
 }
@@ -435,15 +452,6 @@ fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<Strin
 /// The share of `rtol W/d` seen to reach the period of a loop through the wave that starts
 /// `d` from a wall (2e-3 at most, see [`along_the_fans`]), rounded up.
 const WALL_SHARE: f64 = 1e-2;
-
-/// A loop under this share of `W` across is small: next to a fan centre its steps reach the
-/// singular point of the continued fan formula.
-const SMALL_LOOP: f64 = 1e-3;
-
-/// A small loop that starts within this share of its own size from a fan centre (A or C) is
-/// ill-conditioned: dop853's error estimate was seen to pass steps that left its period 10⁴
-/// times its tolerance off (50:50, small grains 1e-7 right of A).
-const NEAR_FAN_CENTRE: f64 = 1e-2;
 
 /// The relative error that rounding alone may put on the period of a loop from `y0` reaching
 /// `extent` across the cell. A loop that shrinks onto a fan centre (figure 15) is computed from
