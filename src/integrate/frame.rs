@@ -420,6 +420,15 @@ mod tests {
     /// A and C of the 30:70 wave at Λ = 3/2 (`stripes wave`).
     const FANS: [f64; 2] = [0.9974967602555002, 1.5030509911798233];
 
+    /// `y` measured from C, unscaled.
+    fn unscaled_at_c() -> Axis {
+        Axis::Centre {
+            at: FANS[1],
+            off: FANS[1] - 0.5 * W,
+            unit: 1.0,
+        }
+    }
+
     fn at(frame: &Frame, y: f64, zeta: f64) -> State<2> {
         frame.of_cell(W, &State::<2>::new(y, 0.5 + zeta))
     }
@@ -435,14 +444,7 @@ mod tests {
         // Within FAN_ENTER of C, y is measured from C.
         let near = at(&home, c, -0.09 * reach);
         let fan = home.next(W, &near).expect("switches next to C");
-        assert_eq!(
-            fan.y,
-            Axis::Centre {
-                at: c,
-                off: c - 0.5 * W,
-                unit: 1.0,
-            }
-        );
+        assert_eq!(fan.y, unscaled_at_c());
         assert_eq!(fan.z, home.z);
         // Between FAN_ENTER and FAN_LEAVE it stays (hysteresis), and beyond it goes home.
         assert_eq!(fan.next(W, &at(&fan, c + 0.15 * reach, 0.0)), None);
@@ -483,14 +485,7 @@ mod tests {
         let fan = home
             .next(W, &at(&home, c, 1e-4))
             .expect("switches next to C");
-        assert_eq!(
-            fan.y,
-            Axis::Centre {
-                at: c,
-                off: c - 0.5 * W,
-                unit: 1.0,
-            }
-        );
+        assert_eq!(fan.y, unscaled_at_c());
         // ...and leaving it, still next to the wall, y goes back to the wall's frame.
         let back = fan.next(W, &at(&fan, W - 0.05, 0.0)).expect("leaves C");
         assert_eq!(back.y, Axis::High);
