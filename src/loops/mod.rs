@@ -253,7 +253,10 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
     };
     let first = run(settings, 1.0);
     let extent = first.extent;
-    let small = extent > 0.0 && settings.atol > settings.rtol * extent;
+    let unit = power_of_two_at_most(extent);
+    // A loop of order 1 gains nothing from a unit of its own order (an `atol` set far above
+    // `rtol` made every loop "small" and doubled the work of all of them).
+    let small = extent > 0.0 && settings.atol > settings.rtol * extent && unit <= SMALL_UNIT;
     let reachable = conditioning(tracer, y0, extent) <= CONDITIONING_SHARE * settings.rtol;
     if first.status != Status::Ok || !settings.method.info().adaptive() || !small || !reachable {
         return first;
@@ -262,7 +265,7 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
         max_steps: settings.max_steps.min(100 * first.stats.steps.max(100)),
         ..*settings
     };
-    let mut second = run(&budget, power_of_two_at_most(extent));
+    let mut second = run(&budget, unit);
     second.stats += first.stats;
     if second.status != Status::Ok {
         let mut first = first;
@@ -448,6 +451,10 @@ fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<Strin
         )
     })
 }
+
+/// The largest unit a small loop is run again in ([`integrate_loop`]): loops under `1/32`
+/// across (in units of the depth).
+const SMALL_UNIT: f64 = 1.0 / 64.0;
 
 /// The share of `rtol W/d` seen to reach the period of a loop through the wave that starts
 /// `d` from a wall (2e-3 at most, see [`along_the_fans`]), rounded up.
