@@ -235,13 +235,13 @@ struct Loop {
     residence: Vec<(crate::wave::Region, f64)>,
 }
 
+/// One loop by an integrator.
 ///
 /// A loop so small that `atol` held it to less than its `rtol` (`atol > rtol · extent`) is run
 /// again with its state in units of a power of two at most its extent, where `atol` acts
 /// relative to the loop's own size as `rtol` does: next to a fan centre such loops were off by
 /// `atol / extent` (large grains 6e-8 beyond `ỹ_C` at 50:50, a loop `1.3e-7` across: 1.4e-5 at
-/// rtol 1e-10; 2.7e-9 run again). Not where
-/// rounding alone would leave the loop `ill-conditioned` anyway ([`conditioning`]): there the
+/// rtol 1e-10; 2.7e-9 run again). Not where rounding alone would leave the loop `ill-conditioned` anyway ([`conditioning`]): there the
 /// velocity, a difference of terms of order 1 next to a stagnation point, is too noisy for
 /// the tolerance, and the second run stopped on `max-steps` after 2 million steps. The second
 /// run gets at most a hundred times the first's steps; if it does not come back `ok`, the
