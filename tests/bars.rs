@@ -291,3 +291,67 @@ fn next_to_a_fan_centre_the_error_stalls_and_the_bar_still_covers_it() {
         other.t
     );
 }
+
+/// A check gets at most a hundred times the run's steps (at least 100,000): next to C at
+/// Λ = 100 (30:70), a check of a 68-step run that never converged went on to the full two million
+/// steps (15.8 million right-hand sides) to end `uncertain` anyway. A check that needed 17,000
+/// steps after a run of 80 (`atol` 1e-20) still finishes, and its loop stays `ok`.
+#[test]
+fn a_check_that_does_not_converge_stops_at_its_budget() {
+    let wave = Wave::solve(100.0, 1.85, 0.7).unwrap();
+    let large = Tracer::new(Species::Large, Some(wave), wave.cell);
+    let r = measure_checked(
+        &large,
+        1.2990323653280829,
+        &Solver::Integrate(Settings::default()),
+        Measure::Period,
+    );
+    assert_eq!(r.status, Status::Uncertain, "{:?}", r.reason);
+    assert!(
+        r.reason.as_deref().unwrap().contains("after"),
+        "{:?}",
+        r.reason
+    );
+    assert!(
+        r.check_rhs_evals < 2_000_000,
+        "{} evaluations",
+        r.check_rhs_evals
+    );
+    let loose = Settings {
+        rtol: 1e-8,
+        atol: 1e-20,
+        ..Settings::default()
+    };
+    let r = measure_checked(
+        &large,
+        1.2990323652280793,
+        &Solver::Integrate(loose),
+        Measure::Period,
+    );
+    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
+}
+
+/// `max-steps` means the run took its `max_steps`. A crossing whose location fails (the
+/// integration in the event function stops on its own cap) is `event-failed`: small grains
+/// 1e-12 left of C at Λ = 0.2, 99:1, were `max-steps` after 418,595 of 2,000,000 steps.
+#[test]
+fn a_crossing_that_cannot_be_located_is_event_failed_not_max_steps() {
+    let wave = Wave::solve(0.2, 1.85, 0.01).unwrap();
+    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
+    let settings = Settings::default();
+    let r = stripes::loops::measure(&small, wave.xi_c - 1e-12, &settings);
+    assert_eq!(r.status, Status::EventFailed, "{:?}", r.reason);
+    for (sp, y0) in [
+        (Species::Small, wave.xi_c - 1e-9),
+        (Species::Large, wave.xi_a + 1e-12),
+        (Species::Large, wave.xi_c + 1e-12),
+    ] {
+        let t = Tracer::new(sp, Some(wave), wave.cell);
+        let r = stripes::loops::measure(&t, y0, &settings);
+        assert!(
+            r.status != Status::MaxSteps || r.steps >= settings.max_steps,
+            "{sp:?} at {y0}: max-steps after {} steps",
+            r.steps
+        );
+    }
+}

@@ -166,3 +166,40 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
         }
     }
 }
+
+/// A fan centre inside the wall band (Λ = 0.05, 99:1: `ξ_A = 3.2e-5`) is left to the wall's
+/// frame. Measured from A, unscaled, as a fan centre farther out is, the large grains' loop from
+/// `ξ_A + 1e-12` (which runs round the cell about `3.2e-5` from its boundary) kept that distance
+/// only to `atol`: 1.9e-6 off, with checks that stopped on `max-steps`. In the wall's frame it is
+/// `ok`, and its bar covers both Dormand-Prince pairs at rtol 1e-13 with `atol` 1e-20.
+#[test]
+fn a_fan_centre_inside_the_wall_band_is_left_to_the_walls_frame() {
+    let wave = Wave::solve(0.05, WIDTH, 0.01).unwrap();
+    assert!(
+        wave.xi_a < 1e-4,
+        "A is no longer next to the wall: {}",
+        wave.xi_a
+    );
+    let large = Tracer::new(Species::Large, Some(wave), wave.cell);
+    let y0 = wave.xi_a + 1e-12;
+    let r = measure_checked(
+        &large,
+        y0,
+        &Solver::Integrate(Settings::default()),
+        Measure::Period,
+    );
+    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
+    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+    for method in [Method::Dop853Regions, Method::Dopri5Regions] {
+        let tight = Settings {
+            method,
+            rtol: 1e-13,
+            atol: 1e-20,
+            ..Settings::default()
+        };
+        let o = stripes::loops::measure(&large, y0, &tight);
+        assert_eq!(o.status, Status::Ok, "{method:?}: {:?}", o.reason);
+        let o = o.period.unwrap();
+        assert!((t - o).abs() <= bar, "{t} ± {bar:e}, {method:?} {o}");
+    }
+}

@@ -142,10 +142,13 @@ pub(super) struct Henon<'a, const M: usize> {
     pub frame: Frame,
     pub crossing: Crossing,
     pub form: EventForm,
+    /// Its evaluations, which ode_solvers does not report for a run that fails.
+    pub evals: &'a std::cell::Cell<u64>,
 }
 
 impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
     fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
+        self.evals.set(self.evals.get() + 1);
         let p = self.frame.point(&self.tracer.cell(), s[1], s[2]);
         let (vy, vz) = self.tracer.velocity_at(self.frozen, &p);
         let (_, (gy, gz)) = event_in(
@@ -206,12 +209,14 @@ pub(super) fn locate<const N: usize, const M: usize>(
     for i in 0..N {
         ext[i + 1] = s0[i];
     }
+    let evals = std::cell::Cell::new(0);
     let sys = Henon::<M> {
         tracer,
         frozen,
         frame,
         crossing,
         form,
+        evals: &evals,
     };
     let end = if g0 == 0.0 {
         Some((0.0, ext))
@@ -231,7 +236,16 @@ pub(super) fn locate<const N: usize, const M: usize>(
             10_000,
             false,
         );
-        *stats += d.result?;
+        // A crossing that cannot be located is the event's failure, not the run's: its
+        // integration in `g` stopping on its own step cap was reported as `max-steps` of a
+        // run far below its `max_steps`, and its work went uncounted.
+        match d.result {
+            Ok(s) => *stats += s,
+            Err(_) => {
+                stats.rhs_evals += evals.get();
+                return Err(Status::EventFailed);
+            }
+        }
         d.last
     };
     let (_, e) = end.ok_or(Status::EventFailed)?;

@@ -55,9 +55,9 @@ const ENTER: f64 = 0.2;
 const LEAVE: f64 = 0.3;
 
 /// A run's `y` is measured from a fan centre (A or C) while the tracer is closer to it than
-/// this share of the centre's own distance from the vortex centre, and from its own origin (or
-/// a wall) again farther than [`FAN_LEAVE`] of it. Next to a fan centre the field changes on
-/// the scale of the distance to it (the fans (6.21), (6.27) are functions of the angle about
+/// this share of the centre's own distance from the vortex centre (or of four times its
+/// distance from the nearer wall, [`fan_reach`]), and from its own origin (or a wall) again
+/// farther than [`FAN_LEAVE`] of it. Next to a fan centre the field changes on the scale of the distance to it (the fans (6.21), (6.27) are functions of the angle about
 /// A or C), while a `y` measured from the vortex centre keeps that distance only to the
 /// tolerances acting on `|ξ - W/2|`. A loop that starts `d` from a side wall passes both: small
 /// grains by the left wall cross the midline again about `0.75 d` left of C, large grains by
@@ -65,6 +65,16 @@ const LEAVE: f64 = 0.3;
 /// periods were off by `10³-10⁴ rtol` at `d = 1e-6 W`, growing like `1/d`.
 pub const FAN_ENTER: f64 = 0.1;
 const FAN_LEAVE: f64 = 0.2;
+
+/// The distance from fan centre `f` that [`FAN_ENTER`] and [`FAN_LEAVE`] are shares of: its
+/// distance from the vortex centre, or four times its distance from the nearer wall when that
+/// is less, so that the fan's axis (out to `0.8` of that distance) never takes `y` from a
+/// wall's frame along the wall itself. Capped at the wall distance itself, C at 30:70 (0.35 from
+/// the right wall) lost the reach that halves the figure-15 sweep's largest error (large
+/// grains: 3.9e-10 of the period became 8.4e-10 again).
+fn fan_reach(width: f64, f: f64) -> f64 {
+    (f - 0.5 * width).abs().min(4.0 * f.min(width - f))
+}
 
 /// The largest power of two not above `d > 0` (its exponent bits alone), so that dividing by
 /// it is exact; for a subnormal `d`, the least normal power, by which division is exact too.
@@ -150,6 +160,20 @@ impl Frame {
         let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
         let scale = if walls { power_of_two_at_most(d) } else { 1.0 };
         let home = Axis::Centre { at, off, unit };
+        // A fan centre inside the wall band is left to the wall's frame, which holds both the
+        // distance from the wall and from the centre in units of the start's distance; measured
+        // from the centre, unscaled, a loop `d` from the wall keeps `d` only to `atol` (large
+        // grains at `ξ_A + 1e-12`, Λ = 0.05, 99:1, where `ξ_A = 3.2e-5`: 1.5e-5 off, and
+        // uncertain, where the wall's frame alone gives 4e-8 and `ok`).
+        let fans = fans.map(|fs| {
+            fs.map(|f| {
+                if walls && f.min(w - f) < WALL_FRAME_REACH * w {
+                    f64::NAN
+                } else {
+                    f
+                }
+            })
+        });
         let centre = Frame {
             y: home,
             z: Axis::Centre {
@@ -341,7 +365,7 @@ impl Frame {
             } else {
                 FAN_ENTER
             };
-            (y - f).hypot(zeta) < share * (f - 0.5 * width).abs()
+            (y - f).hypot(zeta) < share * fan_reach(width, f)
         });
         let want = match near {
             Some(f) => self.fan_axis(width, f),
@@ -438,7 +462,11 @@ mod tests {
         let cell = Cell::new(W);
         let home = Frame::start(&cell, 0.3, (0.5 * W, 0.0), Some(FANS), 1.0);
         let c = FANS[1];
+        // C's reach is its distance from the vortex centre: it lies nearer the right wall, but
+        // not four times nearer; a centre 1/16 from the left wall reaches four times that.
         let reach = c - 0.5 * W;
+        assert_eq!(fan_reach(W, c), reach);
+        assert_eq!(fan_reach(W, 0.0625), 0.25);
         // Far from both fan centres, nothing changes.
         assert_eq!(home.next(W, &at(&home, c - 0.5 * reach, 0.0)), None);
         // Within FAN_ENTER of C, y is measured from C.

@@ -602,6 +602,7 @@ mod tests {
                         _ => Crossing::Wave(Boundary::ShockBc),
                     },
                     form,
+                    evals: &std::cell::Cell::new(0),
                 };
                 let e = SVector::<f64, 4>::new(3.0, 0.2, 0.13, 0.4);
                 let mut d0 = SVector::<f64, 4>::zeros();

@@ -3,7 +3,7 @@
 
 use super::{
     Loop, LoopResult, Measure, Observer, Solver, Tracer, conditioning, each_start, integrate_loop,
-    measure_with,
+    measure_with, rerun_budget,
 };
 use crate::integrate::{Settings, Status};
 use crate::number::shown;
@@ -82,13 +82,17 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 /// leaves room for a method that converges unevenly across the wave's shocks (the plain
 /// methods, seen up to 4.7 times beyond a single change). An `ok` loop whose bar exceeds
 /// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or whose check did not close, is `uncertain`,
-/// and keeps its period and bar. The closed form carries its quadrature's estimate.
+/// and keeps its period and bar; a check may take at most a hundred times the run's steps
+/// ([`rerun_budget`]). The closed form carries its quadrature's estimate.
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let mut r = measure_with(tracer, y0, solver, what);
     let (Solver::Integrate(settings), Some(period)) = (solver, r.period) else {
         return r;
     };
-    let check = check_settings(settings);
+    let check = Settings {
+        max_steps: rerun_budget(settings, r.steps),
+        ..check_settings(settings)
+    };
     let mut checks = vec![check];
     // Next to a fan centre the run's error was seen to stall as its tolerance falls (the
     // continued fan formula (6.21)/(6.27) inside a step), and a check by the same scheme
@@ -136,8 +140,13 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
         // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),
         // and a fallback a few times tighter than the run did the same.
         if !(status == Status::Ok && t.is_finite() && t > 0.0) {
+            let cap = if status == Status::MaxSteps {
+                format!(" after {} steps", c.max_steps)
+            } else {
+                String::new()
+            };
             failed.push(format!(
-                "{} at rtol {} ended {}",
+                "{} at rtol {} ended {}{cap}",
                 c.method.info().name,
                 shown(c.rtol),
                 status.name()

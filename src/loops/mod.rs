@@ -262,7 +262,7 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
         return first;
     }
     let budget = Settings {
-        max_steps: settings.max_steps.min(100 * first.stats.steps.max(100)),
+        max_steps: rerun_budget(settings, first.stats.steps),
         ..*settings
     };
     let mut second = run(&budget, unit);
@@ -274,6 +274,20 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
     }
     second
 }
+
+/// The most steps a second run of a loop may take, a small loop's ([`integrate_loop`]) or a
+/// check ([`measure_checked`]), after a first that took `steps`: a hundred times as many (at
+/// least 100,000: a check at `atol` 1e-20 of a run of 80 steps took 17,000), within the
+/// settings' own `max_steps`. At a hundredth of the tolerance a
+/// Dormand-Prince pair needs 1.8-2.5 times the steps; next to a fan centre checks that never
+/// converge ran to the full two million steps (15.8 million right-hand sides, 1.4 s, for large
+/// grains 5e-15 beyond `ξ_C` at Λ = 100, 30:70, whose run took 68 steps).
+fn rerun_budget(settings: &Settings, steps: u64) -> u64 {
+    settings.max_steps.min(RERUN_STEPS * steps.max(1_000))
+}
+
+/// See [`rerun_budget`].
+const RERUN_STEPS: u64 = 100;
 
 impl Loop {
     /// What a loop's run leaves to measure; `Δx` when it ran the 3-D system.
