@@ -228,3 +228,44 @@ fn exact_loops_report_no_work_and_mirror_for_50_50() {
         assert!(rel < 1e-12, "y0={y0}: {rel:e}");
     }
 }
+
+/// A loop out of the quadrature's reach says how far: the summed estimate against the share
+/// allowed, and the piece that carries the most (issue 18 item 5's case, large grains 6e-8
+/// beyond `ỹ_C` at 50:50, where the upper fan's piece alone is over the 1e-12 allowed). The
+/// numbers are those of the same loop taken with any estimate accepted.
+#[test]
+fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
+    use stripes::reference::{ReferenceError, exact_loop_within};
+    let wave = Wave::solve(1.5, 1.85, 0.5).unwrap();
+    let large = Tracer::new(Species::Large, Some(wave), wave.cell);
+    let y0 = 1.2179343432964291;
+    let Err(ReferenceError::Unconverged {
+        estimate,
+        share,
+        period,
+        largest,
+        piece,
+        ..
+    }) = exact_loop(&large, y0)
+    else {
+        panic!("the closed form now reaches the issue's case: update README item 5");
+    };
+    let all = exact_loop_within(&large, y0, 1.0).unwrap();
+    let sum: f64 = all.pieces.iter().map(|p| p.time_error).sum();
+    let worst = all
+        .pieces
+        .iter()
+        .max_by(|a, b| a.time_error.total_cmp(&b.time_error))
+        .unwrap();
+    assert_eq!((estimate, period), (sum, all.period));
+    assert_eq!((largest, piece), (worst.time_error, worst.name));
+    assert!(
+        estimate > share * period,
+        "{estimate} within {share} of {period}"
+    );
+    assert_eq!(piece, "upper-fan");
+    let r = exact(&large, y0, Measure::Period);
+    assert_eq!(r.status, Status::OutOfReach);
+    let why = r.reason.unwrap();
+    assert!(why.contains("upper-fan") && why.contains("1e-12"), "{why}");
+}

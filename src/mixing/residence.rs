@@ -41,11 +41,9 @@ pub fn loop_residence(
     let period: f64 = pieces.iter().map(|(_, p)| p.time).sum();
     let advance: f64 = pieces.iter().map(|(_, p)| p.x).sum();
     let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error).sum();
-    if time_error.is_nan() || time_error > quadrature_share * period {
-        return Err(ReferenceError::OutOfReach(
-            y0,
-            "the quadrature of the time along the path did not converge",
-        ));
+    let all: Vec<_> = pieces.iter().map(|(_, p)| *p).collect();
+    if let Some(e) = crate::reference::unconverged(y0, &all, period, quadrature_share) {
+        return Err(e);
     }
     Ok(LoopResidence {
         period,

@@ -105,12 +105,28 @@ pub enum ReferenceError {
     /// A start the closed-form paths of appendices A and B do not cover.
     #[error("y0 = {0}: outside the reach of the closed-form paths: {1}")]
     OutOfReach(f64, &'static str),
+    /// A start whose quadrature's error estimate is over the share of its period allowed.
+    #[error(
+        "y0 = {y0}: outside the reach of the closed-form paths: the quadrature of the time along \
+         the path did not converge: its error estimate {estimate:e} is over {share:e} of the \
+         period it gives, {period} (the largest part, {largest:e}, in its {piece} piece)"
+    )]
+    Unconverged {
+        y0: f64,
+        estimate: f64,
+        share: f64,
+        period: f64,
+        largest: f64,
+        piece: &'static str,
+    },
 }
 
 impl ReferenceError {
     pub fn status(&self) -> Status {
         match self {
-            ReferenceError::OutOfReach(..) => Status::OutOfReach,
+            ReferenceError::OutOfReach(..) | ReferenceError::Unconverged { .. } => {
+                Status::OutOfReach
+            }
             _ => Status::NoReturn,
         }
     }
@@ -155,14 +171,29 @@ pub fn exact_loop_within(
         Species::Large => large::large_loop(wave, y0),
     }?;
     // The quadrature of each piece's time must have converged to the last digits it can.
-    let error: f64 = e.pieces.iter().map(|p| p.time_error).sum();
-    if error.is_nan() || error > share * e.period {
-        return Err(ReferenceError::OutOfReach(
-            y0,
-            "the quadrature of the time along the path did not converge",
-        ));
+    unconverged(y0, &e.pieces, e.period, share).map_or(Ok(e), Err)
+}
+
+/// Why a loop of `pieces` is out of reach when their quadratures' summed error estimate is
+/// over `share` of `period` (or not a number), naming the piece that carries the most: the
+/// user sees how far the estimate is from what is allowed, and where (next to a fan centre, the
+/// fan the path crawls round).
+pub fn unconverged(y0: f64, pieces: &[Piece], period: f64, share: f64) -> Option<ReferenceError> {
+    let estimate: f64 = pieces.iter().map(|p| p.time_error).sum();
+    if !(estimate.is_nan() || estimate > share * period) {
+        return None;
     }
-    Ok(e)
+    let worst = pieces
+        .iter()
+        .max_by(|a, b| a.time_error.total_cmp(&b.time_error))?;
+    Some(ReferenceError::Unconverged {
+        y0,
+        estimate,
+        share,
+        period,
+        largest: worst.time_error,
+        piece: worst.name,
+    })
 }
 
 /// The largest quadrature error estimate accepted, relative to the period.
