@@ -20,6 +20,7 @@ mod sampler;
 pub mod settings;
 pub mod stepper;
 mod trace;
+mod watch;
 
 pub use events::Crossing;
 pub use method::{Info, Method, Scheme};

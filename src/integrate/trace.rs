@@ -10,134 +10,10 @@ use super::rhs::Rhs;
 use super::sampler::Marks;
 use super::settings::Settings;
 use super::stepper::{Span, drive};
+use super::watch::{Segment, Stop, Watch};
 use super::{Goal, Piece, Run, State, Traced};
-use crate::tracer::{Place, Tracer};
+use crate::tracer::Tracer;
 use crate::wave::Region;
-use ode_solvers::dop_shared::System;
-
-/// What stopped an integration segment.
-#[derive(Debug, Clone, Copy, PartialEq)]
-enum Stop {
-    /// The midline crossed in the loop's own direction.
-    LoopEnd,
-    /// Into a region with another formula, across one known boundary.
-    Boundary(Place, Crossing),
-    /// Across more than one boundary in one step: retry with shorter steps.
-    Ambiguous,
-    /// Near a wall, or away from one: go on measured from this frame ([`super::frame`]).
-    Reframe(Frame),
-}
-
-/// What a segment's observer keeps between accepted steps.
-struct Watch<const N: usize> {
-    place: Place,
-    /// Sign of `z - 1/2` at the last state off the midline.
-    side: f64,
-    /// Sign of `dz/dt` at the start: the loop ends crossing the midline this way.
-    direction: f64,
-    prev_t: f64,
-    prev: State<N>,
-    last_t: f64,
-    last: State<N>,
-    stop: Option<Stop>,
-    /// Where the tracer leaves its own pure region, when it is in one ([`events::pure_exit`]).
-    exit: Option<events::Exit>,
-    /// Whether any step end or event so far lay outside the pure regions.
-    met_wave: bool,
-    /// The least and greatest `y` at the step ends so far, measured from the run's own origin
-    /// ([`Frame::y_from_home`]).
-    span: (f64, f64),
-    /// States at fixed intervals, when asked for ([`Traced::marks`]).
-    marks: Option<Marks<N>>,
-}
-
-impl<const N: usize> Watch<N> {
-    /// What the run has seen of the field so far: whether it met the wave, and its span.
-    fn seen(&self) -> (bool, (f64, f64)) {
-        (self.met_wave, self.span)
-    }
-}
-
-/// One stretch of a run with one frozen formula, watched after every accepted step.
-struct Segment<'a, const N: usize> {
-    rhs: Rhs<'a>,
-    regions: bool,
-    watch: &'a mut Watch<N>,
-}
-
-impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
-    fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
-        self.rhs.eval(s, d);
-    }
-
-    fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
-        let w = &mut *self.watch;
-        w.prev_t = w.last_t;
-        w.prev = w.last;
-        w.last_t = t;
-        w.last = *s;
-        let off = self.rhs.frame.zeta(s[1]);
-        let side = if off > 0.0 {
-            1.0
-        } else if off < 0.0 {
-            -1.0
-        } else {
-            w.side
-        };
-        let ends = w.side == -w.direction && side == w.direction;
-        let frame = self.rhs.frame;
-        let cell = self.rhs.tracer.cell();
-        let place = self.rhs.tracer.place_at(&frame.point(&cell, s[0], s[1]));
-        w.met_wave |= !place.region.is_pure();
-        let y = frame.y_from_home(cell.width, s[0]);
-        w.span = (w.span.0.min(y), w.span.1.max(y));
-        if self.regions {
-            if !w.place.same_formula(place) {
-                w.stop = Some(if ends {
-                    Stop::Ambiguous
-                } else {
-                    match events::crossing(w.place, place) {
-                        Some(c) => Stop::Boundary(place, c),
-                        None => Stop::Ambiguous,
-                    }
-                });
-                return true;
-            }
-            if let Some(exit) = w.exit {
-                let angle =
-                    |s: &State<N>| cell.turn_angle(frame.eta(cell.width, s[0]), frame.zeta(s[1]));
-                let (from, to) = (angle(&w.prev), angle(s));
-                if exit.passed(from, to) {
-                    // Through a sliver of the wave and out again within one step.
-                    w.stop = Some(if ends {
-                        Stop::Ambiguous
-                    } else {
-                        Stop::Boundary(exit.to, exit.crossing)
-                    });
-                    return true;
-                }
-            }
-            w.place = place;
-        }
-        if ends {
-            w.stop = Some(Stop::LoopEnd);
-            return true;
-        }
-        w.side = side;
-        if let Some(m) = w.marks.as_mut() {
-            let mut f = State::<N>::zeros();
-            self.rhs.eval(s, &mut f);
-            let f0 = m.f_last;
-            m.between(&frame, cell.width, (w.prev_t, &w.prev, &f0), (t, s, &f));
-            m.f_last = f;
-        }
-        if let Some(next) = frame.next(cell.width, s) {
-            w.stop = Some(Stop::Reframe(next));
-            return true;
-        }
-        false
-    }
-}
 
 /// Where a run's state is measured from: the cell `y` of the origin and its `η`. The vortex
 /// centre, unless the start lies within a tenth of its distance from the centre of a fan (A or
@@ -540,6 +416,7 @@ mod tests {
     use crate::wave::{Boundary, Region, Wave};
     use events::{EventForm, Henon};
     use ode_solvers::SVector;
+    use ode_solvers::dop_shared::System;
 
     /// A frame centred 0.1 right of the vortex centre.
     fn test_frame(tracer: &Tracer) -> Frame {

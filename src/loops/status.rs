@@ -1,0 +1,143 @@
+//! What a finished loop has earned: `ok` only for a closed, finite loop that met the wave
+//! exactly when its closed form does, whose start rounding alone cannot move past its
+//! tolerance; and the loops flagged before any work.
+
+use crate::integrate::{Settings, Status};
+use crate::number::shown;
+use crate::tracer::Tracer;
+
+/// How far a loop may come back from its start and still be `ok`: for an adaptive method, a
+/// thousand times its tolerance on the loop's own size (the distance of the start from the
+/// centre), which the sweeps of figure 15 stay a hundred times below; for rk4, which promises no
+/// tolerance, the loop's size itself.
+pub fn closure_bound(tracer: &Tracer, y0: f64, settings: &Settings) -> f64 {
+    let size = (y0 - 0.5 * tracer.cell().width).abs();
+    if settings.method.info().adaptive() {
+        1e3 * (settings.rtol * size + settings.atol)
+    } else {
+        size
+    }
+}
+
+/// The status a finished loop has earned: `ok` only for a positive finite period, a closure
+/// within [`closure_bound`], and a path seen in the wave exactly when the closed form of its
+/// start says it passes through it.
+pub(super) fn earned(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    status: Status,
+    period: f64,
+    y_end: f64,
+    (met_wave, extent): (bool, f64),
+) -> (Status, Option<String>) {
+    if status == Status::NoReturn {
+        let why = if tracer.at_rest(y0) {
+            "the start is a stagnation point: the grain is at rest there".to_string()
+        } else {
+            format!("no loop closed by t_max = {}", shown(settings.t_max))
+        };
+        return (status, Some(why));
+    }
+    if status != Status::Ok {
+        return (status, None);
+    }
+    if !(period.is_finite() && period > 0.0) {
+        let why = format!("period {} is not a positive finite number", shown(period));
+        return (Status::BadPeriod, Some(why));
+    }
+    // rk4 checks its end time only between its fixed steps' loops; a loop it closes past
+    // `t_max` is one no adaptive run would have closed (seen: 25,749 for a period of about 15).
+    if period > settings.t_max {
+        let why = format!(
+            "the loop closed at {}, past t_max = {}",
+            shown(period),
+            shown(settings.t_max)
+        );
+        return (Status::NoReturn, Some(why));
+    }
+    let closure = (y_end - y0).abs();
+    let bound = closure_bound(tracer, y0, settings);
+    if closure.is_nan() || closure > bound {
+        let why = format!(
+            "came back {} from its start, more than closure_bound {}",
+            shown(closure),
+            shown(bound)
+        );
+        return (Status::OpenLoop, Some(why));
+    }
+    if met_wave != tracer.loop_meets_wave(y0) {
+        let why = if met_wave {
+            "seen in the wave, but by the closed form of its start its loop stays outside it"
+        } else {
+            "never seen in the wave, but by the closed form of its start its loop passes through it"
+        };
+        return (Status::MissedWave, Some(why.into()));
+    }
+    if settings.method.info().adaptive() {
+        let allowed = CONDITIONING_SHARE * settings.rtol;
+        let rounding = conditioning(tracer, y0, extent);
+        if rounding > allowed {
+            let why = format!(
+                "rounding alone may put {} on its period, more than the {} allowed",
+                shown(rounding),
+                shown(allowed)
+            );
+            return (Status::IllConditioned, Some(why));
+        }
+    }
+    (Status::Ok, None)
+}
+
+/// How far past its tolerance a loop's relative error may be put by rounding before it is
+/// flagged: the allowance is `10⁴ rtol`.
+pub(super) const CONDITIONING_SHARE: f64 = 1e4;
+
+/// Why a loop through the wave that starts next to a wall is not integrated, if it is not.
+///
+/// Such a loop runs along the edges of the fans at about its own distance `d` from them: small
+/// grains by the left wall from the foot of the upper fan at the surface down to C and on to
+/// the foot of the lower fan at the base (crossing the midline about `0.75 d` left of C), large
+/// grains by the right wall the same way through A. Those edges lie in the cell's interior,
+/// where no frame measures a distance from them: the tolerances act on coordinates of order 1,
+/// so the period's error grows like `rtol W/d`. Measured (dop853-regions at rtol 1e-10 against
+/// rtol 1e-13): 3e-4 of `rtol W/d` at `1e-5` and `1e-6 W` for small grains at 30:70, the
+/// error made half in each fan; 2e-3 for dopri5-regions, small grains `5.4e-8 W` from the wall
+/// at 90:10, Λ = 2 (found by `tests/trust.rs`). With [`WALL_SHARE`] of it allowed, the loops
+/// within `WALL_SHARE / CONDITIONING_SHARE = 1e-6 W` of their wall are flagged before any work
+/// (they cost up to 15 million right-hand sides at `1e-12 W`).
+pub(super) fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<String> {
+    let allowed = CONDITIONING_SHARE * settings.rtol;
+    let width = tracer.cell().width;
+    let wall = y0.min(width - y0);
+    let flagged = settings.method.info().adaptive()
+        && tracer.wave().is_some()
+        && tracer.loop_meets_wave(y0)
+        && WALL_SHARE * settings.rtol * width / wall > allowed;
+    flagged.then(|| {
+        format!(
+            "a loop through the wave starting {} from a wall runs along the fans' edges at \
+             about that distance, where its tolerance acts on distances of order 1: it may put \
+             more than the {} allowed on its period",
+            shown(wall),
+            shown(allowed)
+        )
+    })
+}
+
+/// The share of `rtol W/d` seen to reach the period of a loop through the wave that starts
+/// `d` from a wall (2e-3 at most, see [`along_the_fans`]), rounded up.
+const WALL_SHARE: f64 = 1e-2;
+
+/// The relative error that rounding alone may put on the period of a loop from `y0` reaching
+/// `extent` across the cell. A loop that shrinks onto a fan centre (figure 15) is computed from
+/// differences of positions and of `ψ` that lose digits in proportion (the fan formulas (6.21),
+/// (6.27) divide by the distance to A or C): about `1000 ulp(y)/extent`, measured against the
+/// exact reference (errors came out below it at every tolerance of every method). Next to a
+/// wall nothing is lost: the run measures from the wall ([`crate::integrate`]'s frames), where
+/// the start is exact, and `sin(πy/W)` is evaluated from the distance itself.
+pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
+    let width = tracer.cell().width;
+    let ulp = y0.abs().max(width) * f64::EPSILON;
+    1e3 * ulp / extent.max(f64::MIN_POSITIVE)
+}
