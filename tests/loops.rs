@@ -63,6 +63,51 @@ fn bulk_periods_tend_to_two_root_two_w_at_the_centre() {
     assert_eq!((r.status, r.period), (Status::NoReturn, None));
 }
 
+/// Right next to the vortex centre, an elliptic point, a bulk loop's period depends on its size
+/// only to second order, so rounding of its start moves it by an ulp: loops `1e-2 … 1e-10` from
+/// the centre are `ok` by every adaptive method at the defaults and at rtol 1e-12, inside their
+/// bars and within `10 rtol` of the closed form (the limit `2√2 W` to all digits there). The
+/// fan-centre rounding rule flagged them `ill-conditioned` from `1e-6` in.
+#[test]
+fn bulk_loops_next_to_the_vortex_centre_are_ok_and_right() {
+    let field = Tracer::Bulk(Cell::new(W));
+    let cell = Cell::new(W);
+    for method in [
+        Method::Dopri5,
+        Method::Dop853,
+        Method::Dopri5Regions,
+        Method::Dop853Regions,
+    ] {
+        for rtol in [1e-10, 1e-12] {
+            let s = Settings {
+                method,
+                rtol,
+                atol: if rtol == 1e-10 { 1e-12 } else { 1e-14 },
+                ..Settings::default()
+            };
+            for d in [1e-2, 1e-4, 1e-6, 1e-8, 1e-10] {
+                for y0 in [0.5 * W - d, 0.5 * W + d] {
+                    let what = format!("{method:?} rtol {rtol}, {d} from the centre");
+                    let r = stripes::loops::measure_checked(
+                        &field,
+                        y0,
+                        &Solver::Integrate(s),
+                        Measure::Period,
+                    );
+                    assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
+                    let truth = stripes::reference::bulk_period(&cell, y0);
+                    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+                    assert!((t - truth).abs() <= bar, "{what}: {t} ± {bar:e}, {truth}");
+                    assert!(
+                        (t - truth).abs() <= 10.0 * rtol * truth,
+                        "{what}: {t}, {truth}"
+                    );
+                }
+            }
+        }
+    }
+}
+
 #[test]
 fn small_core_loops_are_bulk_loops_for_30_70() {
     let w = Wave::solve(1.5, W, 0.7).unwrap();

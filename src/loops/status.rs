@@ -136,7 +136,18 @@ const WALL_SHARE: f64 = 1e-2;
 /// exact reference (errors came out below it at every tolerance of every method). Next to a
 /// wall nothing is lost: the run measures from the wall ([`crate::integrate`]'s frames), where
 /// the start is exact, and `sin(πy/W)` is evaluated from the distance itself.
+///
+/// A loop that never meets the wave (every bulk loop) moves with the bulk (4.16)-(4.17) and
+/// meets no fan formula: around the vortex centre, an elliptic point, its period depends on its
+/// size only to second order, and its state is measured from the centre, where the start
+/// converts exactly (Sterbenz); next to a wall it is measured from the wall. What rounding leaves
+/// is an ulp. Flagged by the fan-centre rule, bulk loops `1e-6 … 1e-10` from the vortex centre
+/// were `ill-conditioned`; computed, they came out within 8e-12 of the closed form, inside their
+/// bars (`tests/loops.rs`).
 pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
+    if !tracer.loop_meets_wave(y0) {
+        return f64::EPSILON;
+    }
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
     1e3 * ulp / extent.max(f64::MIN_POSITIVE)
