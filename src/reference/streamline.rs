@@ -143,13 +143,7 @@ pub fn streamline_by_region(
             };
             pieces.push((
                 Some(region),
-                piece(
-                    region_name(region),
-                    sheet,
-                    (xi_start, xi_end),
-                    (psi0, psi0),
-                    span,
-                ),
+                piece(region.name(), sheet, (xi_start, xi_end), (psi0, psi0), span),
             ));
         }
         if sheet == Sheet::Lower {
@@ -195,16 +189,4 @@ pub fn time_by_zone<'a>(
         *time.get_mut(RegionKey::of_sheet(p.sheet)) += p.time;
     }
     time
-}
-
-fn region_name(r: crate::wave::Region) -> &'static str {
-    use crate::wave::Region::*;
-    match r {
-        PureSmall => "pure-small",
-        PureLarge => "pure-large",
-        UpperFan => "upper-fan",
-        LowerFan => "lower-fan",
-        UpperEye => "upper-eye",
-        LowerEye => "lower-eye",
-    }
 }

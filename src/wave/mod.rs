@@ -36,6 +36,18 @@ impl Region {
     pub fn is_pure(self) -> bool {
         matches!(self, Region::PureSmall | Region::PureLarge)
     }
+
+    /// The region's name as the JSON and CSV files spell it.
+    pub fn name(self) -> &'static str {
+        match self {
+            Region::PureSmall => "pure-small",
+            Region::PureLarge => "pure-large",
+            Region::UpperFan => "upper-fan",
+            Region::LowerFan => "lower-fan",
+            Region::UpperEye => "upper-eye",
+            Region::LowerEye => "lower-eye",
+        }
+    }
 }
 
 /// The curves that bound the regions, each a function `ψ(ξ)` on one sheet over `[xi_start, xi_end]`.
