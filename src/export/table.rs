@@ -93,8 +93,37 @@ pub fn bytes_needed(species: u64, tracers: u64, samples: u64) -> Option<u64> {
         .checked_add(FILE_BYTES)
 }
 
-/// What is done with each sample of a block: `(k, species, id, (x, y, z))`.
-type Visit<'a> = dyn FnMut(usize, usize, usize, &[f64; 3]) + 'a;
+/// Visits every sample of the times `a..b` of block `f`, in row order, as `(k, species, id,
+/// (x, y, z))`. Generic, so that each column's visit is compiled into its loop: as a `dyn`
+/// closure the seven passes over a block were half the table's time.
+#[inline]
+fn each_sample(
+    f: &Frames,
+    (a, b): (usize, usize),
+    mut visit: impl FnMut(usize, usize, usize, &[f64; 3]),
+) {
+    let base = f.k0 - f.lead;
+    for k in a..b {
+        for (s, rows) in f.rows.iter().enumerate() {
+            for (id, row) in rows.iter().enumerate() {
+                if let Some(p) = row.get(k - base) {
+                    visit(k, s, id, p);
+                }
+            }
+        }
+    }
+}
+
+/// The rows of block `f`: a tracer's samples are a prefix of the block's times.
+fn rows_in(f: &Frames) -> usize {
+    let base = f.k0 - f.lead;
+    let end = f.k0 + f.len;
+    f.rows
+        .iter()
+        .flatten()
+        .map(|row| (base + row.len()).min(end).saturating_sub(f.k0))
+        .sum()
+}
 
 /// Sample times whose rows are made and written at once, per column.
 const TIMES_PER_BATCH: usize = 16;
@@ -135,22 +164,8 @@ impl<W: Write + Seek + Send> Table<W> {
     }
 
     fn write_block(&mut self, f: &Frames) -> Result<(), TableError> {
-        let base = f.k0 - f.lead;
         let end = f.k0 + f.len;
-        // Every sample of the times `a..b`, in row order.
-        let each = |a: usize, b: usize, visit: &mut Visit| {
-            for k in a..b {
-                for (s, rows) in f.rows.iter().enumerate() {
-                    for (id, row) in rows.iter().enumerate() {
-                        if let Some(p) = row.get(k - base) {
-                            visit(k, s, id, p);
-                        }
-                    }
-                }
-            }
-        };
-        let mut rows = 0usize;
-        each(f.k0, end, &mut |_, _, _, _| rows += 1);
+        let rows = rows_in(f);
         if rows == 0 {
             return Ok(());
         }
@@ -170,7 +185,7 @@ impl<W: Write + Seek + Send> Table<W> {
                 let mut values = Vec::new();
                 for a in (f.k0..end).step_by(TIMES_PER_BATCH) {
                     values.clear();
-                    each(a, (a + TIMES_PER_BATCH).min(end), &mut |$k, $s, $id, $p| {
+                    each_sample(f, (a, (a + TIMES_PER_BATCH).min(end)), |$k, $s, $id, $p| {
                         values.push($value)
                     });
                     w.write_batch(&values, None, None)?;
@@ -192,7 +207,7 @@ impl<W: Write + Seek + Send> Table<W> {
             for a in (f.k0..end).step_by(TIMES_PER_BATCH) {
                 values.clear();
                 levels.clear();
-                each(a, (a + TIMES_PER_BATCH).min(end), &mut |_, _, _, p| {
+                each_sample(f, (a, (a + TIMES_PER_BATCH).min(end)), |_, _, _, p| {
                     levels.push(i16::from(wave.is_some()));
                     if let Some(w) = &wave {
                         values.push(w.phi(p[1], p[2]));
