@@ -72,12 +72,8 @@ fn bulk_periods_tend_to_two_root_two_w_at_the_centre() {
 fn bulk_loops_next_to_the_vortex_centre_are_ok_and_right() {
     let field = Tracer::Bulk(Cell::new(W));
     let cell = Cell::new(W);
-    for method in [
-        Method::Dopri5,
-        Method::Dop853,
-        Method::Dopri5Regions,
-        Method::Dop853Regions,
-    ] {
+    let adaptive = Method::ALL.into_iter().filter(|m| m.info().adaptive());
+    for method in adaptive {
         for rtol in [1e-10, 1e-12] {
             let s = Settings {
                 method,

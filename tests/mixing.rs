@@ -158,14 +158,7 @@ fn regions_tile_the_cell_and_species_masses_add_up() {
 }
 
 /// Every region of the wave, the eye's halves apart.
-const ALL_REGIONS: [Region; 6] = [
-    Region::PureSmall,
-    Region::PureLarge,
-    Region::UpperFan,
-    Region::LowerFan,
-    Region::UpperEye,
-    Region::LowerEye,
-];
+const ALL_REGIONS: [Region; 6] = Region::ALL;
 
 /// `∫ [1, φ, φ u, φ²] dA` over each region by adaptive Gauss-Legendre in `z` between the heights
 /// where the region label changes (scanned at points clustered towards the midline and the

@@ -429,15 +429,7 @@ fn the_whole_mix_range_is_reached_by_symmetry() {
 
 #[test]
 fn region_names_are_the_files_names() {
-    use stripes::wave::Region;
-    for r in [
-        Region::PureSmall,
-        Region::PureLarge,
-        Region::UpperFan,
-        Region::LowerFan,
-        Region::UpperEye,
-        Region::LowerEye,
-    ] {
+    for r in stripes::wave::Region::ALL {
         assert_eq!(serde_json::to_value(r).unwrap(), r.name());
     }
 }

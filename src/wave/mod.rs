@@ -32,6 +32,16 @@ pub enum Region {
 }
 
 impl Region {
+    /// Every region, the eye's halves apart.
+    pub const ALL: [Region; 6] = [
+        Region::PureSmall,
+        Region::PureLarge,
+        Region::UpperFan,
+        Region::LowerFan,
+        Region::UpperEye,
+        Region::LowerEye,
+    ];
+
     /// The pure phases, where `φ` is 0 or 1.
     pub fn is_pure(self) -> bool {
         matches!(self, Region::PureSmall | Region::PureLarge)
