@@ -490,3 +490,25 @@ fn species_drift_matches_the_exact_paths() {
         assert!((r - bulk_drift_by_quadrature(y0)).abs() < 1e-12, "y0={y0}");
     }
 }
+
+/// No loop leaves the cell (its walls, base and surface carry no flux of any species). A run
+/// that steps out of it says so: plain dopri5 at rtol 1e-4 carried small grains 1e-3 left of C
+/// (30:70) out through the boundary within one formula and ended `step-underflow`, having
+/// counted no work. The same start by dop853 stays inside and is `ok`.
+#[test]
+fn a_run_that_steps_out_of_the_cell_is_left_cell() {
+    let wave = Wave::solve(1.5, W, 0.7).unwrap();
+    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
+    let loose = |method| Settings {
+        method,
+        rtol: 1e-4,
+        atol: 1e-6,
+        ..Settings::default()
+    };
+    let y0 = wave.xi_c - 1e-3;
+    let r = measure(&small, y0, &loose(Method::Dopri5));
+    assert_eq!(r.status, Status::LeftCell, "{:?}", r.reason);
+    assert!(r.rhs_evals > 0);
+    let r = measure(&small, y0, &loose(Method::Dop853));
+    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
+}

@@ -159,6 +159,8 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 last: state,
                 stop: None,
                 exit: None,
+                reach: (loops && settings.method.info().adaptive())
+                    .then_some((settings.atol, settings.rtol)),
                 met_wave: false,
                 span: {
                     let y = frame.y_from_home(tracer.cell().width, state[0]);
@@ -324,6 +326,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 self.h = last_step;
                 self.new_piece = true;
             }
+            Some(Stop::LeftCell) => return self.stop_at(Status::LeftCell, last),
             Some(Stop::Ambiguous) => {
                 // Two boundaries in one step (near a fan centre): go back and take shorter steps.
                 self.retries += 1;
@@ -444,6 +447,7 @@ mod tests {
                 last: s,
                 stop: None,
                 exit: None,
+                reach: None,
                 met_wave: false,
                 span: (0.0, 0.0),
                 marks: None,

@@ -21,6 +21,8 @@ pub(super) enum Stop {
     Ambiguous,
     /// Near a wall, or away from one: go on measured from this frame ([`super::frame`]).
     Reframe(Frame),
+    /// Out of the cell by more than a thousand times the tolerance on the coordinate.
+    LeftCell,
 }
 
 /// What a segment's observer keeps between accepted steps.
@@ -37,6 +39,9 @@ pub(super) struct Watch<const N: usize> {
     pub(super) stop: Option<Stop>,
     /// Where the tracer leaves its own pure region, when it is in one ([`events::pure_exit`]).
     pub(super) exit: Option<events::Exit>,
+    /// `(atol, rtol)` of a loop by an adaptive method, which stops when it leaves the cell by
+    /// more than a thousand times its tolerance on the coordinate; `None` for other runs.
+    pub(super) reach: Option<(f64, f64)>,
     /// Whether any step end or event so far lay outside the pure regions.
     pub(super) met_wave: bool,
     /// The least and greatest `y` at the step ends so far, measured from the run's own origin
@@ -113,6 +118,26 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
                 }
             }
             w.place = place;
+        }
+        // No loop leaves the cell: its walls, base and surface are streamlines of the bulk, and
+        // no species' flux crosses them. A step across a boundary of the wave may end outside
+        // it, in a formula continued past its region, and is located back inside (above); one
+        // that stays in its formula and ends outside by more than a thousand times the
+        // tolerance on the coordinate is the run's failure (seen: plain dopri5 at rtol 1e-4,
+        // small grains 1e-3 left of C at 30:70, out through the boundary, then `step-underflow`
+        // with no work counted).
+        if let Some((atol, rtol)) = w.reach {
+            let f = &self.rhs.frame;
+            let width = self.rhs.tracer.cell().width;
+            let (uy, uz) = f.units();
+            let out = |a: f64, unit: f64, c: f64, span: f64| {
+                let m = 1e3 * (atol + rtol * a.abs()) * unit;
+                c < -m || c > span + m
+            };
+            if out(s[0], uy, f.cell_y(width, s[0]), width) || out(s[1], uz, f.cell_z(s[1]), 1.0) {
+                w.stop = Some(Stop::LeftCell);
+                return true;
+            }
         }
         if ends {
             w.stop = Some(Stop::LoopEnd);
