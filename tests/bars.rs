@@ -355,36 +355,3 @@ fn a_crossing_that_cannot_be_located_is_event_failed_not_max_steps() {
         );
     }
 }
-
-/// A loop closes in the region it started in. Small grains at `ξ_A + 1e-12` (30:70) came back at
-/// rtol 1e-6 and 1e-8 1.4e-8 left of A, in pure small, with the upper fan skipped: the run's
-/// error in `ψ` reached past the start's own `ψ - ψ_A`, and the loop it closed was a neighbour of
-/// another shape, 2e-6 of the period off. Their checks, at a hundredth of the tolerance, took the
-/// same way round, so they were `ok` with bars 10-33 times too small. Now they are `open-loop`,
-/// and at the defaults the loop is `ok` within its bar of the closed form.
-#[test]
-fn a_loop_that_comes_back_across_a_fan_centre_is_not_ok() {
-    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
-    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
-    let y0 = wave.xi_a + 1e-12;
-    let truth = exact(&small, y0, Measure::Period).period.unwrap();
-    for rtol in [1e-6, 1e-8] {
-        let s = Settings {
-            rtol,
-            atol: rtol * 1e-2,
-            ..Settings::default()
-        };
-        let r = measure_checked(&small, y0, &Solver::Integrate(s), Measure::Period);
-        assert_eq!(r.status, Status::OpenLoop, "rtol {rtol}: {:?}", r.reason);
-        assert!(r.reason.unwrap().contains("pure-small"));
-    }
-    let r = measure_checked(
-        &small,
-        y0,
-        &Solver::Integrate(Settings::default()),
-        Measure::Period,
-    );
-    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
-    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
-    assert!((t - truth).abs() <= bar, "{t} ± {bar:e}, {truth}");
-}

@@ -512,3 +512,20 @@ fn a_run_that_steps_out_of_the_cell_is_left_cell() {
     let r = measure(&small, y0, &loose(Method::Dop853));
     assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
 }
+
+/// A run that fails counts the work it did: ode_solvers reports none for a drive that stops on
+/// its step cap, and a bulk loop cut off at five steps said it had cost nothing; large grains
+/// next to A at Λ = 100 were `max-steps` "after 8 steps".
+#[test]
+fn a_failed_run_counts_its_work() {
+    let field = Tracer::Bulk(Cell::new(W));
+    let s = Settings {
+        max_steps: 5,
+        ..Settings::default()
+    };
+    let r = measure(&field, 0.3, &s);
+    assert_eq!(r.status, Status::MaxSteps);
+    // Dop853 takes twelve right-hand sides a step, and the steps up to the cap were taken.
+    assert!(r.rhs_evals >= 12 * 4, "{} evaluations", r.rhs_evals);
+    assert_eq!(r.steps, s.max_steps, "max-steps after {} steps", r.steps);
+}

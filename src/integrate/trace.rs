@@ -242,10 +242,12 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         if let Some(m) = watch.marks.as_mut() {
             rhs.eval(&state, &mut m.f_last);
         }
+        let evals = std::cell::Cell::new(0);
         let seg = Segment {
             rhs,
             regions: self.regions,
             watch,
+            evals: &evals,
         };
         let span = Span {
             from: t,
@@ -266,7 +268,17 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         let (prev, last) = ((watch.prev_t, watch.prev), (watch.last_t, watch.last));
         match d.result {
             Ok(s) => self.stats += s,
-            Err(status) => return self.stop_at(status, last),
+            Err(status) => {
+                // Failed, the drive reports no work: count what its segment evaluated, and the
+                // steps of a drive that took all it was given (seen: `max-steps` after "8
+                // steps" for large grains next to A at Λ = 100, whose last drive took two
+                // million).
+                self.stats.rhs_evals += evals.get();
+                if status == Status::MaxSteps {
+                    self.stats.steps += u64::from(budget.max(1));
+                }
+                return self.stop_at(status, last);
+            }
         }
         let last_step = last.0 - prev.0;
         match watch.stop {
@@ -464,6 +476,7 @@ mod tests {
                     rhs,
                     regions: true,
                     watch: &mut watch,
+                    evals: &std::cell::Cell::new(0),
                 };
                 for t in [1.0, -7.5, 1e6] {
                     let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());

@@ -63,10 +63,13 @@ pub(super) struct Segment<'a, const N: usize> {
     pub(super) rhs: Rhs<'a>,
     pub(super) regions: bool,
     pub(super) watch: &'a mut Watch<N>,
+    /// Its right-hand sides, which ode_solvers does not report for a drive that fails.
+    pub(super) evals: &'a std::cell::Cell<u64>,
 }
 
 impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
     fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
+        self.evals.set(self.evals.get() + 1);
         self.rhs.eval(s, d);
     }
 

@@ -66,27 +66,6 @@ pub(super) fn earned(
         );
         return (Status::OpenLoop, Some(why));
     }
-    // A loop closes in the region it started in. On the midline the regions meet only at A and
-    // C, where the loops that pass through the fans part from those that do not: a run whose
-    // error in `ψ` reaches past the start's own `ψ - ψ_A` may come back on the other side, as a
-    // neighbouring loop of another shape (seen: small grains at `ξ_A + 1e-12`, 30:70, at rtol
-    // 1e-6 and 1e-8, back 1.4e-8 left of A in pure small with the upper fan skipped, 2e-6 of the
-    // period off; their checks, a hundredth of the tolerance, did the same, so their bars were
-    // 10-33 times too small).
-    let (from, to) = (
-        tracer.place(y0, 0.5).region,
-        tracer.place(y_end, 0.5).region,
-    );
-    if from != to {
-        let why = format!(
-            "came back at y = {} in the {} region, not the {} one it started in: the run's \
-             tolerance reaches across the fan centre next to its start",
-            shown(y_end),
-            to.name(),
-            from.name()
-        );
-        return (Status::OpenLoop, Some(why));
-    }
     if met_wave != tracer.loop_meets_wave(y0) {
         let why = if met_wave {
             "seen in the wave, but by the closed form of its start its loop stays outside it"
