@@ -355,3 +355,44 @@ fn a_crossing_that_cannot_be_located_is_event_failed_not_max_steps() {
         );
     }
 }
+
+/// The eye's exit is known in closed form, as the pure regions' is: at small Λ the eye spans
+/// nearly the whole midline and a grazing loop runs along its boundary, leaving it through a
+/// sliver and coming back within one step. The region methods, frozen in the eye's formula
+/// (whose halves share one), did not see it: 3 crossings where the loop has 5, `ok` and off by
+/// 2.5e4 … 9e6 times their bars (an adversarial round's cases). Against plain dopri5 at
+/// rtol 1e-12, which freezes no formula, each is now inside its bar.
+#[test]
+fn a_loop_that_leaves_the_eye_through_a_sliver_is_caught() {
+    for (sp, lambda, small_fraction, y0) in [
+        (Species::Small, 0.1, 0.7, 0.1768340428966802),
+        (Species::Large, 0.05, 0.7, 1.8295028574420837),
+        (Species::Large, 0.1, 0.01, 1.4880409303130306),
+    ] {
+        let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
+        let tracer = Tracer::new(sp, Some(wave), wave.cell);
+        let r = measure_checked(
+            &tracer,
+            y0,
+            &Solver::Integrate(Settings::default()),
+            Measure::Period,
+        );
+        let what = format!("{sp:?} at {y0}, Λ = {lambda}");
+        assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
+        assert_eq!(r.events, 5, "{what}: crossings");
+        let plain = Settings {
+            method: Method::Dopri5,
+            rtol: 1e-12,
+            atol: 1e-20,
+            ..Settings::default()
+        };
+        let reference = run_loop::<2, 3>(&tracer, y0, &plain);
+        assert_eq!(reference.status, Status::Ok, "{what}: reference");
+        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+        assert!(
+            (t - reference.t).abs() <= bar,
+            "{what}: {t} ± {bar:e}, plain dopri5 {}",
+            reference.t
+        );
+    }
+}

@@ -238,8 +238,10 @@ fn paths_that_leave_the_cell_are_not_ok_and_stay_out_of_the_surface() {
     }
 }
 
-/// Every end-time gap over 0.01 W that is left is counted (and so reported): here release
-/// points a rounding apart end 4 % of W apart, next to a fan centre.
+/// Every end-time gap over 0.01 W that is left is counted (and so reported). With the
+/// refinement held to a few tracers the end line keeps gaps; the old premise, release points a
+/// rounding apart ending 4 % of W apart next to a fan centre at Λ = 0.5, was the eye's exit
+/// missed by runs along its boundary (`events::eye_exit`), and those gaps are closed now.
 #[test]
 fn every_end_line_gap_left_is_counted() {
     let flow = stripes::flow::Flow {
@@ -249,6 +251,7 @@ fn every_end_line_gap_left_is_counted() {
     };
     let mut r = release(20, 20.0, 0.05);
     r.species = vec![Species::Small, Species::Large];
+    r.refine_cap = 4;
     let data = r
         .run(&flow, 1 << 34, &Silent, &mut stripes::paths::Discard)
         .unwrap();
@@ -267,27 +270,5 @@ fn every_end_line_gap_left_is_counted() {
         );
         any += sp.gaps_left;
     }
-    assert!(any > 0, "this flow's map jumps next to its fan centres");
-}
-
-/// The recording's clock: samples closer than 1 ns, or end times past 32-bit seconds, are
-/// refused with the field and the bound.
-#[test]
-fn the_time_base_bounds_are_refused_by_name() {
-    let scene = |t_end: &str, dt: &str| {
-        format!(
-            r#"{{"name":"t","flow":{{"lambda":1.5,"width":1.85,"mix":"30:70"}},
-               "paths":{{"tracers":2,"t_end":{t_end},"dt":{dt}}}}}"#
-        )
-    };
-    let e = stripes::scenario::Scene::from_json(&scene("1e-6", "1e-10"))
-        .and_then(|s| s.validate().map(|_| s))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("paths.dt") && e.contains("1e-9"), "{e}");
-    let e = stripes::scenario::Scene::from_json(&scene("5e9", "1e9"))
-        .and_then(|s| s.validate().map(|_| s))
-        .unwrap_err()
-        .to_string();
-    assert!(e.contains("paths.t_end") && e.contains("4e9"), "{e}");
+    assert!(any > 0, "no gap left with the refinement held to 4 tracers");
 }

@@ -307,6 +307,61 @@ pub(super) fn pure_exit(tracer: &Tracer, region: Region, psi0: f64) -> Option<Ex
     })
 }
 
+/// Where a tracer in the eye leaves it. There `φ = φ_eye`, so its path is the straight line
+/// `dψ/dξ = -Λ(1 - φ_eye)` for small grains, `Λ φ_eye` for large ones ((7.2) with `dξ/dt = v`;
+/// (A9)/(A12)), and the chord (6.33)/(6.34) is one straight line in `(ξ, ψ)` for both halves:
+/// the path meets it at one `ξ`, on the sheet it is moving towards it on (the upper sheet moves
+/// to larger `ξ`, the lower to smaller), or, moving away, on the other sheet after it crosses the
+/// midline (the eye halves share one formula, so the run does not stop there). A path that
+/// enters the eye leaves it at the same `ξ` on the other sheet. Known in closed form, the exit is
+/// caught when a step carries the tracer out of the eye and back: seen where the loop runs along
+/// the eye's boundary at small Λ (small grains `1e-7` left of A at Λ = 0.1, 30:70, frozen in
+/// the eye's formula for the rest of the loop, 2.9e-5 of the period off and `ok`).
+pub(super) fn eye_exit(tracer: &Tracer, place: Place, xi0: f64, psi0: f64) -> Option<Exit> {
+    let Tracer::Species(sp, w) = tracer else {
+        return None;
+    };
+    if !matches!(place.region, Region::UpperEye | Region::LowerEye) {
+        return None;
+    }
+    let slope = match sp {
+        crate::tracer::Species::Small => -w.lambda * (1.0 - w.phi_eye),
+        _ => w.lambda * w.phi_eye,
+    };
+    let chord = w.boundary_slope(Boundary::EyeUpper, xi0);
+    let gap = slope - chord;
+    // `ψ - ψ_chord` along the path changes at `gap` per unit `ξ`; the eye is `ψ <= ψ_chord`.
+    if gap == 0.0 || !gap.is_finite() {
+        return None;
+    }
+    let xi = xi0 + (w.boundary_psi(Boundary::EyeUpper, xi0) - psi0) / gap;
+    if !(xi > w.xi_a && xi < w.xi_c) {
+        return None;
+    }
+    let heading = match place.sheet {
+        Sheet::Upper => 1.0,
+        Sheet::Lower => -1.0,
+    };
+    let sheet = if gap * heading > 0.0 {
+        place.sheet
+    } else {
+        match place.sheet {
+            Sheet::Upper => Sheet::Lower,
+            Sheet::Lower => Sheet::Upper,
+        }
+    };
+    let (b, fan) = match sheet {
+        Sheet::Upper => (Boundary::EyeUpper, Region::UpperFan),
+        Sheet::Lower => (Boundary::EyeLower, Region::LowerFan),
+    };
+    let z = w.cell.z_of(xi, w.boundary_psi(b, xi), sheet);
+    Some(Exit {
+        angle: w.cell.turn_angle(xi - 0.5 * w.width, z - 0.5),
+        crossing: Crossing::Wave(b),
+        to: Place { region: fan, sheet },
+    })
+}
+
 impl Exit {
     /// Did a clockwise step from angle `from` to angle `to` pass this exit?
     pub fn passed(&self, from: f64, to: f64) -> bool {

@@ -228,8 +228,9 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         watch.last = state;
         watch.stop = None;
         watch.exit = if self.regions {
-            let psi0 = frame.point(&tracer.cell(), state[0], state[1]).flow.psi;
-            events::pure_exit(tracer, watch.place.region, psi0)
+            let p0 = frame.point(&tracer.cell(), state[0], state[1]);
+            events::pure_exit(tracer, watch.place.region, p0.flow.psi)
+                .or_else(|| events::eye_exit(tracer, watch.place, p0.y, p0.flow.psi))
         } else {
             None
         };
