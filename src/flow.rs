@@ -33,6 +33,14 @@ impl Sheet {
     pub fn of(z: f64) -> Sheet {
         if z >= 0.5 { Sheet::Upper } else { Sheet::Lower }
     }
+
+    /// The other half of the cell.
+    pub fn other(self) -> Sheet {
+        match self {
+            Sheet::Upper => Sheet::Lower,
+            Sheet::Lower => Sheet::Upper,
+        }
+    }
 }
 
 /// The vortex cell geometry. Only the width enters the bulk flow; `Λ` belongs to the wave.

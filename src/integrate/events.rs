@@ -142,13 +142,10 @@ pub(super) struct Henon<'a, const M: usize> {
     pub frame: Frame,
     pub crossing: Crossing,
     pub form: EventForm,
-    /// Its evaluations, which ode_solvers does not report for a run that fails.
-    pub evals: &'a std::cell::Cell<u64>,
 }
 
 impl<const M: usize> System<f64, SVector<f64, M>> for Henon<'_, M> {
     fn system(&self, _g: f64, s: &SVector<f64, M>, d: &mut SVector<f64, M>) {
-        self.evals.set(self.evals.get() + 1);
         let p = self.frame.point(&self.tracer.cell(), s[1], s[2]);
         let (vy, vz) = self.tracer.velocity_at(self.frozen, &p);
         let (_, (gy, gz)) = event_in(
@@ -209,14 +206,12 @@ pub(super) fn locate<const N: usize, const M: usize>(
     for i in 0..N {
         ext[i + 1] = s0[i];
     }
-    let evals = std::cell::Cell::new(0);
     let sys = Henon::<M> {
         tracer,
         frozen,
         frame,
         crossing,
         form,
-        evals: &evals,
     };
     let end = if g0 == 0.0 {
         Some((0.0, ext))
@@ -242,7 +237,7 @@ pub(super) fn locate<const N: usize, const M: usize>(
         match d.result {
             Ok(s) => *stats += s,
             Err(_) => {
-                stats.rhs_evals += evals.get();
+                stats.rhs_evals += d.evals;
                 return Err(Status::EventFailed);
             }
         }
@@ -345,10 +340,7 @@ pub(super) fn eye_exit(tracer: &Tracer, place: Place, xi0: f64, psi0: f64) -> Op
     let sheet = if gap * heading > 0.0 {
         place.sheet
     } else {
-        match place.sheet {
-            Sheet::Upper => Sheet::Lower,
-            Sheet::Lower => Sheet::Upper,
-        }
+        place.sheet.other()
     };
     let (b, fan) = match sheet {
         Sheet::Upper => (Boundary::EyeUpper, Region::UpperFan),

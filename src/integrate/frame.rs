@@ -57,9 +57,10 @@ const LEAVE: f64 = 0.3;
 /// A run's `y` is measured from a fan centre (A or C) while the tracer is closer to it than
 /// this share of the centre's own distance from the vortex centre (or of four times its
 /// distance from the nearer wall, [`fan_reach`]), and from its own origin (or a wall) again
-/// farther than [`FAN_LEAVE`] of it. Next to a fan centre the field changes on the scale of the distance to it (the fans (6.21), (6.27) are functions of the angle about
-/// A or C), while a `y` measured from the vortex centre keeps that distance only to the
-/// tolerances acting on `|ξ - W/2|`. A loop that starts `d` from a side wall passes both: small
+/// farther than [`FAN_LEAVE`] of it. Next to a fan centre the field changes on the scale of
+/// the distance to it (the fans (6.21), (6.27) are functions of the angle about A or C), while
+/// a `y` measured from the vortex centre keeps that distance only to the tolerances acting on
+/// `|ξ - W/2|`. A loop that starts `d` from a side wall passes both: small
 /// grains by the left wall cross the midline again about `0.75 d` left of C, large grains by
 /// the right wall the same distance right of A, so that measured from the centre their
 /// periods were off by `10³-10⁴ rtol` at `d = 1e-6 W`, growing like `1/d`.
@@ -163,8 +164,8 @@ impl Frame {
         // A fan centre inside the wall band is left to the wall's frame, which holds both the
         // distance from the wall and from the centre in units of the start's distance; measured
         // from the centre, unscaled, a loop `d` from the wall keeps `d` only to `atol` (large
-        // grains at `ξ_A + 1e-12`, Λ = 0.05, 99:1, where `ξ_A = 3.2e-5`: 1.5e-5 off, and
-        // uncertain, where the wall's frame alone gives 4e-8 and `ok`).
+        // grains at `ξ_A + 1e-12`, Λ = 0.05, 99:1, where `ξ_A = 3.2e-5`: 1.9e-6 off, and
+        // uncertain; in the wall's frame alone, `ok` with a bar of 6.5e-8 of the period).
         let fans = fans.map(|fs| {
             fs.map(|f| {
                 if walls && f.min(w - f) < WALL_FRAME_REACH * w {
@@ -348,7 +349,7 @@ impl Frame {
 
     /// The `y` axis a run at cell `y` and `ζ` should be measured on, if not its present one.
     ///
-    /// Next to a fan centre (within [`FAN_ENTER`] of its distance from the vortex centre, and
+    /// Next to a fan centre (within [`FAN_ENTER`] of its reach, [`fan_reach`], and
     /// until it is farther than [`FAN_LEAVE`]) that is the fan centre's axis, unscaled, unless
     /// the run is measured from that centre already; leaving it, the run goes back to its home
     /// or a wall's axis.

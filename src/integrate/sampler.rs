@@ -139,7 +139,13 @@ impl<'a, const N: usize> Sampler<'a, N> {
                 self.settings.max_steps.min(u32::MAX as u64) as u32,
                 false,
             );
-            self.stats += d.result?;
+            match d.result {
+                Ok(s) => self.stats += s,
+                Err(e) => {
+                    self.stats.rhs_evals += d.evals;
+                    return Err(e);
+                }
+            }
             let (tl, sl) = d.last.ok_or(Status::StepUnderflow)?;
             if !sl.iter().all(|v| v.is_finite()) || tl <= t {
                 return Err(Status::StepUnderflow);

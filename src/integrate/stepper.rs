@@ -67,6 +67,28 @@ pub struct Driven<const D: usize> {
     pub result: Result<Stats, Status>,
     pub points: Vec<(f64, SVector<f64, D>)>,
     pub last: Option<(f64, SVector<f64, D>)>,
+    /// The right-hand sides the drive evaluated, counted as they are made: ode_solvers reports
+    /// no statistics for a drive that fails, whose work would otherwise go uncounted.
+    pub evals: u64,
+}
+
+/// A system whose right-hand sides are counted ([`Driven::evals`]).
+struct Counted<'a, F> {
+    f: F,
+    evals: &'a std::cell::Cell<u64>,
+}
+
+impl<const D: usize, F: System<f64, SVector<f64, D>>> System<f64, SVector<f64, D>>
+    for Counted<'_, F>
+{
+    fn system(&self, x: f64, y: &SVector<f64, D>, dy: &mut SVector<f64, D>) {
+        self.evals.set(self.evals.get() + 1);
+        self.f.system(x, y, dy);
+    }
+
+    fn solout(&mut self, x: f64, y: &SVector<f64, D>, dy: &SVector<f64, D>) -> bool {
+        self.f.solout(x, y, dy)
+    }
 }
 
 /// Fixed-step runs are cut into chunks of at most this many steps: the crate preallocates its
@@ -90,6 +112,8 @@ pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
         first: h,
         max: h_max,
     } = span;
+    let evals = std::cell::Cell::new(0);
+    let f = Counted { f, evals: &evals };
     macro_rules! finish {
         ($s:expr, $result:expr) => {{
             let result = $result.map(Stats::from).map_err(|e| Status::of(&e));
@@ -106,6 +130,7 @@ pub fn drive<const D: usize, F: System<f64, SVector<f64, D>>>(
                 result,
                 points,
                 last: $s.x_out().last().copied().zip($s.y_out().last().copied()),
+                evals: evals.get(),
             }
         }};
     }

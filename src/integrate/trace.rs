@@ -243,12 +243,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         if let Some(m) = watch.marks.as_mut() {
             rhs.eval(&state, &mut m.f_last);
         }
-        let evals = std::cell::Cell::new(0);
         let seg = Segment {
             rhs,
             regions: self.regions,
             watch,
-            evals: &evals,
         };
         let span = Span {
             from: t,
@@ -270,11 +268,11 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         match d.result {
             Ok(s) => self.stats += s,
             Err(status) => {
-                // Failed, the drive reports no work: count what its segment evaluated, and the
+                // Failed, the drive's statistics are lost: count what it evaluated, and the
                 // steps of a drive that took all it was given (seen: `max-steps` after "8
                 // steps" for large grains next to A at Λ = 100, whose last drive took two
                 // million).
-                self.stats.rhs_evals += evals.get();
+                self.stats.rhs_evals += d.evals;
                 if status == Status::MaxSteps {
                     self.stats.steps += u64::from(budget.max(1));
                 }
@@ -477,7 +475,6 @@ mod tests {
                     rhs,
                     regions: true,
                     watch: &mut watch,
-                    evals: &std::cell::Cell::new(0),
                 };
                 for t in [1.0, -7.5, 1e6] {
                     let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());
@@ -497,7 +494,6 @@ mod tests {
                         _ => Crossing::Wave(Boundary::ShockBc),
                     },
                     form,
-                    evals: &std::cell::Cell::new(0),
                 };
                 let e = SVector::<f64, 4>::new(3.0, 0.2, 0.13, 0.4);
                 let mut d0 = SVector::<f64, 4>::zeros();

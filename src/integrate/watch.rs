@@ -37,7 +37,8 @@ pub(super) struct Watch<const N: usize> {
     pub(super) last_t: f64,
     pub(super) last: State<N>,
     pub(super) stop: Option<Stop>,
-    /// Where the tracer leaves its own pure region, when it is in one ([`events::pure_exit`]).
+    /// Where the tracer leaves its own pure region or the eye, when it is in one
+    /// ([`events::pure_exit`], [`events::eye_exit`]).
     pub(super) exit: Option<events::Exit>,
     /// `(atol, rtol)` of a loop by an adaptive method, which stops when it leaves the cell by
     /// more than a thousand times its tolerance on the coordinate; `None` for other runs.
@@ -63,13 +64,10 @@ pub(super) struct Segment<'a, const N: usize> {
     pub(super) rhs: Rhs<'a>,
     pub(super) regions: bool,
     pub(super) watch: &'a mut Watch<N>,
-    /// Its right-hand sides, which ode_solvers does not report for a drive that fails.
-    pub(super) evals: &'a std::cell::Cell<u64>,
 }
 
 impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
     fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
-        self.evals.set(self.evals.get() + 1);
         self.rhs.eval(s, d);
     }
 

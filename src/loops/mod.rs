@@ -244,11 +244,12 @@ struct Loop {
 /// again with its state in units of a power of two at most its extent, where `atol` acts
 /// relative to the loop's own size as `rtol` does: next to a fan centre such loops were off by
 /// `atol / extent` (large grains 6e-8 beyond `ỹ_C` at 50:50, a loop `1.3e-7` across: 1.4e-5 at
-/// rtol 1e-10; 2.7e-9 run again). Not where rounding alone would leave the loop `ill-conditioned` anyway ([`conditioning`]): there the
-/// velocity, a difference of terms of order 1 next to a stagnation point, is too noisy for
-/// the tolerance, and the second run stopped on `max-steps` after 2 million steps. The second
-/// run gets at most a hundred times the first's steps; if it does not come back `ok`, the
-/// first stands. Its work is counted with the first's.
+/// rtol 1e-10; 2.7e-9 run again). Not where rounding alone would leave the loop
+/// `ill-conditioned` anyway ([`conditioning`]): there the velocity, a difference of terms of
+/// order 1 next to a stagnation point, is too noisy for the tolerance, and the second run
+/// stopped on `max-steps` after 2 million steps. The second run gets at most
+/// [`rerun_budget`] steps; if it does not come back `ok`, the first stands. Its work is counted
+/// with the first's.
 fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) -> Loop {
     let run = |settings: &Settings, unit: f64| match what {
         Measure::PeriodAndDrift => Loop::of(run_loop_in::<3, 4>(tracer, y0, settings, unit), unit),

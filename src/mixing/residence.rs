@@ -41,8 +41,8 @@ pub fn loop_residence(
     let period: f64 = pieces.iter().map(|(_, p)| p.time).sum();
     let advance: f64 = pieces.iter().map(|(_, p)| p.x).sum();
     let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error).sum();
-    let all: Vec<_> = pieces.iter().map(|(_, p)| *p).collect();
-    if let Some(e) = crate::reference::unconverged(y0, &all, period, quadrature_share) {
+    let each = pieces.iter().map(|(_, p)| p);
+    if let Some(e) = crate::reference::unconverged(y0, each, period, quadrature_share) {
         return Err(e);
     }
     Ok(LoopResidence {

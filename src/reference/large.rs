@@ -3,7 +3,6 @@
 use super::small::small_loop;
 use super::spans::Frame;
 use super::{Crossings, ExactLoop, Piece, ReferenceError};
-use crate::flow::Sheet;
 use crate::tracer::Species;
 use crate::wave::Wave;
 
@@ -17,10 +16,6 @@ pub(super) fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError>
     let turned = w.half_turned();
     let t = small_loop(&turned, width - y0, Frame::Turned)?;
     let back = |xi: f64| width - xi;
-    let swap = |sheet: Sheet| match sheet {
-        Sheet::Upper => Sheet::Lower,
-        Sheet::Lower => Sheet::Upper,
-    };
     let pieces = t
         .pieces
         .iter()
@@ -34,7 +29,7 @@ pub(super) fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError>
                 "pure-small-lower" => "pure-large-upper",
                 other => other,
             },
-            sheet: swap(p.sheet),
+            sheet: p.sheet.other(),
             xi_start: back(p.xi_start),
             xi_end: back(p.xi_end),
             ..*p

@@ -171,21 +171,24 @@ pub fn exact_loop_within(
         Species::Large => large::large_loop(wave, y0),
     }?;
     // The quadrature of each piece's time must have converged to the last digits it can.
-    unconverged(y0, &e.pieces, e.period, share).map_or(Ok(e), Err)
+    unconverged(y0, e.pieces.iter(), e.period, share).map_or(Ok(e), Err)
 }
 
 /// Why a loop of `pieces` is out of reach when their quadratures' summed error estimate is
 /// over `share` of `period` (or not a number), naming the piece that carries the most: the
 /// user sees how far the estimate is from what is allowed, and where (next to a fan centre, the
 /// fan the path crawls round).
-pub fn unconverged(y0: f64, pieces: &[Piece], period: f64, share: f64) -> Option<ReferenceError> {
-    let estimate: f64 = pieces.iter().map(|p| p.time_error).sum();
+pub fn unconverged<'a>(
+    y0: f64,
+    pieces: impl Iterator<Item = &'a Piece> + Clone,
+    period: f64,
+    share: f64,
+) -> Option<ReferenceError> {
+    let estimate: f64 = pieces.clone().map(|p| p.time_error).sum();
     if !(estimate.is_nan() || estimate > share * period) {
         return None;
     }
-    let worst = pieces
-        .iter()
-        .max_by(|a, b| a.time_error.total_cmp(&b.time_error))?;
+    let worst = pieces.max_by(|a, b| a.time_error.total_cmp(&b.time_error))?;
     Some(ReferenceError::Unconverged {
         y0,
         estimate,
