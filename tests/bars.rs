@@ -3,7 +3,7 @@
 //! (`study::approach_starts`: 1e-1 … 1e-12 from each), and on evenly spaced sweeps.
 
 use stripes::integrate::{Method, Settings, Status, run_loop};
-use stripes::loops::{LoopResult, Measure, Solver, exact, measure_checked};
+use stripes::loops::{LoopResult, Measure, Solver, exact, measure_checked, measure_with};
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::Wave;
 
@@ -394,5 +394,60 @@ fn a_loop_that_leaves_the_eye_through_a_sliver_is_caught() {
             "{what}: {t} ± {bar:e}, plain dopri5 {}",
             reference.t
         );
+    }
+}
+
+/// Next to A the loops that pass through the upper fan part from those that do not. Small grains
+/// `1e-12` right of A (30:70) cross pure small, the upper fan, the eye and the lower fan; at
+/// rtol 1e-6 the run's error in `ψ` reached past the start's own `ψ - ψ_A` and it closed the
+/// neighbouring loop, 1.4e-8 left of A with the upper fan skipped: `ok`, 2e-6 of the period off
+/// and 17 times outside its bar, since its check took the same way round (61 times at
+/// `1e-11`). A region method's run is held to the regions of its start's closed form: a run
+/// that skipped one is `missed-wave` unless a check took the right way (then the change carries
+/// the difference of the two loops, and its bar holds: seen at rtol 1e-8). Without checks a
+/// skipped region is always `missed-wave`.
+#[test]
+fn a_loop_that_skips_a_fan_next_to_its_centre_is_flagged() {
+    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let tracer = Tracer::new(Species::Small, Some(wave), wave.cell);
+    for d in [1e-12, 1e-11, 1e-10] {
+        let y0 = wave.xi_a + d;
+        let truth = exact(&tracer, y0, Measure::Period).period.unwrap();
+        for method in [Method::Dop853Regions, Method::Dopri5Regions] {
+            for rtol in [1e-6, 1e-8, 1e-10] {
+                let settings = Settings {
+                    method,
+                    rtol,
+                    ..Settings::default()
+                };
+                let solver = Solver::Integrate(settings);
+                let r = measure_checked(&tracer, y0, &solver, Measure::Period);
+                let what = format!("{method:?} at rtol {rtol:e}, ξ_A + {d:e}");
+                if r.status == Status::Ok {
+                    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+                    assert!(
+                        (t - truth).abs() <= bar,
+                        "{what}: {t} ± {bar:e}, exact {truth}"
+                    );
+                }
+                let plain = measure_with(&tracer, y0, &solver, Measure::Period);
+                if plain.status == Status::Ok {
+                    assert!(
+                        plain.time_in.fan_upper.unwrap() > 0.0,
+                        "{what}: fan skipped"
+                    );
+                }
+                if rtol == 1e-6 && d <= 1e-11 {
+                    // The cases that were silently wrong.
+                    assert_eq!(r.status, Status::MissedWave, "{what}");
+                    let why = r.reason.unwrap();
+                    assert!(
+                        why.contains("upper-fan") && why.contains("checks"),
+                        "{what}: {why}"
+                    );
+                    assert_eq!(plain.status, Status::MissedWave, "{what}");
+                }
+            }
+        }
     }
 }

@@ -3,7 +3,7 @@
 
 use super::{
     Loop, LoopResult, Measure, Observer, Solver, Tracer, conditioning, each_start, integrate_loop,
-    measure_with, rerun_budget,
+    integrated, measure_with, rerun_budget, status,
 };
 use crate::integrate::{Settings, Status};
 use crate::number::shown;
@@ -85,8 +85,11 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 /// and keeps its period and bar; a check may take at most a hundred times the run's steps
 /// ([`rerun_budget`]). The closed form carries its quadrature's estimate.
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
-    let mut r = measure_with(tracer, y0, solver, what);
-    let (Solver::Integrate(settings), Some(period)) = (solver, r.period) else {
+    let Solver::Integrate(settings) = solver else {
+        return measure_with(tracer, y0, solver, what);
+    };
+    let (mut r, skipped) = integrated(tracer, y0, settings, what);
+    let Some(period) = r.period else {
         return r;
     };
     let check = Settings {
@@ -125,6 +128,13 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let mut bar: Option<f64> = None;
     let mut drift_bar: f64 = 0.0;
     let mut failed = Vec::new();
+    // A run that skipped a region of its closed form ([`status::skipped`]) may have closed a
+    // neighbouring loop of another shape; its bar holds only if a check took the right way
+    // round (then the change carries the difference of the two loops). Seen: small grains
+    // `1e-11` right of A (30:70) at rtol 1e-8, the upper fan skipped, 1.3e-5 of the period
+    // off and inside a bar its check made; at rtol 1e-6 the check skipped it too and the bar
+    // was 61 times too small.
+    let mut confirmed = false;
     for (c, &from) in checks.iter().zip(&starts) {
         let Loop {
             status,
@@ -133,9 +143,11 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             dx,
             extent,
             unit,
+            residence,
             ..
         } = integrate_loop(tracer, from, c, what);
         r.check_rhs_evals += stats.rhs_evals;
+        confirmed |= status == Status::Ok && status::skipped(tracer, from, &residence).is_none();
         // A check that did not finish leaves the loop without a bar: the other check alone
         // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),
         // and a fallback a few times tighter than the run did the same.
@@ -165,6 +177,11 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
         if let (Some(u), Some(dx)) = (r.drift, dx) {
             drift_bar = drift_bar.max(2.0 * (u - dx / t).abs() + rounding / period * u.abs());
         }
+    }
+    if let Some(region) = skipped
+        && !confirmed
+    {
+        return r.missed(region, true);
     }
     let (Some(bar), true) = (bar, failed.is_empty()) else {
         r.status = Status::Uncertain;

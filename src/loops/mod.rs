@@ -15,7 +15,7 @@ pub use bars::{
     CHECK_RTOL_FLOOR, CHECK_TOLERANCE_SHARE, ERROR_BAR_MULTIPLE, FAN_NEIGHBOURHOOD, LOOSE_RTOL,
     RK4_CHECK_RTOL, check_settings, measure_checked, sweep_checked,
 };
-use status::{CONDITIONING_SHARE, along_the_fans, earned};
+use status::{CONDITIONING_SHARE, along_the_fans, earned, skipped, skipped_reason};
 pub use status::{closure_bound, conditioning};
 use sweep::each_start;
 pub use sweep::{LoopsData, Prepared, Starts, Sweep, SweepError, sweep};
@@ -158,6 +158,22 @@ impl LoopResult {
             status,
             reason: status.reason().map(String::from),
             time_in: Regional::default(),
+        }
+    }
+
+    /// `missed-wave`, without its period: its run never entered `region`, which its closed
+    /// form passes through (nor did its checks, if `checked`).
+    fn missed(self, region: crate::wave::Region, checked: bool) -> LoopResult {
+        LoopResult {
+            period: None,
+            period_error: None,
+            closure_error: None,
+            drift: None,
+            drift_error: None,
+            status: Status::MissedWave,
+            reason: Some(skipped_reason(region, checked)),
+            time_in: Regional::default(),
+            ..self
         }
     }
 
@@ -310,15 +326,30 @@ impl Loop {
     }
 }
 
-/// Measures one loop by `solver`.
+/// Measures one loop by `solver`. A region method's loop that never entered a region its
+/// closed form passes through is `missed-wave` ([`status::skipped`]).
 pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let settings = match solver {
         Solver::Exact { t_max } => return exact_until(tracer, y0, what, *t_max),
         Solver::Integrate(s) => s,
     };
+    match integrated(tracer, y0, settings, what) {
+        (r, Some(region)) => r.missed(region, false),
+        (r, None) => r,
+    }
+}
+
+/// One loop by an integrator, and the region its closed form passes through that an `ok` run
+/// never entered, if any (left to the caller: [`measure_checked`] asks its checks first).
+fn integrated(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    what: Measure,
+) -> (LoopResult, Option<crate::wave::Region>) {
     if let Some(why) = along_the_fans(tracer, y0, settings) {
-        return LoopResult::new(tracer, y0, Status::IllConditioned, Stats::default())
-            .because(Some(why));
+        let r = LoopResult::new(tracer, y0, Status::IllConditioned, Stats::default());
+        return (r.because(Some(why)), None);
     }
     let Loop {
         status,
@@ -333,6 +364,9 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
     } = integrate_loop(tracer, y0, settings, what);
     let seen = (met_wave, extent);
     let (status, reason) = earned(tracer, y0, settings, status, t, y_end, seen);
+    let skipped = (status == Status::Ok)
+        .then(|| skipped(tracer, y0, &residence))
+        .flatten();
     let mut r = LoopResult::new(tracer, y0, status, stats).because(reason);
     if status == Status::Ok {
         r.period = Some(t);
@@ -348,7 +382,7 @@ pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) ->
             });
         }
     }
-    r
+    (r, skipped)
 }
 
 /// The largest unit a small loop is run again in ([`integrate_loop`]): loops under `1/32`

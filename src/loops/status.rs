@@ -4,7 +4,9 @@
 
 use crate::integrate::{Settings, Status};
 use crate::number::shown;
+use crate::reference::regions_crossed;
 use crate::tracer::Tracer;
+use crate::wave::Region;
 
 /// How far a loop may come back from its start and still be `ok`: for an adaptive method, a
 /// thousand times its tolerance on the loop's own size (the distance of the start from the
@@ -87,6 +89,42 @@ pub(super) fn earned(
         }
     }
     (Status::Ok, None)
+}
+
+/// A region the closed form of the loop from `y0` passes through ([`regions_crossed`]) that a
+/// region method's run (its pieces, `visited`) never entered, the eye's halves taken as one;
+/// `None` for the plain methods, which keep no pieces.
+///
+/// Next to A or C the loops that pass through a fan part from those that do not: a run whose
+/// error in `ψ` reaches past the start's own `ψ - ψ_A` may close a neighbouring loop of another
+/// shape. Seen: small grains at `ξ_A + 1e-12` (30:70) at rtol 1e-6 came back 1.4e-8 left of A
+/// with the upper fan skipped, 2e-6 of the period off, and their check, at a hundredth of the
+/// tolerance, took the same way round, so their bar was 17 times too small. Only a region
+/// missed is held against a run, not one visited besides: a closure error may carry a correct
+/// loop's end across A or C into its neighbour without anything being skipped (holding its end
+/// to its start's region refused such loops).
+pub(super) fn skipped(tracer: &Tracer, y0: f64, visited: &[(Region, f64)]) -> Option<Region> {
+    if visited.is_empty() {
+        return None;
+    }
+    // The eye's halves share one formula (6.32), so a run's piece in the eye carries the half it
+    // entered by, and may cross the midline within it.
+    let eye = |r: &Region| matches!(r, Region::UpperEye | Region::LowerEye);
+    let same = |a: &Region, b: &Region| a == b || (eye(a) && eye(b));
+    regions_crossed(tracer, y0)?
+        .into_iter()
+        .find(|r| !visited.iter().any(|(v, _)| same(v, r)))
+}
+
+/// Why a loop is `missed-wave` when its run never entered `region`, which its closed form passes
+/// through ([`skipped`]); `checked` when its checks did no better.
+pub(super) fn skipped_reason(region: Region, checked: bool) -> String {
+    format!(
+        "never seen in the {} region, which by the closed form of its start its loop passes \
+         through{}: the run's error reaches across the fan centre next to its start",
+        region.name(),
+        if checked { ", nor by its checks" } else { "" }
+    )
 }
 
 /// How far past its tolerance a loop's relative error may be put by rounding before it is

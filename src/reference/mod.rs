@@ -18,6 +18,7 @@ pub use streamline::{bulk_period, piece_region, streamline_by_region, time_by_zo
 use crate::flow::Sheet;
 use crate::integrate::Status;
 use crate::tracer::{Species, StartError, Tracer};
+use crate::wave::Region;
 use serde::Serialize;
 use spans::{Frame, Span};
 use streamline::bulk_loop;
@@ -172,6 +173,58 @@ pub fn exact_loop_within(
     }?;
     // The quadrature of each piece's time must have converged to the last digits it can.
     unconverged(y0, e.pieces.iter(), e.period, share).map_or(Ok(e), Err)
+}
+
+/// The regions the closed-form loop through `(y0, 1/2)` passes through (figure 12b), from its
+/// shape alone, before any quadrature (a few root finds, against the exact loop's hundreds of
+/// quadrature points): what a region method's run is held to. `None` for bulk tracers, which
+/// carry no wave, and where the closed form gives no loop.
+pub fn regions_crossed(tracer: &Tracer, y0: f64) -> Option<Vec<Region>> {
+    let wave = tracer.wave()?;
+    tracer.check_start(y0).ok()?;
+    if y0 == wave.xi_a || y0 == wave.xi_c {
+        return None;
+    }
+    // A large loop is a small loop of the half-turned cell ([`large`]), which swaps the sheets.
+    let (shape, turned) = match tracer.species() {
+        Species::Small => (small::small_shape(wave, y0).ok()?, false),
+        Species::Large => (
+            small::small_shape(&wave.half_turned(), wave.width - y0).ok()?,
+            true,
+        ),
+        Species::Bulk => return None,
+    };
+    let regions = match shape {
+        small::Shape::Core { .. } => vec![Region::PureSmall],
+        small::Shape::EyeOnly { .. } => vec![Region::UpperEye, Region::LowerEye],
+        small::Shape::Wave { crossings: c, .. } => {
+            // Every piece of [`small`]'s chain that has a length.
+            let mut r = vec![Region::PureSmall];
+            if c.xi1 < c.xi2 {
+                r.push(Region::UpperFan);
+            }
+            if c.xi2 < c.xi3 {
+                r.extend([Region::UpperEye, Region::LowerEye]);
+            }
+            if c.xi5 < c.xi2 {
+                r.push(Region::LowerFan);
+            }
+            r
+        }
+    };
+    let turn = |r: Region| match r {
+        Region::PureSmall => Region::PureLarge,
+        Region::PureLarge => Region::PureSmall,
+        Region::UpperFan => Region::LowerFan,
+        Region::LowerFan => Region::UpperFan,
+        Region::UpperEye => Region::LowerEye,
+        Region::LowerEye => Region::UpperEye,
+    };
+    Some(if turned {
+        regions.into_iter().map(turn).collect()
+    } else {
+        regions
+    })
 }
 
 /// Why a loop of `pieces` is out of reach when their quadratures' summed error estimate is

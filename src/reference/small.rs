@@ -7,8 +7,38 @@ use crate::flow::Sheet;
 use crate::tracer::Species;
 use crate::wave::Wave;
 
+/// The shape of the small-grain loop of appendix A through `(y0, 1/2)`: which formulas it
+/// follows and where it crosses between them, before any quadrature.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub(super) enum Shape {
+    /// A streamline of the core through the pure start `pure`: the loop never meets the wave.
+    Core { pure: f64 },
+    /// The straight eye path (A9)/(A12) between its two midline turning points: the loop never
+    /// leaves the eye.
+    EyeOnly { xi_l: f64, xi_r: f64 },
+    /// Through the wave, in the order of figure 12b.
+    Wave { pure: f64, crossings: Crossings },
+}
+
 /// The small-grain loop of appendix A through `(y0, 1/2)` of wave `w`, traced in `frame`.
 pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, ReferenceError> {
+    let eye_slope = -w.lambda * (1.0 - w.phi_eye);
+    let (pure, crossings) = match small_shape(w, y0)? {
+        Shape::Core { pure } => {
+            let mut b = bulk_loop(&w.cell, Species::Small, pure);
+            b.y0 = y0;
+            return Ok(b);
+        }
+        Shape::EyeOnly { xi_l, xi_r } => {
+            return Ok(eye_only_loop(w, y0, xi_l, xi_r, eye_slope, frame));
+        }
+        Shape::Wave { pure, crossings } => (pure, crossings),
+    };
+    wave_loop(w, y0, pure, crossings, frame)
+}
+
+/// The [`Shape`] of the small-grain loop through `(y0, 1/2)` of wave `w`.
+pub(super) fn small_shape(w: &Wave, y0: f64) -> Result<Shape, ReferenceError> {
     let cell = w.cell;
     let (l, e) = (w.lambda, w.phi_eye);
     let eye_slope = -l * (1.0 - e);
@@ -42,7 +72,10 @@ pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, R
                 && let Some(u) = crate::roots::first_root(right, 0.0, limit, limit * 1e-12, 400)
                 && u < limit
             {
-                return Ok(eye_only_loop(w, y0, y0, y0 + u, eye_slope, frame));
+                return Ok(Shape::EyeOnly {
+                    xi_l: y0,
+                    xi_r: y0 + u,
+                });
             }
             return Err(ReferenceError::OutOfReach(
                 y0,
@@ -52,7 +85,10 @@ pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, R
         if let Some(u) = crate::roots::first_root(gap, 0.0, span, span * 1e-12, 400)
             && u < span
         {
-            return Ok(eye_only_loop(w, y0, y0 - u, y0, eye_slope, frame));
+            return Ok(Shape::EyeOnly {
+                xi_l: y0 - u,
+                xi_r: y0,
+            });
         }
         let psi0 = w.psi_a + e * e * l * (xi2 - w.xi_a);
         cell.xi_mid_left(psi0)
@@ -68,9 +104,7 @@ pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, R
             ));
         }
         // The core: the loop never meets the wave.
-        let mut b = bulk_loop(&cell, Species::Small, pure);
-        b.y0 = y0;
-        return Ok(b);
+        return Ok(Shape::Core { pure });
     }
     if psi0 >= 0.0 || pure <= 0.0 {
         return Err(ReferenceError::NoLoop(y0));
@@ -112,6 +146,39 @@ pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, R
             "the crossings (A5), (A8), (A10), (A20) do not follow one another along the wave",
         ));
     }
+    Ok(Shape::Wave {
+        pure,
+        crossings: Crossings {
+            psi0,
+            xi1,
+            xi2,
+            psi2,
+            xi3,
+            xi5,
+        },
+    })
+}
+
+/// The loop through the wave of [`Shape::Wave`], piece by piece (figure 12b).
+fn wave_loop(
+    w: &Wave,
+    y0: f64,
+    pure: f64,
+    crossings: Crossings,
+    frame: Frame,
+) -> Result<ExactLoop, ReferenceError> {
+    let cell = w.cell;
+    let (l, e) = (w.lambda, w.phi_eye);
+    let eye_slope = -l * (1.0 - e);
+    let Crossings {
+        psi0,
+        xi1,
+        xi2,
+        psi2,
+        xi3,
+        xi5,
+    } = crossings;
+    let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
     // (A7), (A19)
     let upper_fan = move |x: f64| {
         w.psi_a - l * (x - w.xi_a) + 2.0 * (psi0 - w.psi_a).sqrt() * (l * (x - w.xi_a)).sqrt()
@@ -163,20 +230,7 @@ pub(super) fn small_loop(w: &Wave, y0: f64, frame: Frame) -> Result<ExactLoop, R
             pure_span(&cell, frame, Sheet::Lower, pure, xi5),
         ),
     ];
-    finish(
-        Species::Small,
-        y0,
-        pure,
-        Crossings {
-            psi0,
-            xi1,
-            xi2,
-            psi2,
-            xi3,
-            xi5,
-        },
-        pieces,
-    )
+    finish(Species::Small, y0, pure, crossings, pieces)
 }
 
 /// A loop that never leaves the eye: the straight eye path (A9)/(A12) between its two midline
