@@ -1,0 +1,93 @@
+#!/usr/bin/env python3
+"""An independent reference for small-grain loop periods through the wave: the closed-form path of
+appendix A integrated with mpmath at 40 digits, on the same double-precision wave `stripes wave`
+prints (so it differs from `--method exact` only by the latter's double-precision quadrature).
+
+    python3 tests/tools/mp_small_loop.py LAMBDA MIX Y0 [DIGITS] [SPLITS]
+    e.g. python3 tests/tools/mp_small_loop.py 0.05 1:99 1.85e-06
+
+Covers pure starts left of A whose loop passes through the wave (the ordered crossings of
+figure 12b). Each piece's time is the integral of dxi / sqrt(s (s + 4 psi(xi))), s = sin(pi xi/W),
+along the piece's psi(xi): (A4) on the pure pieces, (A7) and (A19) on the fans, the straight eye
+path (A9)/(A12), with the crossings (A5), (A8), (A10), (A20). Each piece is split geometrically
+towards both ends (the turning points at the start and at xi_3 are inverse-square-root ends).
+
+Needs `pip install mpmath` and a built binary (STRIPES, default target/release/stripes). Not run
+by CI: it is a tool for a person checking a reference that looks wrong. The closing note of
+2026-12-16 used it on the case above (T = 31.25502145943552, converged to 1e-20 and moving by at
+most 1.2e-13 for an ulp of any wave parameter), where `--method exact` gives 8.8e-11 less with an
+estimate of 2.3e-11, and every integrator 6.5e-11 more.
+"""
+
+import json
+import os
+import subprocess
+import sys
+
+import mpmath as mp
+
+lam, mix, y0s = sys.argv[1], sys.argv[2], sys.argv[3]
+mp.mp.dps = int(sys.argv[4]) if len(sys.argv) > 4 else 40
+SPLITS = int(sys.argv[5]) if len(sys.argv) > 5 else 60
+binary = os.environ.get("STRIPES", "target/release/stripes")
+w = json.loads(
+    subprocess.run(
+        [binary, "wave", "--lambda", lam, "--mix", mix], capture_output=True, text=True, check=True
+    ).stdout
+)
+# Exactly the doubles the binary uses.
+W = mp.mpf(float(w["width"]))
+l = mp.mpf(float(lam))
+e = mp.mpf(float(w["phi_eye"]))
+xa, pa, xc, pc = (mp.mpf(float(w[k])) for k in ("xi_a", "psi_a", "xi_c", "psi_c"))
+y0 = mp.mpf(float(y0s))
+
+
+def s(y):
+    return mp.sin(mp.pi * y / W)
+
+
+psi0 = -s(y0) / 4  # (A4)
+xi1 = xa + (psi0 - pa) / l  # (A5)
+xi2 = xa + (psi0 - pa) / (e * e * l)  # (A8)
+psi2 = pa + (2 * e - 1) * (psi0 - pa) / (e * e)
+slope = -l * (1 - e)
+
+
+def eye(x):  # (A9)/(A12)
+    return psi2 + slope * (x - xi2)
+
+
+xi3 = mp.findroot(lambda x: -s(x) / 4 - eye(x), (xi2 + (xc - xi2) / 100, xc), solver="anderson")  # (A10)
+xi5 = xc - (mp.sqrt(-psi0) + mp.sqrt(-pc)) ** 2 / l  # (A20)
+
+
+def upper_fan(x):  # (A7)
+    return pa - l * (x - xa) + 2 * mp.sqrt(psi0 - pa) * mp.sqrt(l * (x - xa))
+
+
+def lower_fan(x):  # (A19)
+    return pc + l * (xc - x) - 2 * mp.sqrt(-psi0) * mp.sqrt(l * (xc - x))
+
+
+def piece(psi, a, b):
+    f = lambda x: 1 / mp.sqrt(s(x) * (s(x) + 4 * psi(x)))
+    span = b - a
+    pts = {a, b}
+    for k in range(1, SPLITS + 1):
+        pts.add(a + span * mp.mpf(2) ** -k)
+        pts.add(b - span * mp.mpf(2) ** -k)
+    return mp.re(mp.quad(f, sorted(pts)))
+
+
+assert y0 < xa <= xi1 <= xi2 <= xi3 <= xc and xa <= xi5 <= xi2, "not a loop through the wave"
+parts = [
+    ("pure-small-upper", piece(lambda x: psi0, y0, xi1)),
+    ("upper-fan", piece(upper_fan, xi1, xi2)),
+    ("eye (both halves)", 2 * piece(eye, xi2, xi3)),
+    ("lower-fan", piece(lower_fan, xi5, xi2)),
+    ("pure-small-lower", piece(lambda x: psi0, y0, xi5)),
+]
+for name, t in parts:
+    print(f"{name:18} {mp.nstr(t, 20)}")
+print(f"{'period':18} {mp.nstr(sum(t for _, t in parts), 20)}")
