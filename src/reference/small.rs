@@ -170,14 +170,8 @@ fn wave_loop(
     let cell = w.cell;
     let (l, e) = (w.lambda, w.phi_eye);
     let eye_slope = -l * (1.0 - e);
-    let Crossings {
-        psi0,
-        xi1,
-        xi2,
-        psi2,
-        xi3,
-        xi5,
-    } = crossings;
+    let c = crossings;
+    let (psi0, xi1, xi2, psi2, xi3, xi5) = (c.psi0, c.xi1, c.xi2, c.psi2, c.xi3, c.xi5);
     let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
     // (A7), (A19)
     let upper_fan = move |x: f64| {
