@@ -69,6 +69,11 @@ impl Cell {
         (PI * d / w).sin()
     }
 
+    /// The distance from `y` to the nearer side wall (0 outside the cell).
+    pub fn wall_distance(&self, y: f64) -> f64 {
+        y.min(self.width - y).max(0.0)
+    }
+
     /// `d/dy sin(πy/W)`.
     #[inline]
     pub fn ds(&self, y: f64) -> f64 {

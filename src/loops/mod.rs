@@ -202,9 +202,13 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
         r.period = Some(e.period);
-        // The quadrature's own estimate over the pieces, and the rounding of the period itself.
+        // The quadrature's own estimate over the pieces, what rounding of their crossings may
+        // put on them, and the rounding of the period itself.
         r.period_error = Some(
-            e.pieces.iter().map(|p| p.time_error).sum::<f64>()
+            e.pieces
+                .iter()
+                .map(|p| p.time_error + p.rounding)
+                .sum::<f64>()
                 + bars::CHECK_ULPS * f64::EPSILON * e.period,
         );
         r.closure_error = Some(0.0);

@@ -36,6 +36,10 @@ pub struct Piece {
     pub time: f64,
     /// The quadrature's estimate of the error in `time`.
     pub time_error: f64,
+    /// What rounding of the piece's ends (its crossings) may put on `time`: kept apart from
+    /// `time_error`, which says whether the quadrature converged, and added to the exact
+    /// period's error bar.
+    pub rounding: f64,
     /// Downslope advance `∫ u dt` along the piece (7.4).
     pub x: f64,
 }
@@ -87,6 +91,7 @@ fn piece(
         psi_end,
         time: span.time,
         time_error: span.time_error,
+        rounding: span.rounding,
         x: span.x,
     }
 }

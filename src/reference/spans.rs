@@ -12,7 +12,23 @@ pub(super) struct Span {
     pub(super) x: f64,
     /// The quadrature's own estimate of the error in `time`.
     pub(super) time_error: f64,
+    /// What rounding of the piece's ends may put on `time` (see [`end_rounding`]).
+    pub(super) rounding: f64,
 }
+
+/// What rounding of a piece's end at `xi` moves its time by, where the time changes by `rate`
+/// per unit of `xi`: the crossings (A5)-(A20) are each a few operations on coordinates of order
+/// `W`, good to about `2ε|ξ|`. Next to a wall, where `1/|v|` reaches `1e4`, that is what was
+/// left of the exact loop's error once its quadrature resolved the walls (small grains 1e-6 W
+/// from the wall, Λ = 0.05, 1:99: the eye and the fans 2-4e-12 of themselves low, with the
+/// crossings `xi_2` and `xi_3` rounded by 0.7 and 0.9 ulp; against a 40-digit quadrature of the
+/// same path, `tests/tools/mp_small_loop.py`).
+pub(super) fn end_rounding(xi: f64, rate: f64) -> f64 {
+    CROSSING_EPSILONS * f64::EPSILON * xi.abs() * rate.abs()
+}
+
+/// See [`end_rounding`].
+const CROSSING_EPSILONS: f64 = 2.0;
 
 impl std::ops::Add for Span {
     type Output = Span;
@@ -21,6 +37,7 @@ impl std::ops::Add for Span {
             time: self.time + o.time,
             x: self.x + o.x,
             time_error: self.time_error + o.time_error,
+            rounding: self.rounding + o.rounding,
         }
     }
 }
@@ -32,6 +49,7 @@ impl Span {
             time: self.time - o.time,
             x: self.x - o.x,
             time_error: self.time_error + o.time_error,
+            rounding: self.rounding + o.rounding,
         }
     }
 }
@@ -40,6 +58,41 @@ impl Span {
 pub(super) fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
     let o = quadrature::double_exponential::integrate(f, a, b, 1e-15);
     (o.integral, o.error_estimate)
+}
+
+/// [`quad`] over `[a, b]` split geometrically towards an end where the integrand changes on a
+/// scale far below the interval's length (`scale_a`, `scale_b`, as shares of it): next to a
+/// wall, where `s` grows from the start's own distance to order 1, the time along a piece goes
+/// like `∫ dξ/s`, and one tanh-sinh rule over the whole piece resolved it to only 3e-12 of
+/// itself while estimating a third of that (small grains 1e-6 W from the wall, Λ = 0.05, 1:99,
+/// against a 40-digit quadrature, `tests/tools/mp_small_loop.py`). Ends on a scale of an eighth
+/// or more are left whole, so that loops away from the walls keep one rule.
+pub(super) fn quad_split(
+    f: impl Fn(f64) -> f64,
+    (a, b): (f64, f64),
+    (scale_a, scale_b): (f64, f64),
+) -> (f64, f64) {
+    let mut cuts = vec![a, b];
+    let levels = |scale: f64| {
+        if scale.is_nan() || scale >= 0.125 {
+            0
+        } else {
+            // Halvings down to a quarter of the scale, at most to the last bits of the length.
+            ((1.0 / scale.max(1e-16)).log2().ceil() as i32 + 2).min(52)
+        }
+    };
+    let length = b - a;
+    for j in 1..=levels(scale_a) {
+        cuts.push(a + length * 2f64.powi(-j));
+    }
+    for j in 1..=levels(scale_b) {
+        cuts.push(b - length * 2f64.powi(-j));
+    }
+    cuts.sort_by(f64::total_cmp);
+    cuts.dedup();
+    cuts.windows(2)
+        .map(|w| quad(&f, w[0], w[1]))
+        .fold((0.0, 0.0), |(t, e), (ti, ei)| (t + ti, e + ei))
 }
 
 pub(super) fn sheet_sign(sheet: Sheet) -> f64 {
@@ -90,12 +143,23 @@ pub(super) fn turning_span(
         let z = 0.5 + pm * 0.5 * u * (d_total * sigma * q / s).sqrt();
         (dt, dt * frame.u(z))
     };
-    let (time, time_error) = quad(|u| parts(u).0, 0.0, 1.0);
-    let (x, _) = quad(|u| parts(u).1, 0.0, 1.0);
+    // With `d = D u²`, the integrand changes where `d` reaches the turning point's distance
+    // from its wall, at `u = √(δ/D)`, and within `δ/(2D)` of `u = 1` for an end `δ` from one.
+    let scales = (
+        (cell.wall_distance(xi_t) / d_total).sqrt(),
+        cell.wall_distance(xi_t + sigma * d_total) / (2.0 * d_total),
+    );
+    let (time, time_error) = quad_split(|u| parts(u).0, (0.0, 1.0), scales);
+    let (x, _) = quad_split(|u| parts(u).1, (0.0, 1.0), scales);
+    // The time goes like `√D` from the turning point, and like `1/|v|` (`dt/du / 2D` at
+    // `u = 1`) at the far end.
+    let rounding = end_rounding(xi_t, 0.5 * time / d_total)
+        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total));
     Span {
         time,
         x,
         time_error,
+        rounding,
     }
 }
 
@@ -161,11 +225,17 @@ pub(super) fn regular_span(
         let z = 0.5 + pm * 0.5 * ((s + 4.0 * p) / s).max(0.0).sqrt();
         (dt, dt * frame.u(z))
     };
-    let (time, time_error) = quad(|x| parts(x).0, lo, hi);
-    let (x, _) = quad(|x| parts(x).1, lo, hi);
+    let scales = (
+        cell.wall_distance(lo) / (hi - lo),
+        cell.wall_distance(hi) / (hi - lo),
+    );
+    let (time, time_error) = quad_split(|x| parts(x).0, (lo, hi), scales);
+    let (x, _) = quad_split(|x| parts(x).1, (lo, hi), scales);
+    let rounding = end_rounding(lo, parts(lo).0) + end_rounding(hi, parts(hi).0);
     Span {
         time,
         x,
         time_error,
+        rounding,
     }
 }

@@ -24,6 +24,8 @@ pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
         Span {
             time: 0.5 * period,
             time_error: BULK_PERIOD_ULPS * f64::EPSILON * period,
+            // The closed form has no crossings to round.
+            rounding: 0.0,
             ..span
         }
     };
