@@ -451,3 +451,33 @@ fn a_loop_that_skips_a_fan_next_to_its_centre_is_flagged() {
         }
     }
 }
+
+/// A loop through the wave from `d` off a wall runs along the fans' edges at about that
+/// distance, where rounding puts about `1e-2 ε W/d` on its period whatever the tolerance: small
+/// grains 1e-6 W off the wall (Λ = 0.05, 1:99) came out 2e-12 of the period off at rtol 1e-12 and
+/// 1e-13, 3.9 and 5.5 times outside their bars, against a 40-digit quadrature of the closed-form
+/// path (`tests/tools/mp_small_loop.py`). The bar now carries it.
+#[test]
+fn next_to_a_wall_the_bar_carries_the_rounding_along_the_fans() {
+    let reference = 31.25502145943552;
+    let wave = Wave::solve(0.05, 1.85, 0.99).unwrap();
+    let tracer = Tracer::new(Species::Small, Some(wave), wave.cell);
+    for rtol in [1e-12, 1e-13] {
+        let settings = Settings {
+            rtol,
+            atol: 1e-22,
+            ..Settings::default()
+        };
+        let r = measure_checked(
+            &tracer,
+            1.85e-6,
+            &Solver::Integrate(settings),
+            Measure::Period,
+        );
+        assert_eq!(r.status, Status::Ok, "rtol {rtol:e}: {:?}", r.reason);
+        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+        let what = format!("rtol {rtol:e}: {t} ± {bar:e}, reference {reference}");
+        assert!((t - reference).abs() <= bar, "{what}");
+        assert!(bar <= 100.0 * (t - reference).abs(), "{what}");
+    }
+}

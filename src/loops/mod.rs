@@ -201,16 +201,21 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     let reason = e.as_ref().err().map(|e| e.to_string());
     let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
-        r.period = Some(e.period);
         // The quadrature's own estimate over the pieces, what rounding of their crossings may
         // put on them, and the rounding of the period itself.
-        r.period_error = Some(
-            e.pieces
-                .iter()
-                .map(|p| p.time_error + p.rounding)
-                .sum::<f64>()
-                + bars::CHECK_ULPS * f64::EPSILON * e.period,
-        );
+        let bar = e
+            .pieces
+            .iter()
+            .map(|p| p.time_error + p.rounding)
+            .sum::<f64>()
+            + bars::CHECK_ULPS * f64::EPSILON * e.period;
+        if !bar.is_finite() {
+            let why = format!("its error bar {} is not a finite number", shown(bar));
+            return LoopResult::new(tracer, y0, Status::OutOfReach, Stats::default())
+                .because(Some(why));
+        }
+        r.period = Some(e.period);
+        r.period_error = Some(bar);
         r.closure_error = Some(0.0);
         r.drift = (what == Measure::PeriodAndDrift).then_some(e.drift);
         let species = tracer.species();

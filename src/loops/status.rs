@@ -172,8 +172,14 @@ const WALL_SHARE: f64 = 1e-2;
 /// differences of positions and of `ψ` that lose digits in proportion (the fan formulas (6.21),
 /// (6.27) divide by the distance to A or C): about `1000 ulp(y)/extent`, measured against the
 /// exact reference (errors came out below it at every tolerance of every method). Next to a
-/// wall nothing is lost: the run measures from the wall ([`crate::integrate`]'s frames), where
-/// the start is exact, and `sin(πy/W)` is evaluated from the distance itself.
+/// wall the start loses nothing: the run measures from the wall ([`crate::integrate`]'s frames),
+/// where the start is exact, and `sin(πy/W)` is evaluated from the distance itself. But a loop
+/// through the wave from `d` off a wall runs along the fans' edges at about that distance, in
+/// formulas of the cell's own coordinates: against a 40-digit quadrature of the closed-form
+/// path (`tests/tools/mp_small_loop.py`; small grains, Λ = 0.05, 1:99) dop853-regions at rtol
+/// 1e-12 and 1e-13 came out `1e-2 ε W/d` off at `d = 1e-6, 1e-5, 1e-4 W` (2e-12 of the period
+/// at 1e-6 W, the same at both tolerances and 3.9-5.5 times its bar). [`WALL_ROUNDING`] times
+/// `ε W/d` is added.
 ///
 /// A loop that never meets the wave (every bulk loop) moves with the bulk (4.16)-(4.17) and
 /// meets no fan formula: around the vortex centre, an elliptic point, its period depends on its
@@ -188,5 +194,10 @@ pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
     }
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
-    1e3 * ulp / extent.max(f64::MIN_POSITIVE)
+    let wall = y0.min(width - y0).max(f64::MIN_POSITIVE);
+    1e3 * ulp / extent.max(f64::MIN_POSITIVE) + WALL_ROUNDING * f64::EPSILON * width / wall
 }
+
+/// The share of `ε W/d` that rounding puts on a loop through the wave from `d` off a wall (see
+/// [`conditioning`]): five times the `1e-2` measured.
+const WALL_ROUNDING: f64 = 5e-2;

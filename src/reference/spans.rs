@@ -23,7 +23,11 @@ pub(super) struct Span {
 /// from the wall, Λ = 0.05, 1:99: the eye and the fans 2-4e-12 of themselves low, with the
 /// crossings `xi_2` and `xi_3` rounded by 0.7 and 0.9 ulp; against a 40-digit quadrature of the
 /// same path, `tests/tools/mp_small_loop.py`).
-pub(super) fn end_rounding(xi: f64, rate: f64) -> f64 {
+/// An end where the piece touches the midline has no finite rate (`1/|v|` is singular there but
+/// integrable, as at a turning point); there the piece's mean rate, `fallback`, stands in (seen:
+/// NaN bars for Λ ≈ 7e8, W = 1e6, found by `tests/props.rs`).
+pub(super) fn end_rounding(xi: f64, rate: f64, fallback: f64) -> f64 {
+    let rate = if rate.is_finite() { rate } else { fallback };
     CROSSING_EPSILONS * f64::EPSILON * xi.abs() * rate.abs()
 }
 
@@ -153,8 +157,9 @@ pub(super) fn turning_span(
     let (x, _) = quad_split(|u| parts(u).1, (0.0, 1.0), scales);
     // The time goes like `√D` from the turning point, and like `1/|v|` (`dt/du / 2D` at
     // `u = 1`) at the far end.
-    let rounding = end_rounding(xi_t, 0.5 * time / d_total)
-        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total));
+    let mean = time / d_total;
+    let rounding = end_rounding(xi_t, 0.5 * mean, mean)
+        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total), mean);
     Span {
         time,
         x,
@@ -231,7 +236,8 @@ pub(super) fn regular_span(
     );
     let (time, time_error) = quad_split(|x| parts(x).0, (lo, hi), scales);
     let (x, _) = quad_split(|x| parts(x).1, (lo, hi), scales);
-    let rounding = end_rounding(lo, parts(lo).0) + end_rounding(hi, parts(hi).0);
+    let mean = if hi > lo { time / (hi - lo) } else { 0.0 };
+    let rounding = end_rounding(lo, parts(lo).0, mean) + end_rounding(hi, parts(hi).0, mean);
     Span {
         time,
         x,

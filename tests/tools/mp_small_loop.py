@@ -13,10 +13,12 @@ path (A9)/(A12), with the crossings (A5), (A8), (A10), (A20). Each piece is spli
 towards both ends (the turning points at the start and at xi_3 are inverse-square-root ends).
 
 Needs `pip install mpmath` and a built binary (STRIPES, default target/release/stripes). Not run
-by CI: it is a tool for a person checking a reference that looks wrong. The closing note of
-2026-12-16 used it on the case above (T = 31.25502145943552, converged to 1e-20 and moving by at
-most 1.2e-13 for an ulp of any wave parameter), where `--method exact` gives 8.8e-11 less with an
-estimate of 2.3e-11, and every integrator 6.5e-11 more.
+by CI: it is a tool for a person checking a reference that looks wrong (`tests/reference.rs` and
+`tests/bars.rs` pin values it gave). On 2026-12-16 it found, for the case above
+(T = 31.25502145943552, converged to 1e-20 and moving by at most 1.2e-13 for an ulp of any wave
+parameter), `--method exact` 8.8e-11 low with an estimate of 2.3e-11 and every integrator
+6.5e-11 high, beyond their bars; both bars have carried those errors since (see the README,
+"Fixed: the closed form next to a wall").
 """
 
 import json
