@@ -275,15 +275,17 @@ fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
 /// (`tests/tools/mp_small_loop.py`, converged to 1e-20). One tanh-sinh rule over a pure piece
 /// that runs from the start's own distance from the wall to order 1 left it 3e-12 of itself
 /// low, and the rounding of the crossings next to the wall, where `1/|v|` reaches `1e4`, put
-/// 2-4e-12 on the eye and the fans: at 1e-6 W, 8.8e-11 off with a bar of 2.3e-11. Left out:
-/// `y0 = 1e-4` at Λ 1.5, 30:70, whose upper fan, in the cell's interior, is 1.1e-12 low against
-/// a quadrature estimate of 2.7e-13 (the period 1.753e-12 off, its bar 1.751e-12; README,
-/// "Known to be wrong").
+/// 2-4e-12 on the eye and the fans: at 1e-6 W, 8.8e-11 off with a bar of 2.3e-11. Away from
+/// the walls the turning-point pieces came out 3-7e-14 of themselves low (the rule's own bias):
+/// 1.1-1.3 times outside the bar at 0.01 W, Λ 0.05 (an adversarial round's cases).
 #[test]
 fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
     for (lambda, small_fraction, y0, reference) in [
         (0.05, 0.99, 1.85e-6, 31.25502145943552),
+        (1.5, 0.7, 1e-4, 14.518836932785266),
         (1.5, 0.7, 1e-2, 9.133872624866619),
+        (0.05, 0.99, 0.0185, 13.031698846015888),
+        (0.05, 0.7, 0.0185, 11.86058822020794),
         (1.5, 0.7, 0.3, 4.841366072994464),
     ] {
         let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();

@@ -36,9 +36,9 @@ pub struct Piece {
     pub time: f64,
     /// The quadrature's estimate of the error in `time`.
     pub time_error: f64,
-    /// What rounding of the piece's ends (its crossings) may put on `time`: kept apart from
-    /// `time_error`, which says whether the quadrature converged, and added to the exact
-    /// period's error bar.
+    /// What rounding of the piece's ends (its crossings) and the quadrature rule's bias at a
+    /// midline turning point may put on `time`: kept apart from `time_error`, which says whether
+    /// the quadrature converged, and added to the exact period's error bar.
     pub rounding: f64,
     /// Downslope advance `∫ u dt` along the piece (7.4).
     pub x: f64,

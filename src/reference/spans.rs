@@ -12,7 +12,8 @@ pub(super) struct Span {
     pub(super) x: f64,
     /// The quadrature's own estimate of the error in `time`.
     pub(super) time_error: f64,
-    /// What rounding of the piece's ends may put on `time` (see [`end_rounding`]).
+    /// What rounding of the piece's ends may put on `time` (see [`end_rounding`]), and the
+    /// quadrature rule's own bias at turning points ([`TURNING_BIAS`]).
     pub(super) rounding: f64,
 }
 
@@ -33,6 +34,15 @@ pub(super) fn end_rounding(xi: f64, rate: f64, fallback: f64) -> f64 {
 
 /// See [`end_rounding`].
 const CROSSING_EPSILONS: f64 = 2.0;
+
+/// The share of its time a turning-point piece ([`turning_span`]) may be off by beyond its
+/// quadrature's estimate: against a 40-digit quadrature of the same path
+/// (`tests/tools/mp_small_loop.py`) such pieces came out low by 3-7e-14 of themselves (Λ 1.5,
+/// 30:70, `y0 = 0.6`; Λ 0.05, 1:99, `y0 = 0.01 W`, where the period was 1.1-1.3 times outside
+/// its bar at three mixes), the same with the piece split in eight, while the integrand in
+/// double precision is unbiased (2,000 points against mpmath): the rule's own. Three times the
+/// largest seen.
+const TURNING_BIAS: f64 = 2e-13;
 
 impl std::ops::Add for Span {
     type Output = Span;
@@ -159,7 +169,8 @@ pub(super) fn turning_span(
     // `u = 1`) at the far end.
     let mean = time / d_total;
     let rounding = end_rounding(xi_t, 0.5 * mean, mean)
-        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total), mean);
+        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total), mean)
+        + TURNING_BIAS * time.abs();
     Span {
         time,
         x,
