@@ -119,10 +119,14 @@ pub(super) fn skipped(tracer: &Tracer, y0: f64, visited: &[(Region, f64)]) -> Op
 /// Why a loop is `missed-wave` when its run never entered `region`, which its closed form passes
 /// through ([`skipped`]); `checked` when its checks did no better.
 pub(super) fn skipped_reason(region: Region, checked: bool) -> String {
+    // The check takes the eye's halves as one ([`skipped`]), and so does the reason.
+    let name = match region {
+        Region::UpperEye | Region::LowerEye => "eye",
+        other => other.name(),
+    };
     format!(
-        "never seen in the {} region, which by the closed form of its start its loop passes \
+        "never seen in the {name} region, which by the closed form of its start its loop passes \
          through{}: the run's error reaches across the fan centre next to its start",
-        region.name(),
         if checked { ", nor by its checks" } else { "" }
     )
 }
