@@ -316,7 +316,7 @@ pub(super) fn eye_exit(tracer: &Tracer, place: Place, xi0: f64, psi0: f64) -> Op
     let Tracer::Species(sp, w) = tracer else {
         return None;
     };
-    if !matches!(place.region, Region::UpperEye | Region::LowerEye) {
+    if !place.region.is_eye() {
         return None;
     }
     let slope = match sp {

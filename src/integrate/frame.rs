@@ -157,7 +157,7 @@ impl Frame {
         unit: f64,
     ) -> Frame {
         let w = cell.width;
-        let d = y0.min(w - y0);
+        let d = cell.wall_distance(y0);
         let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
         let scale = if walls { power_of_two_at_most(d) } else { 1.0 };
         let home = Axis::Centre { at, off, unit };
@@ -168,7 +168,7 @@ impl Frame {
         // uncertain; in the wall's frame alone, `ok` with a bar of 6.5e-8 of the period).
         let fans = fans.map(|fs| {
             fs.map(|f| {
-                if walls && f.min(w - f) < WALL_FRAME_REACH * w {
+                if walls && cell.wall_distance(f) < WALL_FRAME_REACH * w {
                     f64::NAN
                 } else {
                     f

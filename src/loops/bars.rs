@@ -130,7 +130,8 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let mut failed = Vec::new();
     // A run that skipped a region of its closed form ([`status::skipped`]) may have closed a
     // neighbouring loop of another shape; its bar holds only if a check took the right way
-    // round (then the change carries the difference of the two loops). Seen: small grains
+    // round (then the change carries the difference of the two loops). Asked only of a run
+    // that skipped one, so that the others' checks cost no second look at the closed form. Seen: small grains
     // `1e-11` right of A (30:70) at rtol 1e-8, the upper fan skipped, 1.3e-5 of the period
     // off and inside a bar its check made; at rtol 1e-6 the check skipped it too and the bar
     // was 61 times too small.
@@ -147,7 +148,9 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
             ..
         } = integrate_loop(tracer, from, c, what);
         r.check_rhs_evals += stats.rhs_evals;
-        confirmed |= status == Status::Ok && status::skipped(tracer, from, &residence).is_none();
+        confirmed |= skipped.is_some()
+            && status == Status::Ok
+            && status::skipped(tracer, from, &residence).is_none();
         // A check that did not finish leaves the loop without a bar: the other check alone
         // was seen to give bars 8 times too small where one failed (next to A at rtol 1e-4),
         // and a fallback a few times tighter than the run did the same.

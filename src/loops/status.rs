@@ -109,8 +109,7 @@ pub(super) fn skipped(tracer: &Tracer, y0: f64, visited: &[(Region, f64)]) -> Op
     }
     // The eye's halves share one formula (6.32), so a run's piece in the eye carries the half it
     // entered by, and may cross the midline within it.
-    let eye = |r: &Region| matches!(r, Region::UpperEye | Region::LowerEye);
-    let same = |a: &Region, b: &Region| a == b || (eye(a) && eye(b));
+    let same = |a: &Region, b: &Region| a == b || (a.is_eye() && b.is_eye());
     regions_crossed(tracer, y0)?
         .into_iter()
         .find(|r| !visited.iter().any(|(v, _)| same(v, r)))
@@ -120,9 +119,10 @@ pub(super) fn skipped(tracer: &Tracer, y0: f64, visited: &[(Region, f64)]) -> Op
 /// through ([`skipped`]); `checked` when its checks did no better.
 pub(super) fn skipped_reason(region: Region, checked: bool) -> String {
     // The check takes the eye's halves as one ([`skipped`]), and so does the reason.
-    let name = match region {
-        Region::UpperEye | Region::LowerEye => "eye",
-        other => other.name(),
+    let name = if region.is_eye() {
+        "eye"
+    } else {
+        region.name()
     };
     format!(
         "never seen in the {name} region, which by the closed form of its start its loop passes \
@@ -151,7 +151,7 @@ pub(super) const CONDITIONING_SHARE: f64 = 1e4;
 pub(super) fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<String> {
     let allowed = CONDITIONING_SHARE * settings.rtol;
     let width = tracer.cell().width;
-    let wall = y0.min(width - y0);
+    let wall = tracer.cell().wall_distance(y0);
     let flagged = settings.method.info().adaptive()
         && tracer.wave().is_some()
         && tracer.loop_meets_wave(y0)
@@ -198,7 +198,7 @@ pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
     }
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
-    let wall = y0.min(width - y0).max(f64::MIN_POSITIVE);
+    let wall = tracer.cell().wall_distance(y0).max(f64::MIN_POSITIVE);
     1e3 * ulp / extent.max(f64::MIN_POSITIVE) + WALL_ROUNDING * f64::EPSILON * width / wall
 }
 

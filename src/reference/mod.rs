@@ -217,16 +217,8 @@ pub fn regions_crossed(tracer: &Tracer, y0: f64) -> Option<Vec<Region>> {
             r
         }
     };
-    let turn = |r: Region| match r {
-        Region::PureSmall => Region::PureLarge,
-        Region::PureLarge => Region::PureSmall,
-        Region::UpperFan => Region::LowerFan,
-        Region::LowerFan => Region::UpperFan,
-        Region::UpperEye => Region::LowerEye,
-        Region::LowerEye => Region::UpperEye,
-    };
     Some(if turned {
-        regions.into_iter().map(turn).collect()
+        regions.into_iter().map(Region::half_turned).collect()
     } else {
         regions
     })

@@ -47,6 +47,25 @@ impl Region {
         matches!(self, Region::PureSmall | Region::PureLarge)
     }
 
+    /// The eye's halves, which share one formula (6.32).
+    pub fn is_eye(self) -> bool {
+        matches!(self, Region::UpperEye | Region::LowerEye)
+    }
+
+    /// The region a point of this one lands in when the cell is turned half round its axis,
+    /// `(y, z) ↦ (W - y, 1 - z)` ([`Wave::half_turned`]): the pure phases swap, and so do the
+    /// sheets.
+    pub fn half_turned(self) -> Region {
+        match self {
+            Region::PureSmall => Region::PureLarge,
+            Region::PureLarge => Region::PureSmall,
+            Region::UpperFan => Region::LowerFan,
+            Region::LowerFan => Region::UpperFan,
+            Region::UpperEye => Region::LowerEye,
+            Region::LowerEye => Region::UpperEye,
+        }
+    }
+
     /// The region's name as the JSON and CSV files spell it.
     pub fn name(self) -> &'static str {
         match self {
