@@ -481,3 +481,36 @@ fn next_to_a_wall_the_bar_carries_the_rounding_along_the_fans() {
         assert!(bar <= 100.0 * (t - reference).abs(), "{what}");
     }
 }
+
+/// The change between a run and its check is the run's error only while the check's error is
+/// the smaller. Small grains at 0.05 W (Λ = 0.05, 30:70) at rtol 1e-8 and atol 1e-12 come out
+/// 6.9e-11 off the closed form; their check at rtol 1e-10 is 6.2e-11 off the same way (the
+/// errors there do not fall between rtol 1e-8 and 1e-10), and the bar of twice the change was
+/// 2.3e-11, 3 times too small (an adversarial round). Nothing measures the check's error below
+/// its own tolerance, so the bar carries that too.
+#[test]
+fn a_check_that_errs_as_far_as_its_run_does_not_shrink_the_bar() {
+    let wave = Wave::solve(0.05, 1.85, 0.7).unwrap();
+    let tracer = Tracer::new(Species::Small, Some(wave), wave.cell);
+    let y0 = 0.09250000000000001;
+    let exact = exact(&tracer, y0, Measure::Period);
+    assert_eq!(exact.status, Status::Ok, "{:?}", exact.reason);
+    let (truth, truth_bar) = (exact.period.unwrap(), exact.period_error.unwrap());
+    let settings = Settings {
+        rtol: 1e-8,
+        atol: 1e-12,
+        ..Settings::default()
+    };
+    let r = measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
+    assert_eq!(r.status, Status::Ok, "{:?}", r.reason);
+    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+    let error = (t - truth).abs();
+    let what = format!("{t} ± {bar:e}, exact {truth} ± {truth_bar:e}, error {error:e}");
+    // The run's error is real (ten times the closed form's own bar) and far below its rtol.
+    assert!(
+        error > 10.0 * truth_bar && error < 1e-3 * settings.rtol * t,
+        "{what}"
+    );
+    assert!(error <= bar, "{what}");
+    assert!(bar <= 100.0 * error, "{what}");
+}

@@ -77,7 +77,7 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 ///
 /// An integrated loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
 /// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
-/// on it ([`conditioning`]). Where the method keeps its tolerance proportionally the check's own
+/// on it ([`conditioning`]) and the check's own `rtol` of the period. Where the method keeps its tolerance proportionally the check's own
 /// error is a hundredth of the run's, so the change is the run's error within 1 %; twice it
 /// leaves room for a method that converges unevenly across the wave's shocks (the plain
 /// methods, seen up to 4.7 times beyond a single change). An `ok` loop whose bar exceeds
@@ -171,9 +171,15 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
         // Rounding of the start, and the run's absolute tolerance against the loop's size:
         // a loop smaller than `atol` (in the units its state is measured in, which the check
         // picks as the run does: both tolerances are a hundredth of the run's) is not held to
-        // its tolerance by either run.
+        // its tolerance by either run. And the check's own relative tolerance: the change is
+        // the run's error only while the check's error is the smaller, and nothing measures
+        // the check's below what its tolerance allows. Seen: small grains at 0.05 W, Λ = 0.05,
+        // rtol 1e-8 with atol 1e-12, 6.9e-11 off where the check was 6.2e-11 off the same way
+        // (the runs' errors do not fall between rtol 1e-8 and 1e-10 there), a bar 3 times too
+        // small.
         let rounding = (conditioning(tracer, y0, extent)
             + settings.atol * unit / extent.max(f64::MIN_POSITIVE)
+            + c.rtol
             + CHECK_ULPS * f64::EPSILON)
             * period;
         bar = Some(bar.unwrap_or(0.0).max(2.0 * (period - t).abs() + rounding));
