@@ -401,6 +401,19 @@ fn inputs_without_a_wave_are_refused_with_the_reason() {
     assert!((w.mass() - 0.9).abs() < 1e-12, "{}", w.mass());
     let t = Wave::solve(0.05, 0.1, 0.1).unwrap().half_turned();
     assert!((w.xi_a - t.xi_a).abs() < 1e-14 && (w.xi_c - t.xi_c).abs() < 1e-14);
+    // A fraction below the family's smallest is refused with that smallest in significant
+    // digits, not rounded to 0 (`--mix 1e14:1` was told "(0.000000, 0.998661)"), and the fraction
+    // asked for as a number a reader can compare.
+    let e = Wave::solve(1.5, W, 1e-14).unwrap_err().to_string();
+    let range = e.split("small fractions in (").nth(1).unwrap_or_default();
+    let lo: f64 = range
+        .split(',')
+        .next()
+        .unwrap_or_default()
+        .parse()
+        .unwrap_or(0.0);
+    assert!(lo > 1e-14 && lo < 1e-3, "{e}");
+    assert!(e.contains("small fraction = 1e-14:"), "{e}");
 }
 
 /// Every mix 1:999 ... 999:1 has a wave for several Λ and widths, and `f ↔ 1 - f` is the half

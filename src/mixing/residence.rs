@@ -6,8 +6,8 @@ use super::Regional;
 use crate::reference::{ExactLoop, ReferenceError};
 use crate::tracer::{Species, Tracer};
 
-/// Time and downslope advance by region along one loop, with the period and the loop's own
-/// quadrature error estimate.
+/// Time and downslope advance by region along one loop, with the period and the error bar of
+/// the loop's closed form (its quadrature's estimate and the rounding of its crossings).
 #[derive(Debug, Clone, Copy, PartialEq, Default, serde::Serialize)]
 pub struct LoopResidence {
     pub period: f64,
@@ -40,7 +40,9 @@ pub fn loop_residence(
     let time = crate::reference::time_by_zone(pieces.iter().map(|(r, p)| (*r, p)));
     let period: f64 = pieces.iter().map(|(_, p)| p.time).sum();
     let advance: f64 = pieces.iter().map(|(_, p)| p.x).sum();
-    let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error).sum();
+    // As the exact period's own bar: the quadrature's estimate and what rounding of each
+    // piece's crossings may put on its time.
+    let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error + p.rounding).sum();
     let each = pieces.iter().map(|(_, p)| p);
     if let Some(e) = crate::reference::unconverged(y0, each, period, quadrature_share) {
         return Err(e);

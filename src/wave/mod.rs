@@ -125,7 +125,8 @@ pub enum WaveError {
         allowed: &'static str,
     },
     #[error(
-        "no steady wave for lambda = {lambda}, width = {width}, small fraction = {fraction}: {why}"
+        "no steady wave for lambda = {}, width = {}, small fraction = {}: {why}",
+        crate::number::shown(*.lambda), crate::number::shown(*.width), crate::number::shown(*.fraction)
     )]
     NoWave {
         lambda: f64,
@@ -261,11 +262,13 @@ impl Wave {
                     other => other.to_string(),
                 })
                 .unwrap_or_else(|| "A reaches the side wall".into());
+            // Six significant digits: the lower end may be as small as the fraction asked for.
+            let six = |v: f64| crate::number::shown(format!("{v:.5e}").parse().unwrap_or(v));
             return Err(no_wave(format!(
-                "the steady waves of this lambda and width hold small fractions in ({:.6}, {:.6}) \
+                "the steady waves of this lambda and width hold small fractions in ({}, {}) \
                  only; past that, {beyond}",
-                m_lo + small_fraction,
-                m_hi + small_fraction
+                six(m_lo + small_fraction),
+                six(m_hi + small_fraction)
             )));
         }
         let xi_a =
