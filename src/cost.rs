@@ -7,10 +7,11 @@
 //! machine). The costs are CPU seconds measured on the reference machine of the README (2 cores,
 //! release build), and the wall time divides them among rayon's threads.
 
-use crate::integrate::Settings;
-use crate::loops::{Solver, Starts, Sweep};
+use crate::integrate::{Goal, Settings, Status};
+use crate::loops::{Measure, Solver, Starts, Sweep, measure_checked};
 use crate::paths::Release;
-use crate::tracer::Species;
+use crate::tracer::{Species, Tracer};
+use rayon::prelude::*;
 
 /// CPU seconds of one loop of a bulk tracer (no wave to cross) by an integrator at the default
 /// tolerance; measured 2.7e-5 (`stripes period --species bulk --starts 100000`: 1.34 s).
@@ -41,6 +42,167 @@ const REFINED_PER_TIME: f64 = 100.0;
 const SAMPLE: f64 = 0.3e-6;
 const FRAME: f64 = 3e-6;
 
+/// CPU seconds per right-hand side of a checked loop in a sweep, its events, checks and
+/// bookkeeping included: measured 3.6e-8 to 5.8e-8 (4,000-start sweeps of each species at
+/// Λ = 1.5 and 1e4, 30:70, one thread), where a loop's evaluations ran from 1,300 to 110,000.
+pub const LOOP_RHS: f64 = 5e-8;
+
+/// Runs a pilot takes per species ([`loop_pilot`], [`path_pilot`]): the work of a loop or of a
+/// unit of tracer time hangs on Λ, the mix and the tolerance by factors no fixed cost follows.
+/// At Λ = 1e4 a checked loop took 47,000 right-hand sides (small grains, 30:70) to 320,000
+/// (small grains, 90:10) against 1,300-1,600 at Λ = 1.5, about Λ times 2 to 30 above Λ ≈ 100
+/// (2-5 million at 1e6); a release of 100 small and 100 large tracers to `t̃ = 20` took 127 s
+/// at Λ = 1e4 where it was estimated (and took) about 1 s at 1.5.
+pub const PILOT_RUNS: usize = 8;
+/// The tracer time each pilot tracer of a release runs, at most its `t_end`.
+pub const PILOT_TIME: f64 = 10.0;
+/// The most steps a pilot's run may take (a checked loop at Λ = 1e6 took 150,000-400,000):
+/// a pilot loop that reaches it is counted as if it ran out the work's own `max_steps`, an
+/// upper bound.
+const PILOT_STEPS: u64 = 500_000;
+/// Right-hand sides per unit of tracer time of each species at the paper's flow (Λ = 1.5,
+/// 30:70, W = 1.85) at a `paths` block's default settings, as [`path_pilot`] measures them
+/// (68.0, 128.4 and 165.5): what [`TRACER_TIME`] was fitted at. At Λ = 1e4 the pilot measures
+/// 28 and 126 times these for small and large grains.
+const REFERENCE_RHS_PER_TIME: [(Species, f64); 3] = [
+    (Species::Bulk, 68.0),
+    (Species::Small, 128.4),
+    (Species::Large, 165.5),
+];
+
+/// [`REFERENCE_RHS_PER_TIME`] of `species`.
+fn reference_rate(species: Species) -> f64 {
+    REFERENCE_RHS_PER_TIME
+        .iter()
+        .find(|(s, _)| *s == species)
+        .map_or(1.0, |r| r.1)
+}
+
+/// What a pilot measured: per species, the mean right-hand sides of a checked loop
+/// ([`loop_pilot`]) or the cost of a unit of tracer time against the paper's flow
+/// ([`path_pilot`]); and whether a loop of it reached its step cap and was counted as running
+/// out the work's own steps (the estimate is then an upper bound).
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct Pilot {
+    pub per_species: Vec<(Species, f64)>,
+    pub capped: bool,
+}
+
+/// A [`path_pilot`] factor up to this counts as the paper's flow's own cost in a budget: the
+/// pilot measures 8 tracers for `t̃ = 10`, which at the paper's flow and a long release's own
+/// settings came out up to about 1.3 times the reference.
+pub const PILOT_MARGIN: f64 = 2.0;
+
+impl Pilot {
+    /// What a unit of `species`' tracer time counts for in a budget: the [`path_pilot`]'s
+    /// factor where it is over [`PILOT_MARGIN`], else one.
+    pub fn weight(&self, species: Species) -> f64 {
+        match self.of(species) {
+            Some(f) if f > PILOT_MARGIN => f,
+            _ => 1.0,
+        }
+    }
+
+    /// The pilot's measure for `species`, if it ran one.
+    pub fn of(&self, species: Species) -> Option<f64> {
+        self.per_species
+            .iter()
+            .find(|(s, _)| *s == species)
+            .map(|(_, v)| *v)
+    }
+}
+
+/// Settings for a pilot's runs: the work's own, with at most [`PILOT_STEPS`] steps.
+fn pilot_settings(s: &Settings) -> Settings {
+    Settings {
+        max_steps: s.max_steps.min(PILOT_STEPS),
+        ..*s
+    }
+}
+
+/// `PILOT_RUNS` of `starts`, evenly spread (the centres of equal parts).
+fn pilot_starts(starts: &[f64]) -> Vec<f64> {
+    (0..PILOT_RUNS)
+        .map(|i| starts[(2 * i + 1) * starts.len() / (2 * PILOT_RUNS)])
+        .collect()
+}
+
+/// Mean right-hand sides of a checked loop (its check included) of each job's species, from
+/// [`PILOT_RUNS`] of its own starts; only for jobs of more than twice as many starts (a smaller
+/// sweep costs little at any flow but the most extreme, and the pilot would double it), and
+/// only for an integrator.
+pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
+    let Solver::Integrate(settings) = solver else {
+        return Pilot::default();
+    };
+    let solver = Solver::Integrate(pilot_settings(settings));
+    let mut pilot = Pilot::default();
+    for (tracer, starts) in jobs {
+        if starts.len() <= 2 * PILOT_RUNS {
+            continue;
+        }
+        let cap = PILOT_STEPS.min(settings.max_steps);
+        let runs: Vec<(f64, bool)> = pilot_starts(starts)
+            .par_iter()
+            .map(|&y0| {
+                let r = measure_checked(tracer, y0, &solver, Measure::Period);
+                let rhs = (r.rhs_evals + r.check_rhs_evals) as f64;
+                // A loop that ran out the pilot's steps, or whose check did: at most the
+                // work's own steps for the run and as many for each check.
+                let capped = r.status == Status::MaxSteps
+                    || (r.status == Status::Uncertain && r.period_error.is_none());
+                if capped && cap < settings.max_steps {
+                    (rhs * settings.max_steps as f64 / cap as f64, true)
+                } else {
+                    (rhs, false)
+                }
+            })
+            .collect();
+        pilot.capped |= runs.iter().any(|r| r.1);
+        let mean = runs.iter().map(|r| r.0).sum::<f64>() / runs.len() as f64;
+        pilot.per_species.push((tracer.species(), mean));
+    }
+    pilot
+}
+
+/// How much a unit of tracer time of each of `tracers` costs at their flow and `settings`,
+/// against the paper's flow at the default tolerances: [`PILOT_RUNS`] tracers per species,
+/// evenly spread across its domain, each run for [`PILOT_TIME`] (at most `t_end`) as a release
+/// runs them, their right-hand sides per unit of time over [`REFERENCE_RHS_PER_TIME`].
+pub fn path_pilot(tracers: &[Tracer], settings: &Settings, t_end: f64) -> Pilot {
+    let settings = pilot_settings(settings);
+    let until = PILOT_TIME.min(t_end);
+    let mut pilot = Pilot::default();
+    for tracer in tracers {
+        let runs: Vec<(u64, f64)> = tracer
+            .even_starts(PILOT_RUNS)
+            .par_iter()
+            .map(|&y0| {
+                // A run that stopped early (on its step cap, say) measured its rate over the
+                // time it reached.
+                let t = crate::integrate::trace::<3, 4>(
+                    tracer,
+                    y0,
+                    &settings,
+                    Goal::Until(until),
+                    None,
+                );
+                (t.run.stats.rhs_evals, t.run.t)
+            })
+            .collect();
+        let rhs: f64 = runs.iter().map(|r| r.0 as f64).sum();
+        let time: f64 = runs.iter().map(|r| r.1).sum();
+        let reference = reference_rate(tracer.species());
+        let rate = if time > 0.0 {
+            rhs / time
+        } else {
+            rhs / until.max(f64::MIN_POSITIVE)
+        };
+        pilot.per_species.push((tracer.species(), rate / reference));
+    }
+    pilot
+}
+
 /// The work of a run, counted before it starts.
 #[derive(Debug, Clone, Copy, Default, PartialEq)]
 pub struct Cost {
@@ -56,6 +218,9 @@ pub struct Cost {
     pub bytes: u64,
     /// Estimated CPU seconds.
     pub cpu_seconds: f64,
+    /// Whether a pilot loop ran out its step cap and was counted at the work's own
+    /// `max_steps`: the estimate is then an upper bound.
+    pub at_most: bool,
 }
 
 impl std::ops::Add for Cost {
@@ -67,6 +232,7 @@ impl std::ops::Add for Cost {
             tracer_time: self.tracer_time + o.tracer_time,
             bytes: self.bytes.saturating_add(o.bytes),
             cpu_seconds: self.cpu_seconds + o.cpu_seconds,
+            at_most: self.at_most || o.at_most,
         }
     }
 }
@@ -133,6 +299,38 @@ impl Sweep {
     }
 }
 
+impl Sweep {
+    /// [`Sweep::cost`], with each species' loops costed from a pilot of its own starts where it
+    /// ran one ([`loop_pilot`]): `jobs` are the sweep's prepared tracers and starts.
+    pub fn cost_with(&self, jobs: &[(Tracer, Vec<f64>)]) -> Cost {
+        let pilot = loop_pilot(jobs, &self.solver);
+        let mut cost = Cost::default();
+        for (tracer, starts) in jobs {
+            let n = starts.len() as u64;
+            let cpu = match pilot.of(tracer.species()) {
+                Some(rhs) => n as f64 * rhs * LOOP_RHS,
+                None => {
+                    Sweep {
+                        species: vec![tracer.species()],
+                        starts: Starts::Given(starts.clone()),
+                        ..self.clone()
+                    }
+                    .cost()
+                    .cpu_seconds
+                }
+            };
+            cost = cost
+                + Cost {
+                    loops: n,
+                    cpu_seconds: cpu,
+                    at_most: pilot.capped,
+                    ..Cost::default()
+                };
+        }
+        cost
+    }
+}
+
 impl crate::study::Plan {
     /// The work of the study: every configuration on every start of every species.
     pub fn cost(&self) -> Cost {
@@ -185,16 +383,73 @@ impl Release {
             cpu_seconds: tracer_time * TRACER_TIME * tolerance_factor(&self.settings)
                 + samples as f64 * SAMPLE
                 + frames * FRAME,
+            at_most: false,
         }
+    }
+
+    /// The release's [`path_pilot`] at `flow`.
+    pub fn pilot(&self, flow: &crate::flow::Flow) -> Result<Pilot, crate::wave::WaveError> {
+        let wave = crate::tracer::wave_for(&self.species, flow)?;
+        let tracers: Vec<Tracer> = self
+            .species
+            .iter()
+            .map(|&sp| Tracer::new(sp, wave, flow.cell()))
+            .collect();
+        Ok(path_pilot(&tracers, &self.settings, self.t_end))
+    }
+
+    /// [`Release::cost`], with each species' tracer time costed at its flow and settings by
+    /// `pilot` ([`path_pilot`]) instead of at the paper's flow and tolerance: [`TRACER_TIME`] a
+    /// unit, and the right-hand sides a unit takes beyond the paper's flow at [`LOOP_RHS`] each
+    /// (most of [`TRACER_TIME`] is not the right-hand sides: at Λ = 1e4 the release of 100
+    /// small and 100 large tracers, refined within its budget, took 4.3 s, and `TRACER_TIME`
+    /// scaled by the pilot's factors said 15 s; counted so, 4.1 s).
+    pub fn cost_with(&self, pilot: &Pilot) -> Cost {
+        let fixed = self.cost();
+        let per_species = fixed.tracer_time / self.species.len().max(1) as f64;
+        let unit: f64 = self
+            .species
+            .iter()
+            .map(|&sp| match pilot.of(sp) {
+                Some(f) => {
+                    let reference = reference_rate(sp);
+                    TRACER_TIME * f.min(1.0) + (f - 1.0).max(0.0) * reference * LOOP_RHS
+                }
+                None => TRACER_TIME * tolerance_factor(&self.settings),
+            })
+            .sum();
+        let fixed_time = fixed.tracer_time * TRACER_TIME * tolerance_factor(&self.settings);
+        Cost {
+            cpu_seconds: fixed.cpu_seconds - fixed_time + per_species * unit,
+            ..fixed
+        }
+    }
+
+    /// The tracer time the release's tracers integrate (its refinement aside), each species'
+    /// counted at what a unit of it costs against the paper's flow ([`Pilot::weight`]): the
+    /// measure a `paths` block's budget of tracer time holds it to.
+    pub fn weighted_tracer_time(&self, pilot: &Pilot) -> f64 {
+        let per_species = self.tracers as f64 * self.t_end;
+        self.species
+            .iter()
+            .map(|&sp| per_species * pilot.weight(sp))
+            .sum()
     }
 }
 
 impl crate::scenario::Scene {
-    /// The work of every block of the scene.
+    /// The work of every block of the scene: its loops and its release costed from pilots of
+    /// their own flow ([`loop_pilot`], [`path_pilot`]) when the flow has a wave, else (or when
+    /// the scene does not resolve) from the fixed costs.
     pub fn cost(&self) -> Cost {
         let mut c = Cost::default();
+        let flow = self.flow.resolve().ok();
         if let Some(s) = &self.loops {
-            c = c + s.sweep().cost();
+            let sweep = s.sweep();
+            c = c + match flow.as_ref().map(|f| sweep.prepare(f)) {
+                Some(Ok((_, jobs))) => sweep.cost_with(&jobs),
+                _ => sweep.cost(),
+            };
         }
         if let Some(s) = &self.study {
             c = c + s.plan().cost();
@@ -206,8 +461,16 @@ impl crate::scenario::Scene {
             // The release's cost counts its recording; the files are what `paths.formats`
             // asks for.
             use crate::export::Format;
-            let release = s.release();
-            let mut paths = release.cost();
+            let mut release = s.release();
+            let pilot = flow.as_ref().and_then(|f| release.pilot(f).ok());
+            let mut paths = match &pilot {
+                Some(p) => {
+                    // The refinement as the run caps it, within the budget at this flow.
+                    release.refine_cap = s.check_work(&release, p).unwrap_or(release.refine_cap);
+                    release.cost_with(p)
+                }
+                None => release.cost(),
+            };
             paths.bytes = 0;
             for f in &s.formats {
                 let bytes = match f {

@@ -176,7 +176,7 @@ fn run(scenes: Vec<PathBuf>, out: &Path) -> Result<()> {
             // the recording, streamed, besides the files written after
             written.len() + usize::from(scene.paths.is_some()),
             root.dir().join(&scene.name).display(),
-            seconds(estimate.seconds(rayon::current_num_threads()))
+            estimated(&estimate)
         );
         for line in &output.summary {
             note!("    {line}");
@@ -265,7 +265,7 @@ fn real_main() -> Result<()> {
                 SweepError::Start { start, .. } => anyhow::anyhow!("--{start}"),
                 e => e.into(),
             })?;
-            announce("period", &loops.cost());
+            announce("period", &loops.cost_with(&jobs));
             let (tracer, y0) = &jobs[0];
             let results = sweep_checked(
                 tracer,
@@ -391,8 +391,18 @@ fn announce(what: &str, cost: &stripes::cost::Cost) {
     };
     note!(
         "{what}: estimated {} on {threads} threads{counts}",
-        seconds(wall)
+        estimated(cost)
     );
+}
+
+/// An estimate's time on rayon's threads, "up to" where a pilot loop ran out its step cap
+/// and was counted at the work's own `max_steps`.
+fn estimated(cost: &stripes::cost::Cost) -> String {
+    let up_to = if cost.at_most { "up to " } else { "" };
+    format!(
+        "{up_to}{}",
+        seconds(cost.seconds(rayon::current_num_threads()))
+    )
 }
 
 /// A duration for a person: `0.4 s`, `12 s`, `3.2 min`, `1.5 h`.

@@ -43,9 +43,22 @@ pub struct SceneOutput {
     pub summary: Vec<String>,
 }
 
+/// A `paths` block's release, held to its budget of tracer time at its own flow by a pilot of
+/// its tracers ([`crate::scenario::PathsSpec::check_work`]), with the refinement's cap within
+/// what the budget leaves.
+fn budgeted(
+    spec: &crate::scenario::PathsSpec,
+    flow: &crate::flow::Flow,
+) -> Result<crate::paths::Release, RunError> {
+    let mut release = spec.release();
+    let pilot = release.pilot(flow)?;
+    release.refine_cap = spec.check_work(&release, &pilot)?;
+    Ok(release)
+}
+
 /// Checks everything about `scene` that can fail before any work: every value, the existence of
-/// each wave it asks for, every start against its domain, and the memory and (when known) the
-/// disk a `paths` block needs.
+/// each wave it asks for, every start against its domain, and the memory, (when known) the
+/// disk and the budget of tracer time at its flow that a `paths` block needs.
 pub fn preflight(
     scene: &Scene,
     memory_available: u64,
@@ -68,7 +81,7 @@ pub fn preflight(
         spec.plan().check(&flow)?;
     }
     if let Some(spec) = &scene.paths {
-        let release = spec.release();
+        let release = budgeted(spec, &flow)?;
         release
             .check_memory(memory_available)
             .map_err(crate::paths::ReleaseError::from)?;
@@ -139,6 +152,11 @@ pub fn run_scene(
 ) -> Result<SceneOutput, RunError> {
     scene.validate()?;
     let flow = scene.flow.resolve()?;
+    // The release's budget holds at its own flow, checked before any block runs.
+    let release = match &scene.paths {
+        Some(spec) => Some(budgeted(spec, &flow)?),
+        None => None,
+    };
     let ctx = Context {
         flow,
         mix: &scene.flow.mix,
@@ -184,11 +202,11 @@ pub fn run_scene(
     if let Some(spec) = &scene.mixing {
         emit(Block::Mixing(spec.plan().run(&flow, observer)?))?;
     }
-    if let Some(spec) = &scene.paths {
+    if let (Some(spec), Some(release)) = (&scene.paths, release) {
         let (data, rec) = record_paths(
             scene,
             &flow,
-            spec,
+            (spec, release),
             (memory_available, disk_available),
             observer,
             stream_dir,
@@ -203,7 +221,7 @@ pub fn run_scene(
 fn record_paths(
     scene: &Scene,
     flow: &crate::flow::Flow,
-    spec: &crate::scenario::PathsSpec,
+    (spec, release): (&crate::scenario::PathsSpec, crate::paths::Release),
     (memory_available, disk_available): (u64, Option<u64>),
     observer: &dyn Observer,
     dir: &std::path::Path,
@@ -258,7 +276,7 @@ fn record_paths(
             sinks.push(v);
         }
         let mut tee = crate::paths::Tee(sinks);
-        spec.release()
+        release
             .run(flow, memory_available, observer, &mut tee)
             .map_err(|e| match e {
                 // Which file failed is said by the sink's error; the recording is named when

@@ -419,3 +419,115 @@ fn every_scene_line_shows_its_estimate() {
     assert!(o.status.success(), "{}", text(&o));
     assert!(text(&o).contains("(estimated 0.0 s)"), "{}", text(&o));
 }
+
+/// A unit of tracer time costs what the flow makes it cost: at Λ = 1e4 (30:70) a pilot measures
+/// 28 and 126 times the right-hand sides of the paper's flow for small and large grains. A
+/// release of 100 of each to `t̃ = 20` (4,000 units against a budget of 1e6) refined its surface
+/// for 127 s where its count promised about 1 s. The budget now counts each species' tracer
+/// time at that cost, before any work, and the refinement gets what that leaves.
+#[test]
+fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
+    use stripes::tracer::Species;
+    let scene = |paths: &str| {
+        let s = stripes::scenario::Scene::from_json(&format!(
+            r#"{{"name":"p","flow":{{"lambda":1e4,"width":1.85,"mix":"30:70"}},"paths":{paths}}}"#
+        ))
+        .unwrap();
+        s.validate().unwrap();
+        s
+    };
+    // Within the budget by its count (4e4 units against 1e6), over it at this flow.
+    let over =
+        scene(r#"{"species":["small","large"],"tracers":1000,"figures":false,"formats":[]}"#);
+    let e = stripes::run::preflight(&over, 1 << 34, None)
+        .unwrap_err()
+        .to_string();
+    assert!(
+        e.contains("paths.max_tracer_time") && e.contains("times a unit at the paper's flow"),
+        "{e}"
+    );
+    let raised = scene(
+        r#"{"species":["small","large"],"tracers":1000,"max_tracer_time":1e8,"figures":false,"formats":[]}"#,
+    );
+    stripes::run::preflight(&raised, 1 << 34, None).unwrap();
+    // The paper's flow, the same release: within its budget as before.
+    let paper = stripes::scenario::Scene::from_json(&format!(
+        r#"{{"name":"p",{FLOW},"paths":{{"species":["small","large"],"tracers":1000,"figures":false,"formats":[]}}}}"#
+    ))
+    .unwrap();
+    stripes::run::preflight(&paper, 1 << 34, None).unwrap();
+    // What a release integrates, its refinement included, counted at this flow's cost, stays
+    // within the budget.
+    let budget = 1e5;
+    let small = scene(&format!(
+        r#"{{"species":["small","large"],"tracers":20,"t_end":10,"dt":1,"max_tracer_time":{budget},"figures":false,"formats":[]}}"#
+    ));
+    let spec = small.paths.as_ref().unwrap();
+    let release = spec.release();
+    let flow = small.flow.resolve().unwrap();
+    let pilot = release.pilot(&flow).unwrap();
+    for sp in [Species::Small, Species::Large] {
+        let f = pilot.of(sp).unwrap();
+        assert!(f > 10.0, "{sp:?}: {f}");
+    }
+    let dir = tempfile::tempdir().unwrap();
+    let out = stripes::run::run_scene(&small, 1 << 34, None, &stripes::observe::Silent, dir.path())
+        .unwrap();
+    let summary = out
+        .artefacts
+        .iter()
+        .find(|a| a.name == "paths-summary.json")
+        .unwrap();
+    let summary: serde_json::Value = serde_json::from_slice(&summary.bytes).unwrap();
+    let mut weighted = 0.0;
+    let mut added = 0;
+    for (sp, s) in [Species::Small, Species::Large]
+        .into_iter()
+        .zip(summary["species"].as_array().unwrap())
+    {
+        let rows = s["surface_rows"].as_u64().unwrap();
+        added += rows - 20;
+        weighted += rows as f64 * 10.0 * pilot.of(sp).unwrap();
+    }
+    assert!(added > 0, "{summary}");
+    assert!(weighted <= budget, "{weighted} > {budget}: {summary}");
+}
+
+/// A sweep's estimate follows its flow: at Λ = 1e4 (30:70) a checked loop takes 30-70 times the
+/// right-hand sides it takes at the paper's flow, which the fixed cost of a loop does not know.
+/// A pilot of 8 of the sweep's own starts a species counts them within a factor of two.
+#[test]
+fn a_sweep_is_costed_at_its_own_flow() {
+    use stripes::loops::{Solver, Starts, Sweep};
+    use stripes::tracer::Species;
+    let flow = stripes::flow::Flow {
+        lambda: 1e4,
+        width: 1.85,
+        small_fraction: 0.7,
+    };
+    let sweep = Sweep {
+        species: vec![Species::Small, Species::Large],
+        starts: Starts::Even(48),
+        solver: Solver::Integrate(stripes::integrate::Settings::default()),
+        drift: false,
+        period_axis_max: 1.0,
+    };
+    let (_, jobs) = sweep.prepare(&flow).unwrap();
+    let estimate = sweep.cost_with(&jobs).cpu_seconds / stripes::cost::LOOP_RHS;
+    let fixed = sweep.cost().cpu_seconds / stripes::cost::LOOP_RHS;
+    let data = sweep.run(&flow, &stripes::observe::Silent).unwrap();
+    let work: u64 = data
+        .results
+        .iter()
+        .map(|r| r.rhs_evals + r.check_rhs_evals)
+        .sum();
+    let work = work as f64;
+    assert!(
+        estimate > 0.5 * work && estimate < 2.0 * work,
+        "estimated {estimate:e} right-hand sides, took {work:e}"
+    );
+    assert!(
+        fixed < 0.1 * work,
+        "the fixed cost said {fixed:e}, it took {work:e}"
+    );
+}

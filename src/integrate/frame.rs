@@ -39,8 +39,9 @@ pub(crate) struct Frame {
     /// The run's own centred `y` axis, which it returns to away from the walls.
     pub home: Axis,
     /// The cell `y` of the fan centres A and C (both on the midline), which the run's `y` is
-    /// measured from while it passes close to one ([`FAN_ENTER`]); `None` for bulk grains.
-    pub fans: Option<[f64; 2]>,
+    /// measured from while it passes close to one ([`FAN_ENTER`]); `None` for bulk grains, and
+    /// for a centre left to the wall's frame ([`Frame::start`]).
+    pub fans: [Option<f64>; 2],
 }
 
 /// A start closer to a side wall than this share of `W` is integrated in wall-relative
@@ -166,14 +167,8 @@ impl Frame {
         // from the centre, unscaled, a loop `d` from the wall keeps `d` only to `atol` (large
         // grains at `ξ_A + 1e-12`, Λ = 0.05, 99:1, where `ξ_A = 3.2e-5`: 1.9e-6 off, and
         // uncertain; in the wall's frame alone, `ok` with a bar of 6.5e-8 of the period).
-        let fans = fans.map(|fs| {
-            fs.map(|f| {
-                if walls && cell.wall_distance(f) < WALL_FRAME_REACH * w {
-                    f64::NAN
-                } else {
-                    f
-                }
-            })
+        let fans = fans.map_or([None; 2], |fs| {
+            fs.map(|f| (!(walls && cell.wall_distance(f) < WALL_FRAME_REACH * w)).then_some(f))
         });
         let centre = Frame {
             y: home,
@@ -354,13 +349,13 @@ impl Frame {
     /// the run is measured from that centre already; leaving it, the run goes back to its home
     /// or a wall's axis.
     fn next_y(&self, width: f64, y: f64, zeta: f64) -> Option<Axis> {
-        let fans = self.fans.unwrap_or([f64::NAN; 2]);
+        let fans = self.fans;
         let centre_at = match self.y {
             Axis::Centre { at, .. } => Some(at),
             _ => None,
         };
         // On a fan centre's axis, the run stays on it until FAN_LEAVE.
-        let near = fans.iter().copied().find(|&f| {
+        let near = fans.iter().flatten().copied().find(|&f| {
             let share = if self.y == self.fan_axis(width, f) {
                 FAN_LEAVE
             } else {
@@ -370,7 +365,7 @@ impl Frame {
         });
         let want = match near {
             Some(f) => self.fan_axis(width, f),
-            None if centre_at.is_some_and(|at| fans.contains(&at)) && self.y != self.home => {
+            None if centre_at.is_some_and(|at| fans.contains(&Some(at))) && self.y != self.home => {
                 if self.walls {
                     self.home.next(y, width, self.home).unwrap_or(self.home)
                 } else {
@@ -387,7 +382,7 @@ impl Frame {
     /// keeps the unit of the `y` axis when that is the run's own home, and is unscaled
     /// otherwise.
     pub fn next<const N: usize>(&self, width: f64, s: &State<N>) -> Option<Frame> {
-        if !self.walls && self.fans.is_none() {
+        if !self.walls && self.fans == [None; 2] {
             return None;
         }
         let y = self.next_y(width, self.cell_y(width, s[0]), self.zeta(s[1]));

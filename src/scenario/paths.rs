@@ -237,6 +237,59 @@ impl PathsSpec {
         Ok(())
     }
 
+    /// Holds `release` (this block's) to the budget of tracer time at its own flow, as
+    /// `pilot` measured it ([`crate::cost::path_pilot`]): a unit of tracer time counts as many
+    /// units as it costs against the paper's flow, where that is over
+    /// [`crate::cost::PILOT_MARGIN`] (at Λ = 1e4, 30:70, 28 for small grains and 126 for
+    /// large). The budget's count alone let a release through
+    /// that took 127 s where its tracer time promised about 1 s. Gives the refinement's cap
+    /// within what is left.
+    pub fn check_work(
+        &self,
+        release: &Release,
+        pilot: &crate::cost::Pilot,
+    ) -> Result<usize, SceneError> {
+        let weighted = release.weighted_tracer_time(pilot);
+        let asked = self.species.len() as f64 * self.tracers as f64 * self.t_end;
+        if weighted > self.max_tracer_time {
+            let costs: Vec<String> = self
+                .species
+                .iter()
+                .map(|&sp| format!("{} {}", sp.name(), crate::number::shown(pilot.weight(sp))))
+                .collect();
+            return Err(SceneError::new(
+                "paths",
+                format!(
+                    "{} species × {} tracers × t_end {}",
+                    self.species.len(),
+                    self.tracers,
+                    self.t_end
+                ),
+                format!(
+                    "integrates {asked:.3e} units of tracer time, which at this flow cost {} \
+                     times a unit at the paper's flow (a pilot of {} tracers a species): \
+                     {weighted:.3e} units' worth, about {:.0} s on two cores; the budget is \
+                     {:e} (raise paths.max_tracer_time to run it)",
+                    costs.join(", "),
+                    crate::cost::PILOT_RUNS,
+                    weighted * crate::cost::TRACER_TIME / 2.0,
+                    self.max_tracer_time
+                ),
+            ));
+        }
+        let per_added: f64 = self
+            .species
+            .iter()
+            .map(|&sp| pilot.weight(sp) * self.t_end)
+            .sum();
+        let left = ((self.max_tracer_time - weighted) / per_added).max(0.0);
+        Ok(if left.is_finite() {
+            release.refine_cap.min(left.floor() as usize)
+        } else {
+            release.refine_cap
+        })
+    }
+
     pub fn release(&self) -> Release {
         let method = self.integration.method.unwrap_or_default();
         Release {
