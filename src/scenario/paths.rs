@@ -221,12 +221,7 @@ impl PathsSpec {
         if tracer_time > max_time {
             return Err(SceneError::new(
                 "paths",
-                format!(
-                    "{} species × {} tracers × t_end {}",
-                    self.species.len(),
-                    self.tracers,
-                    self.t_end
-                ),
+                self.work_asked(),
                 format!(
                     "integrates {tracer_time:.3e} units of tracer time, about {:.0} s on two cores; \
                      the budget is {max_time:e} (raise paths.max_tracer_time to run it)",
@@ -259,12 +254,7 @@ impl PathsSpec {
                 .collect();
             return Err(SceneError::new(
                 "paths",
-                format!(
-                    "{} species × {} tracers × t_end {}",
-                    self.species.len(),
-                    self.tracers,
-                    self.t_end
-                ),
+                self.work_asked(),
                 format!(
                     "integrates {asked:.3e} units of tracer time, which at this flow cost {} \
                      times a unit at the paper's flow (a pilot of {} tracers a species): \
@@ -288,6 +278,16 @@ impl PathsSpec {
         } else {
             release.refine_cap
         })
+    }
+
+    /// The work the block asks for, as a budget's refusal shows it.
+    fn work_asked(&self) -> String {
+        format!(
+            "{} species × {} tracers × t_end {}",
+            self.species.len(),
+            self.tracers,
+            self.t_end
+        )
     }
 
     pub fn release(&self) -> Release {
