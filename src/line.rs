@@ -280,7 +280,10 @@ pub fn measure(
             turns: starts[i].nu.map(|nu| t_end * nu),
         })
         .collect();
-    let turns_between = match (highlighted[0].turns, highlighted[4].turns) {
+    let turns_between = match (
+        highlighted.first().and_then(|h| h.turns),
+        highlighted.last().and_then(|h| h.turns),
+    ) {
         (Some(a), Some(b)) => Some((a - b).abs()),
         _ => None,
     };

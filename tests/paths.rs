@@ -272,3 +272,38 @@ fn every_end_line_gap_left_is_counted() {
     }
     assert!(any > 0, "no gap left with the refinement held to 4 tracers");
 }
+
+/// Each highlighted tracer is a different tracer, in the paper's colour order: five of a
+/// release of many, fewer of a release of few (three tracers were highlighted five times, the
+/// same path drawn in several colours).
+#[test]
+fn a_release_of_few_tracers_highlights_each_once() {
+    let w = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    for sp in Species::ALL {
+        let tracer = Tracer::new(sp, Some(w), w.cell);
+        for n in [1, 3, 200] {
+            let starts = tracer.even_starts(n);
+            let h = stripes::paths::highlighted(sp, Some(&w), w.width, &starts);
+            let mut distinct = h.clone();
+            distinct.sort_unstable();
+            distinct.dedup();
+            assert_eq!(distinct.len(), h.len(), "{sp:?}, {n} tracers: {h:?}");
+            assert!(
+                !h.is_empty() && h.len() <= n.min(5),
+                "{sp:?}, {n} tracers: {h:?}"
+            );
+            if n == 200 {
+                assert_eq!(h.len(), 5, "{sp:?}: {h:?}");
+            }
+        }
+    }
+    // Released, each highlighted path is drawn once.
+    let mut r = release(3, 2.0, 0.1);
+    r.species = vec![Species::Small];
+    let data = r
+        .run(&FLOW_30_70, 1 << 33, &Silent, &mut stripes::paths::Discard)
+        .unwrap();
+    let sp = &data.species[0];
+    assert_eq!(sp.highlight_paths.len(), sp.highlighted.len());
+    assert!(sp.highlighted.len() <= 3, "{:?}", sp.highlighted);
+}

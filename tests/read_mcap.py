@@ -60,7 +60,9 @@ def main(path, tracers, samples, width):
                         assert len(t.points) >= 300 and len(t.colors) == len(t.points)
                         assert len(t.indices) % 3 == 0 and max(t.indices) < len(t.points)
                     else:
-                        assert len(e.lines) == 6 and all(l.type == 0 and l.points for l in e.lines)
+                        # The highlighted paths (five, or fewer distinct ones in a release of
+                        # few tracers) and the release line.
+                        assert 2 <= len(e.lines) <= 6 and all(l.type == 0 and l.points for l in e.lines)
             elif channel.topic.startswith("/playback/"):
                 stamp = proto.timestamp.seconds * 10**9 + proto.timestamp.nanos
                 assert stamp == message.log_time

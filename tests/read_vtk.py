@@ -60,7 +60,10 @@ def main(folder, tracers, samples, every):
         depth = surf.point_data["depth"]
         assert np.allclose(depth, np.asarray(surf.points)[:, 2]) and 0 <= depth.min() <= depth.max() <= 1
         lines = pv.read(f"{folder}/vtk/lines-{s}.vtp")
-        assert lines.n_lines == 7 and sorted(lines.cell_data["kind"]) == list(range(7)), (s, lines)
+        # The highlighted paths (kinds 0-4: five, or fewer distinct ones in a release of few
+        # tracers), the release line (5) and the end-time line (6).
+        h = lines.n_lines - 2
+        assert 1 <= h <= 5 and sorted(lines.cell_data["kind"]) == list(range(h)) + [5, 6], (s, lines)
 
     rendered = "not rendered (no off-screen rendering here)"
     if os.environ.get("DISPLAY") or pv.system_supports_plotting():

@@ -196,8 +196,14 @@ fn every_message_decodes_from_the_descriptors_in_the_file_and_holds_the_paths() 
                         }
                     }
                 } else {
-                    // five highlighted paths and the release line
-                    assert_eq!(lines.len(), 5 + 1, "{id}");
+                    // the highlighted paths (each once) and the release line
+                    let species = id.trim_start_matches("paths/");
+                    let sp = data
+                        .species
+                        .iter()
+                        .find(|s| s.species.name() == species)
+                        .unwrap();
+                    assert_eq!(lines.len(), sp.highlight_paths.len() + 1, "{id}");
                     for l in &lines {
                         assert_eq!(field(msg(l), "type").as_enum_number(), Some(0));
                         assert!(!list(msg(l), "points").is_empty());

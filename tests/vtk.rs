@@ -173,17 +173,24 @@ fn every_dataset_holds_the_streamed_samples_and_the_collection_lists_them() {
         let mesh = stripes::export::mcap::surface_mesh(sp, data.width, 0.0);
         assert_eq!(n, mesh.points.len(), "{name}: the recording's mesh");
         assert_eq!(3 * polys, mesh.indices.len());
+        // Each highlighted path once (a release of 6 tracers has fewer than five of them for
+        // some species), then the release line (kind 5) and the end-time line (kind 6).
         let l = read_vtp(&d.path().join(format!("vtk/lines-{name}.vtp")));
-        assert_eq!(l.piece["NumberOfLines"], 7);
+        let h = sp.highlight_paths.len();
+        assert!((1..=5).contains(&h), "{name}: {h} highlighted paths");
+        assert_eq!(l.piece["NumberOfLines"], h + 2);
         assert_eq!(
             l.arrays["CellData/kind"].2,
-            (0..7).map(f64::from).collect::<Vec<_>>()
+            (0..h as i32)
+                .chain([5, 6])
+                .map(f64::from)
+                .collect::<Vec<_>>()
         );
         let ends = &l.arrays["Lines/offsets"].2;
         let end_line = sp.end_line.len() as f64;
-        assert_eq!(ends[6] - ends[5], end_line, "{name}: the end-time line");
+        assert_eq!(ends[h + 1] - ends[h], end_line, "{name}: the end-time line");
         assert_eq!(
-            ends[5] - ends[4],
+            ends[h] - ends[h - 1],
             sp.starts.len() as f64,
             "{name}: the release line"
         );

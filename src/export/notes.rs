@@ -80,9 +80,8 @@ fn line_notes(data: &PathsData) -> Vec<String> {
         .iter()
         .filter_map(|l| {
             let t = l.times.last()?;
-            let turns = |k: usize| {
-                l.highlighted[k]
-                    .turns
+            let turns = |h: Option<&crate::line::HighlightTurns>| {
+                h.and_then(|h| h.turns)
                     .map_or("-".to_string(), |v| format!("{v:.2}"))
             };
             Some(format!(
@@ -95,8 +94,8 @@ fn line_notes(data: &PathsData) -> Vec<String> {
                 t.layers,
                 t.x_std / t.t,
                 l.ballistic_limit.map_or("-".to_string(), |v| format!("{v:.4e}")),
-                turns(0),
-                turns(4),
+                turns(l.highlighted.first()),
+                turns(l.highlighted.last()),
                 if t.unresolved > 0 {
                     format!(", {} gaps unresolved", t.unresolved)
                 } else {

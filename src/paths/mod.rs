@@ -88,7 +88,7 @@ pub struct SpeciesPaths {
     pub stats: Stats,
     /// The five highlighted tracers (see [`PathsData::highlighted`]), and their paths as
     /// `(x, y, z)` at `t = k·highlight_stride·dt` (and the last sample).
-    pub highlighted: [usize; 5],
+    pub highlighted: Vec<usize>,
     pub highlight_paths: Vec<Vec<[f64; 3]>>,
     pub highlight_stride: usize,
     /// The swept surface, refined.
@@ -144,9 +144,10 @@ impl PathsData {
         &sp.end_line
     }
 
-    /// The five highlighted tracers of figures 13/14 and 16/17 (see [`highlighted`]).
-    pub fn highlighted(&self, sp: &SpeciesPaths) -> [usize; 5] {
-        sp.highlighted
+    /// The highlighted tracers of figures 13/14 and 16/17, five but in a release of few
+    /// tracers (see [`highlighted`]).
+    pub fn highlighted<'a>(&self, sp: &'a SpeciesPaths) -> &'a [usize] {
+        &sp.highlighted
     }
 }
 

@@ -16,28 +16,35 @@ pub const HIGHLIGHT_POINTS: usize = 4000;
 
 /// The five highlighted tracers of figures 13/14 and 16/17 among `starts`, in the paper's colour
 /// order (magenta, yellow, cyan, white, green): from the cell edge towards the centre (bulk),
-/// `ỹ_A` (small) or `ỹ_C` (large).
+/// `ỹ_A` (small) or `ỹ_C` (large). Each once: a release of few tracers has fewer (three
+/// tracers were highlighted five times, the same path drawn in several colours).
 pub fn highlighted(
     species: Species,
     wave: Option<&Wave>,
     width: f64,
     starts: &[f64],
-) -> [usize; 5] {
+) -> Vec<usize> {
     let (edge, target) = match (species, wave) {
         (Species::Small, Some(w)) => (0.0, w.xi_a),
         (Species::Large, Some(w)) => (width, w.xi_c),
         _ => (0.0, 0.5 * width),
     };
     let fractions = [0.03, 0.3, 0.55, 0.8, 0.97];
-    fractions.map(|f| {
+    let mut chosen: Vec<usize> = Vec::new();
+    for f in fractions {
         let y = edge + (target - edge) * f;
-        starts
+        let nearest = starts
             .iter()
             .enumerate()
             .min_by(|a, b| (a.1 - y).abs().total_cmp(&(b.1 - y).abs()))
-            .map(|(i, _)| i)
-            .unwrap_or(0)
-    })
+            .map(|(i, _)| i);
+        if let Some(i) = nearest
+            && !chosen.contains(&i)
+        {
+            chosen.push(i);
+        }
+    }
+    chosen
 }
 
 /// A highlighted path from its run of stage 1, thinned to every `stride`-th sample and the last.

@@ -167,7 +167,12 @@ function checkScene(scene, logTime, width, sceneIds) {
       expect(bad < 0, () => `${e.id}: index ${bad} is ${t.indices[bad]}, not below ${n} points`);
       surfacePoints += n;
     } else {
-      expect(e.lines.length === 6, `${e.id}: ${e.lines.length} lines, expected 6`);
+      // The highlighted paths (five, or fewer distinct ones in a release of few tracers) and
+      // the release line.
+      expect(
+        e.lines.length >= 2 && e.lines.length <= 6,
+        `${e.id}: ${e.lines.length} lines, expected 2 to 6`,
+      );
       e.lines.forEach((l, i) => {
         expect(l.type === LINE_STRIP, `${e.id}: line ${i} has type ${l.type}, expected LINE_STRIP (0)`);
         expect(l.points.length > 0, `${e.id}: line ${i} has no points`);
