@@ -57,9 +57,15 @@ pub const PILOT_RUNS: usize = 8;
 /// The tracer time each pilot tracer of a release runs, at most its `t_end`.
 pub const PILOT_TIME: f64 = 10.0;
 /// The most steps a pilot's run may take (a checked loop at Λ = 1e6 took 150,000-400,000):
-/// a pilot loop that reaches it is counted as if it ran out the work's own `max_steps`, an
-/// upper bound.
+/// a pilot loop that reaches it is counted at [`RUNS_PER_LOOP`] times the work's own
+/// `max_steps`, an upper bound.
 const PILOT_STEPS: u64 = 500_000;
+/// The runs a checked loop may make, each of at most `max_steps`: the run, a small loop's second
+/// run in its own units, and two checks (the sibling's next to a fan centre). Counting a capped
+/// pilot loop at its run alone, "up to" was exceeded twice over (an adversarial round: large
+/// grains at Λ = 1e4, 2:998, announced up to 20 s, took 37 s; one loop took 96 M right-hand
+/// sides against 24 M counted).
+const RUNS_PER_LOOP: f64 = 4.0;
 /// Right-hand sides per unit of tracer time of each species at the paper's flow (Λ = 1.5,
 /// 30:70, W = 1.85) at a `paths` block's default settings, as [`path_pilot`] measures them
 /// (68.0, 128.4 and 165.5): what [`TRACER_TIME`] was fitted at. At Λ = 1e4 the pilot measures
@@ -148,11 +154,13 @@ pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
                 let r = measure_checked(tracer, y0, &solver, Measure::Period);
                 let rhs = (r.rhs_evals + r.check_rhs_evals) as f64;
                 // A loop that ran out the pilot's steps, or whose check did: at most the
-                // work's own steps for the run and as many for each check.
+                // work's own steps for each of its runs, at the rate the pilot's run took them.
                 let capped = r.status == Status::MaxSteps
                     || (r.status == Status::Uncertain && r.period_error.is_none());
                 if capped && cap < settings.max_steps {
-                    (rhs * settings.max_steps as f64 / cap as f64, true)
+                    let per_step = r.rhs_evals as f64 / r.steps.max(1) as f64;
+                    let bound = RUNS_PER_LOOP * settings.max_steps as f64 * per_step;
+                    (bound.max(rhs), true)
                 } else {
                     (rhs, false)
                 }
@@ -170,6 +178,40 @@ pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
 /// evenly spread across its domain, each run for [`PILOT_TIME`] (at most `t_end`) as a release
 /// runs them, their right-hand sides per unit of time over [`REFERENCE_RHS_PER_TIME`].
 pub fn path_pilot(tracers: &[Tracer], settings: &Settings, t_end: f64) -> Pilot {
+    // A scene's release is costed, checked and run: the same pilot each time (it is
+    // deterministic), made once. Seen: three pilots of 3.4 s each for a release of 1.4 s at
+    // Λ = 1e6.
+    static MADE: std::sync::Mutex<Vec<(String, Pilot)>> = std::sync::Mutex::new(Vec::new());
+    let key = format!(
+        "{:?}",
+        (
+            tracers
+                .iter()
+                .map(|t| (t.species(), t.wave(), t.cell().width))
+                .collect::<Vec<_>>(),
+            settings,
+            t_end
+        )
+    );
+    if let Ok(made) = MADE.lock()
+        && let Some((_, p)) = made.iter().find(|(k, _)| *k == key)
+    {
+        return p.clone();
+    }
+    let pilot = run_path_pilot(tracers, settings, t_end);
+    if let Ok(mut made) = MADE.lock() {
+        if made.len() >= PILOTS_KEPT {
+            made.remove(0);
+        }
+        made.push((key, pilot.clone()));
+    }
+    pilot
+}
+
+/// The most [`path_pilot`]s kept for reuse.
+const PILOTS_KEPT: usize = 16;
+
+fn run_path_pilot(tracers: &[Tracer], settings: &Settings, t_end: f64) -> Pilot {
     let settings = pilot_settings(settings);
     let until = PILOT_TIME.min(t_end);
     let mut pilot = Pilot::default();

@@ -374,12 +374,14 @@ fn announce(what: &str, cost: &stripes::cost::Cost) {
     if cost.loops > 0 {
         parts.push(format!("{} loops", cost.loops));
     }
-    if cost.samples > 0 {
+    if cost.samples > 0 && cost.bytes > 0 {
         parts.push(format!(
             "{:.3e} samples, a recording of at least {}",
             cost.samples as f64,
             stripes::paths::human_bytes(cost.bytes)
         ));
+    } else if cost.samples > 0 {
+        parts.push(format!("{:.3e} samples", cost.samples as f64));
     }
     if cost.tracer_time > 0.0 {
         parts.push(format!("{:.3e} units of tracer time", cost.tracer_time));

@@ -250,7 +250,7 @@ impl PathsSpec {
             let costs: Vec<String> = self
                 .species
                 .iter()
-                .map(|&sp| format!("{} {}", sp.name(), crate::number::shown(pilot.weight(sp))))
+                .map(|&sp| format!("{} {:.3}", sp.name(), pilot.weight(sp)))
                 .collect();
             return Err(SceneError::new(
                 "paths",
@@ -259,10 +259,15 @@ impl PathsSpec {
                     "integrates {asked:.3e} units of tracer time, which at this flow cost {} \
                      times a unit at the paper's flow (a pilot of {} tracers a species): \
                      {weighted:.3e} units' worth, about {:.0} s on two cores; the budget is \
-                     {:e} (raise paths.max_tracer_time to run it)",
+                     {:e} (raise paths.max_tracer_time to at least {weighted:.3e} to run it)",
                     costs.join(", "),
                     crate::cost::PILOT_RUNS,
-                    weighted * crate::cost::TRACER_TIME / 2.0,
+                    Release {
+                        refine_cap: 0,
+                        ..release.clone()
+                    }
+                    .cost_with(pilot)
+                    .seconds(2),
                     self.max_tracer_time
                 ),
             ));
