@@ -66,22 +66,16 @@ const PILOT_STEPS: u64 = 500_000;
 /// grains at Λ = 1e4, 2:998, announced up to 20 s, took 37 s; one loop took 96 M right-hand
 /// sides against 24 M counted).
 const RUNS_PER_LOOP: f64 = 4.0;
-/// Right-hand sides per unit of tracer time of each species at the paper's flow (Λ = 1.5,
-/// 30:70, W = 1.85) at a `paths` block's default settings, as [`path_pilot`] measures them
-/// (68.0, 128.4 and 165.5): what [`TRACER_TIME`] was fitted at. At Λ = 1e4 the pilot measures
-/// 28 and 126 times these for small and large grains.
-const REFERENCE_RHS_PER_TIME: [(Species, f64); 3] = [
-    (Species::Bulk, 68.0),
-    (Species::Small, 128.4),
-    (Species::Large, 165.5),
-];
-
-/// [`REFERENCE_RHS_PER_TIME`] of `species`.
+/// Right-hand sides per unit of tracer time of `species` at the paper's flow (Λ = 1.5, 30:70,
+/// W = 1.85) at a `paths` block's default settings, as [`path_pilot`] measures them: what
+/// [`TRACER_TIME`] was fitted at. At Λ = 1e4 the pilot measures 28 and 126 times these for
+/// small and large grains.
 fn reference_rate(species: Species) -> f64 {
-    REFERENCE_RHS_PER_TIME
-        .iter()
-        .find(|(s, _)| *s == species)
-        .map_or(1.0, |r| r.1)
+    match species {
+        Species::Bulk => 68.0,
+        Species::Small => 128.4,
+        Species::Large => 165.5,
+    }
 }
 
 /// What a pilot measured: per species, the mean right-hand sides of a checked loop
@@ -141,13 +135,14 @@ pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
     let Solver::Integrate(settings) = solver else {
         return Pilot::default();
     };
-    let solver = Solver::Integrate(pilot_settings(settings));
+    let pilot_settings = pilot_settings(settings);
+    let cap = pilot_settings.max_steps;
+    let solver = Solver::Integrate(pilot_settings);
     let mut pilot = Pilot::default();
     for (tracer, starts) in jobs {
         if starts.len() <= 2 * PILOT_RUNS {
             continue;
         }
-        let cap = PILOT_STEPS.min(settings.max_steps);
         let runs: Vec<(f64, bool)> = pilot_starts(starts)
             .par_iter()
             .map(|&y0| {
@@ -176,7 +171,7 @@ pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
 /// How much a unit of tracer time of each of `tracers` costs at their flow and `settings`,
 /// against the paper's flow at the default tolerances: [`PILOT_RUNS`] tracers per species,
 /// evenly spread across its domain, each run for [`PILOT_TIME`] (at most `t_end`) as a release
-/// runs them, their right-hand sides per unit of time over [`REFERENCE_RHS_PER_TIME`].
+/// runs them, their right-hand sides per unit of time over [`reference_rate`].
 pub fn path_pilot(tracers: &[Tracer], settings: &Settings, t_end: f64) -> Pilot {
     // A scene's release is costed, checked and run: the same pilot each time (it is
     // deterministic), made once. Seen: three pilots of 3.4 s each for a release of 1.4 s at
@@ -322,16 +317,10 @@ impl Sweep {
             Starts::Even(n) => *n,
             Starts::Given(v) => v.len(),
         } as u64;
-        // Every integrated loop of a sweep is checked (`loops::measure_checked`): a second run
-        // at a hundredth of the tolerance, about 1.5 times the first's evaluations.
-        let check = match self.solver {
-            Solver::Exact { .. } => 1.0,
-            Solver::Integrate(_) => 2.5,
-        };
         let cpu: f64 = self
             .species
             .iter()
-            .map(|&sp| per_species as f64 * loop_seconds(sp, &self.solver) * check)
+            .map(|&sp| per_species as f64 * self.checked_loop_seconds(sp))
             .sum();
         Cost {
             loops: per_species * self.species.len() as u64,
@@ -342,6 +331,17 @@ impl Sweep {
 }
 
 impl Sweep {
+    /// CPU seconds of one loop of `species`, checked as a sweep checks it, at the fixed costs.
+    fn checked_loop_seconds(&self, species: Species) -> f64 {
+        // Every integrated loop of a sweep is checked (`loops::measure_checked`): a second run
+        // at a hundredth of the tolerance, about 1.5 times the first's evaluations.
+        let check = match self.solver {
+            Solver::Exact { .. } => 1.0,
+            Solver::Integrate(_) => 2.5,
+        };
+        loop_seconds(species, &self.solver) * check
+    }
+
     /// [`Sweep::cost`], with each species' loops costed from a pilot of its own starts where it
     /// ran one ([`loop_pilot`]): `jobs` are the sweep's prepared tracers and starts.
     pub fn cost_with(&self, jobs: &[(Tracer, Vec<f64>)]) -> Cost {
@@ -349,22 +349,14 @@ impl Sweep {
         let mut cost = Cost::default();
         for (tracer, starts) in jobs {
             let n = starts.len() as u64;
-            let cpu = match pilot.of(tracer.species()) {
-                Some(rhs) => n as f64 * rhs * LOOP_RHS,
-                None => {
-                    Sweep {
-                        species: vec![tracer.species()],
-                        starts: Starts::Given(starts.clone()),
-                        ..self.clone()
-                    }
-                    .cost()
-                    .cpu_seconds
-                }
-            };
+            let per_loop = pilot.of(tracer.species()).map_or_else(
+                || self.checked_loop_seconds(tracer.species()),
+                |rhs| rhs * LOOP_RHS,
+            );
             cost = cost
                 + Cost {
                     loops: n,
-                    cpu_seconds: cpu,
+                    cpu_seconds: n as f64 * per_loop,
                     at_most: pilot.capped,
                     ..Cost::default()
                 };
@@ -411,6 +403,12 @@ impl crate::mixing::Plan {
 impl Release {
     /// The work of the release: its tracer time, its samples and their recording.
     pub fn cost(&self) -> Cost {
+        let unit = TRACER_TIME * tolerance_factor(&self.settings);
+        self.cost_per_unit(|_| unit)
+    }
+
+    /// The work of the release, a unit of each species' tracer time costing `unit(species)`.
+    fn cost_per_unit(&self, unit: impl Fn(Species) -> f64) -> Cost {
         let species = self.species.len() as f64;
         let finer = crate::paths::MESH_GAP / self.resolution;
         let refined = (REFINED_PER_TIME * finer * self.t_end).min(self.refine_cap as f64);
@@ -422,7 +420,8 @@ impl Release {
             samples,
             tracer_time,
             bytes: self.file_needed().unwrap_or(u64::MAX),
-            cpu_seconds: tracer_time * TRACER_TIME * tolerance_factor(&self.settings)
+            cpu_seconds: tracer_time / species.max(1.0)
+                * self.species.iter().map(|&sp| unit(sp)).sum::<f64>()
                 + samples as f64 * SAMPLE
                 + frames * FRAME,
             at_most: false,
@@ -447,24 +446,12 @@ impl Release {
     /// small and 100 large tracers, refined within its budget, took 4.3 s, and `TRACER_TIME`
     /// scaled by the pilot's factors said 15 s; counted so, 4.1 s).
     pub fn cost_with(&self, pilot: &Pilot) -> Cost {
-        let fixed = self.cost();
-        let per_species = fixed.tracer_time / self.species.len().max(1) as f64;
-        let unit: f64 = self
-            .species
-            .iter()
-            .map(|&sp| match pilot.of(sp) {
-                Some(f) => {
-                    let reference = reference_rate(sp);
-                    TRACER_TIME * f.min(1.0) + (f - 1.0).max(0.0) * reference * LOOP_RHS
-                }
-                None => TRACER_TIME * tolerance_factor(&self.settings),
-            })
-            .sum();
-        let fixed_time = fixed.tracer_time * TRACER_TIME * tolerance_factor(&self.settings);
-        Cost {
-            cpu_seconds: fixed.cpu_seconds - fixed_time + per_species * unit,
-            ..fixed
-        }
+        self.cost_per_unit(|sp| match pilot.of(sp) {
+            Some(f) => {
+                TRACER_TIME * f.min(1.0) + (f - 1.0).max(0.0) * reference_rate(sp) * LOOP_RHS
+            }
+            None => TRACER_TIME * tolerance_factor(&self.settings),
+        })
     }
 
     /// The tracer time the release's tracers integrate (its refinement aside), each species'

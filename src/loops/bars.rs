@@ -77,13 +77,15 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 ///
 /// An integrated loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
 /// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
-/// on it ([`conditioning`]) and the check's own `rtol` of the period. Where the method keeps its tolerance proportionally the check's own
-/// error is a hundredth of the run's, so the change is the run's error within 1 %; twice it
-/// leaves room for a method that converges unevenly across the wave's shocks (the plain
-/// methods, seen up to 4.7 times beyond a single change). An `ok` loop whose bar exceeds
-/// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or whose check did not close, is `uncertain`,
-/// and keeps its period and bar; a check may take at most a hundred times the run's steps
-/// ([`rerun_budget`]). The closed form carries its quadrature's estimate.
+/// on it ([`conditioning`]) and the check's own `rtol` of the period. Where the method keeps
+/// its tolerance proportionally the check's own error is a hundredth of the run's, so the
+/// change is the run's error within 1 %; twice it leaves room for a method that converges
+/// unevenly across the wave's shocks (the plain methods, seen up to 4.7 times beyond a single
+/// change). An `ok` loop whose bar exceeds [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or
+/// whose check did not close, is `uncertain`, and keeps its period and bar; a check may take at
+/// most a hundred times the run's steps ([`rerun_budget`]). The closed form carries its
+/// quadrature's estimate and what rounding of its crossings may put on it
+/// ([`crate::reference::Piece::time_bar`]).
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let Solver::Integrate(settings) = solver else {
         return measure_with(tracer, y0, solver, what);
@@ -131,10 +133,10 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     // A run that skipped a region of its closed form ([`status::skipped`]) may have closed a
     // neighbouring loop of another shape; its bar holds only if a check took the right way
     // round (then the change carries the difference of the two loops). Asked only of a run
-    // that skipped one, so that the others' checks cost no second look at the closed form. Seen: small grains
-    // `1e-11` right of A (30:70) at rtol 1e-8, the upper fan skipped, 1.3e-5 of the period
-    // off and inside a bar its check made; at rtol 1e-6 the check skipped it too and the bar
-    // was 61 times too small.
+    // that skipped one, so that the others' checks cost no second look at the closed form.
+    // Seen: small grains `1e-11` right of A (30:70) at rtol 1e-8, the upper fan skipped,
+    // 1.3e-5 of the period off and inside a bar its check made; at rtol 1e-6 the check skipped
+    // it too and the bar was 61 times too small.
     let mut confirmed = false;
     for (c, &from) in checks.iter().zip(&starts) {
         let Loop {

@@ -206,7 +206,7 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
         let bar = e
             .pieces
             .iter()
-            .map(|p| p.time_error + p.rounding)
+            .map(crate::reference::Piece::time_bar)
             .sum::<f64>()
             + bars::CHECK_ULPS * f64::EPSILON * e.period;
         if !bar.is_finite() {

@@ -40,9 +40,8 @@ pub fn loop_residence(
     let time = crate::reference::time_by_zone(pieces.iter().map(|(r, p)| (*r, p)));
     let period: f64 = pieces.iter().map(|(_, p)| p.time).sum();
     let advance: f64 = pieces.iter().map(|(_, p)| p.x).sum();
-    // As the exact period's own bar: the quadrature's estimate and what rounding of each
-    // piece's crossings may put on its time.
-    let time_error: f64 = pieces.iter().map(|(_, p)| p.time_error + p.rounding).sum();
+    // As the exact period's own bar.
+    let time_error: f64 = pieces.iter().map(|(_, p)| p.time_bar()).sum();
     let each = pieces.iter().map(|(_, p)| p);
     if let Some(e) = crate::reference::unconverged(y0, each, period, quadrature_share) {
         return Err(e);

@@ -86,7 +86,7 @@ pub struct SpeciesPaths {
     pub status: Vec<Status>,
     /// Work of the runs, their samples, the refinement and the highlighted paths.
     pub stats: Stats,
-    /// The five highlighted tracers (see [`PathsData::highlighted`]), and their paths as
+    /// The highlighted tracers, each once (see [`PathsData::highlighted`]), and their paths as
     /// `(x, y, z)` at `t = k·highlight_stride·dt` (and the last sample).
     pub highlighted: Vec<usize>,
     pub highlight_paths: Vec<Vec<[f64; 3]>>,

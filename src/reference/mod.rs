@@ -75,6 +75,13 @@ pub struct ExactLoop {
     pub pieces: Vec<Piece>,
 }
 
+impl Piece {
+    /// The error bar of `time`: the quadrature's estimate and what rounding may put on it.
+    pub fn time_bar(&self) -> f64 {
+        self.time_error + self.rounding
+    }
+}
+
 fn piece(
     name: &'static str,
     sheet: Sheet,
