@@ -118,14 +118,11 @@ impl stripes::paths::SampleSink for Keep {
         Ok(())
     }
     fn frames(&mut self, f: &stripes::paths::Frames) -> Result<(), stripes::paths::SinkError> {
-        let base = f.k0 - f.lead;
         for &k in &self.at {
             if (f.k0..f.k0 + f.len).contains(&k) {
-                for (s, rows) in f.rows.iter().enumerate() {
-                    for (i, row) in rows.iter().enumerate() {
-                        if let Some(p) = row.get(k - base) {
-                            self.kept.insert((s, i, k), *p);
-                        }
+                for (s, block) in f.blocks.iter().enumerate() {
+                    for (i, p) in block.at(k) {
+                        self.kept.insert((s, i, k), *p);
                     }
                 }
             }

@@ -370,10 +370,11 @@ fn hand_encoded_samples_decode_as_the_sdk_encoded_message() {
                 .collect()
         })
         .collect();
+    let block = stripes::paths::ByTime::from_rows(0, &rows);
     for (k, wave) in [(0, Some(&wave)), (4, Some(&wave)), (4, None)] {
         for sp in Species::ALL {
-            let ours = encode_samples(&rows, 0, k, 0.05, sp, wave);
-            let msg = samples_message(&rows, 0, k, 0.05, sp, wave);
+            let ours = encode_samples(&block, k, 0.05, sp, wave);
+            let msg = samples_message(&block, k, 0.05, sp, wave);
             let mut sdk = Vec::new();
             msg.encode(&mut sdk).unwrap();
             let a = DynamicMessage::decode(desc.clone(), &ours[..]).unwrap();
@@ -383,6 +384,99 @@ fn hand_encoded_samples_decode_as_the_sdk_encoded_message() {
                 list(&a, "tracers").len(),
                 if k == 0 { 300 } else { 300 - 43 }
             );
+        }
+    }
+}
+
+/// Rows of random samples, one per tracer, some of them stopped early (a failed run), with
+/// ids past one varint byte.
+fn ragged_rows(n: usize, len: usize) -> Vec<Vec<[f64; 3]>> {
+    let mut rng = common::Rng(0x2545_f491_4f6c_dd1d);
+    (0..n)
+        .map(|i| {
+            let len = if i % 7 == 3 { len / 3 } else { len };
+            (0..len)
+                .map(|_| [rng.range(0.0, 30.0), rng.range(0.0, W), rng.range(0.0, 1.0)])
+                .collect()
+        })
+        .collect()
+}
+
+/// The block by time holds exactly the rows' samples: each tracer at each time it reached, in
+/// release order, and nothing where a run stopped or before the block.
+#[test]
+fn a_block_by_time_holds_each_row_s_samples() {
+    let rows = ragged_rows(300, 40);
+    let base = 1000;
+    let block = stripes::paths::ByTime::from_rows(base, &rows);
+    assert_eq!(
+        (block.tracers(), block.times(), block.base()),
+        (300, 40, base)
+    );
+    for k in base - 2..base + 42 {
+        let want: Vec<(usize, [f64; 3])> = rows
+            .iter()
+            .enumerate()
+            .filter_map(|(i, r)| k.checked_sub(base).and_then(|j| r.get(j)).map(|p| (i, *p)))
+            .collect();
+        let got: Vec<(usize, [f64; 3])> = block.at(k).map(|(i, p)| (i, *p)).collect();
+        assert_eq!(got, want, "k = {k}");
+        assert_eq!(block.count_at(k), want.len(), "k = {k}");
+        for (i, r) in rows.iter().enumerate() {
+            let row = k.checked_sub(base).and_then(|j| r.get(j));
+            assert_eq!(block.get(i, k), row, "tracer {i}, k = {k}");
+        }
+    }
+}
+
+/// The playback clouds are written by hand for speed; decoded with the SDK's schema they must
+/// be the cloud built with the SDK's types, with and without the trail, where runs stopped
+/// early; and the points are every tracer that reaches `k`, then each trail point behind it.
+#[test]
+fn hand_encoded_clouds_decode_as_the_sdk_encoded_message() {
+    use foxglove::Encode;
+    use foxglove::messages::PointCloud;
+    use stripes::export::mcap::playback::{TRAIL_POINTS, cloud, encode_cloud};
+    let schema = PointCloud::get_schema().unwrap();
+    let desc = descriptor(&mcap::Schema {
+        id: 1,
+        name: schema.name.clone(),
+        encoding: schema.encoding.clone(),
+        data: std::borrow::Cow::Owned(schema.data.to_vec()),
+    });
+    let rows = ragged_rows(300, 40);
+    let base = 64;
+    let block = stripes::paths::ByTime::from_rows(base, &rows);
+    let stride = 4;
+    for k in [base, base + 5, base + 13, base + 20, base + 39] {
+        for s in 0..2 {
+            let ns = k as u64 * 1_000_000;
+            let ours = encode_cloud(&block, s, k, ns, (stride, W)).unwrap();
+            let mut sdk = Vec::new();
+            cloud(&block, s, k, ns, (stride, W))
+                .encode(&mut sdk)
+                .unwrap();
+            let a = DynamicMessage::decode(desc.clone(), &ours[..]).unwrap();
+            let b = DynamicMessage::decode(desc.clone(), &sdk[..]).unwrap();
+            assert_eq!(a, b, "k = {k}, species {s}");
+            // The points themselves, from the rows.
+            let data = field(&a, "data").as_bytes().unwrap().to_vec();
+            let j = k - base;
+            let reach: Vec<usize> = (0..rows.len()).filter(|&i| rows[i].len() > j).collect();
+            let trail = (1..=TRAIL_POINTS).take_while(|t| t * stride <= j).count();
+            assert_eq!(data.len(), 16 * reach.len() * (1 + trail), "k = {k}");
+            let xyz = |n: usize| -> [f32; 3] {
+                std::array::from_fn(|c| {
+                    f32::from_le_bytes(data[16 * n + 4 * c..16 * n + 4 * c + 4].try_into().unwrap())
+                })
+            };
+            for level in 0..=trail {
+                for (n, &i) in reach.iter().enumerate() {
+                    let p = rows[i][j - level * stride];
+                    let want = [p[0] as f32, p[1] as f32, p[2] as f32];
+                    assert_eq!(xyz(level * reach.len() + n), want, "k = {k}, trail {level}");
+                }
+            }
         }
     }
 }

@@ -20,11 +20,9 @@ impl SampleSink for Keep {
     }
     fn frames(&mut self, f: &Frames) -> Result<(), SinkError> {
         for k in f.k0..f.k0 + f.len {
-            for (s, rows) in f.rows.iter().enumerate() {
-                for (id, row) in rows.iter().enumerate() {
-                    if let Some(p) = row.get(k - (f.k0 - f.lead)) {
-                        self.0.insert((k, s, id), *p);
-                    }
+            for (s, block) in f.blocks.iter().enumerate() {
+                for (id, p) in block.at(k) {
+                    self.0.insert((k, s, id), *p);
                 }
             }
         }

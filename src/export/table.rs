@@ -102,26 +102,19 @@ fn each_sample(
     (a, b): (usize, usize),
     mut visit: impl FnMut(usize, usize, usize, &[f64; 3]),
 ) {
-    let base = f.k0 - f.lead;
     for k in a..b {
-        for (s, rows) in f.rows.iter().enumerate() {
-            for (id, row) in rows.iter().enumerate() {
-                if let Some(p) = row.get(k - base) {
-                    visit(k, s, id, p);
-                }
+        for (s, block) in f.blocks.iter().enumerate() {
+            for (id, p) in block.at(k) {
+                visit(k, s, id, p);
             }
         }
     }
 }
 
-/// The rows of block `f`: a tracer's samples are a prefix of the block's times.
+/// The rows of block `f`.
 fn rows_in(f: &Frames) -> usize {
-    let base = f.k0 - f.lead;
-    let end = f.k0 + f.len;
-    f.rows
-        .iter()
-        .flatten()
-        .map(|row| (base + row.len()).min(end).saturating_sub(f.k0))
+    (f.k0..f.k0 + f.len)
+        .map(|k| f.blocks.iter().map(|b| b.count_at(k)).sum::<usize>())
         .sum()
 }
 

@@ -234,16 +234,13 @@ impl Series {
     }
 
     fn tracers(&self, f: &Frames, k: usize) -> Piece {
-        let base = f.k0 - f.lead;
         let mut pts = Vec::new();
         let (mut species, mut ids) = (Vec::new(), Vec::new());
-        for (s, rows) in f.rows.iter().enumerate() {
-            for (id, row) in rows.iter().enumerate() {
-                if let Some(p) = row.get(k - base) {
-                    pts.push(*p);
-                    species.push(species_code(f.species[s]));
-                    ids.push(id as i64);
-                }
+        for (s, block) in f.blocks.iter().enumerate() {
+            for (id, p) in block.at(k) {
+                pts.push(*p);
+                species.push(species_code(f.species[s]));
+                ids.push(id as i64);
             }
         }
         let n = pts.len();

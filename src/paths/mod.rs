@@ -11,7 +11,8 @@
 //!    paths are sampled whole;
 //! 3. the samples of the tracers asked for are made a block of time at a time, from the
 //!    method's continuous output ([`crate::integrate::Sampler`]), and handed to a
-//!    [`SampleSink`] (the MCAP recording) in time order.
+//!    [`SampleSink`] (the MCAP recording) in time order. The first block is made while stage
+//!    2 runs, since it needs only the runs.
 //!
 //! The pieces: [`budget`] (the memory a release needs), `surface` (the swept surface and its
 //! refinement), [`stream`] (the samples handed to a [`SampleSink`] a block at a time), and
@@ -25,7 +26,9 @@ mod surface;
 
 pub use budget::{RoomError, human_bytes};
 pub use release::{HIGHLIGHT_POINTS, highlighted};
-pub use stream::{BLOCK_SAMPLES, Discard, Frames, HISTORY_SAMPLES, SampleSink, SinkError, Tee};
+pub use stream::{
+    BLOCK_SAMPLES, ByTime, Discard, Frames, HISTORY_SAMPLES, SampleSink, SinkError, Tee,
+};
 pub use surface::{END_LINE_CAP, END_LINE_GAP, MESH_COLUMNS, MESH_GAP, Surface};
 
 use crate::integrate::{Settings, Stats, Status, last_sample};

@@ -1,7 +1,7 @@
 //! A release run in its three stages: every tracer to the end time, the refined surface and
 //! the highlighted paths (here), then the stream of samples ([`super::stream`]).
 
-use super::stream::stream;
+use super::stream::{first_block, samplers, stream};
 use super::surface::{Surface, mesh_columns, mesh_row, refine};
 use super::{PathsData, Release, ReleaseError, Row, SampleSink, SpeciesPaths, in_cell, xyz};
 use crate::flow::Flow;
@@ -76,10 +76,25 @@ fn highlight_path(
     (path, stats)
 }
 
+/// What stage 1 leaves of one species: its release points, every tracer's surface row and
+/// status, the work, and the runs of the highlighted tracers (the stream takes the others).
+struct Stage1 {
+    species: Species,
+    starts: Vec<f64>,
+    rows: Vec<(f64, Option<Row>)>,
+    status: Vec<Status>,
+    stats: Stats,
+    highlighted: Vec<usize>,
+    highlight_runs: Vec<Traced<3>>,
+}
+
 impl Release {
     /// Integrates every tracer in parallel and hands its samples to `sink` in time order, a
     /// block of time at a time. A release that would not fit in `memory_available` bytes is
     /// refused before any work.
+    ///
+    /// The first block of samples is made while the surface is refined and the line measured:
+    /// their last tracers leave a core idle, and the samples need only the runs of stage 1.
     pub fn run(
         &self,
         flow: &Flow,
@@ -96,32 +111,45 @@ impl Release {
             .map(|&sp| Tracer::new(sp, wave, flow.cell()))
             .collect();
         let n = self.tracers as u64 * self.species.len() as u64;
-        // Stages 1 and 2: runs, the refined surface and the highlighted paths.
+        // Stage 1: every tracer's run and surface row.
         observer.begin("paths: runs and surface", n);
-        let (species, runs): (Vec<SpeciesPaths>, Vec<Vec<Traced<3>>>) = self
+        let (stage1, runs): (Vec<Stage1>, Vec<Vec<Traced<3>>>) = self
             .species
             .iter()
             .zip(&tracers)
-            .map(|(&sp, tracer)| self.species_paths(sp, tracer, wave.as_ref(), observer))
+            .map(|(&sp, tracer)| self.stage_one(sp, tracer, wave.as_ref(), observer))
             .unzip();
+        let mut samplers = samplers(self, runs, &tracers);
+        // Stage 2, the refined surface and the highlighted paths, and the released line's
+        // measures, beside the first block of samples.
+        let ((species, line, line_seconds), first) = rayon::join(
+            || {
+                let species: Vec<SpeciesPaths> = stage1
+                    .into_iter()
+                    .zip(&tracers)
+                    .map(|(one, tracer)| self.stage_two(one, tracer))
+                    .collect();
+                // The released line's measures, timed: they are promised to cost little
+                // beside the release (the loops of its starts, then sums over the surface).
+                let line_start = std::time::Instant::now();
+                let line = species
+                    .iter()
+                    .zip(&tracers)
+                    .map(|(sp, tracer)| {
+                        crate::line::measure(
+                            sp,
+                            tracer,
+                            &self.settings,
+                            self.dt,
+                            (self.resolution, self.end_gap()),
+                        )
+                    })
+                    .collect();
+                (species, line, line_start.elapsed().as_secs_f64())
+            },
+            || first_block(&mut samplers, self.samples()),
+        );
         observer.end();
-        // The released line's measures, timed: they are promised to cost little beside the
-        // release (the loops of its starts, then sums over the surface).
-        let line_start = std::time::Instant::now();
-        let line = species
-            .iter()
-            .zip(&tracers)
-            .map(|(sp, tracer)| {
-                crate::line::measure(
-                    sp,
-                    tracer,
-                    &self.settings,
-                    self.dt,
-                    (self.resolution, self.end_gap()),
-                )
-            })
-            .collect();
-        let line_seconds = line_start.elapsed().as_secs_f64();
         let mut data = PathsData {
             lambda: flow.lambda,
             width: flow.width,
@@ -138,27 +166,23 @@ impl Release {
             species,
             seconds: 0.0,
         };
-        sink.begin(&data)?;
         // Stage 3: the stream, from the runs of stage 1.
-        stream(self, &mut data, runs, &tracers, observer, sink)?;
+        stream(self, &mut data, samplers, first, observer, sink)?;
         data.seconds = start.elapsed().as_secs_f64();
         Ok(data)
     }
 
-    /// Stages 1 and 2 for one species: every tracer run to the end time with its surface row,
-    /// the surface refined, the highlighted paths sampled from their runs; and the runs, for
-    /// the stream.
-    fn species_paths(
+    /// Stage 1 for one species: every tracer run to the end time with its surface row; the
+    /// runs, for the stream (the highlighted tracers' are kept for their paths too).
+    fn stage_one(
         &self,
         sp: Species,
         tracer: &Tracer,
         wave: Option<&Wave>,
         observer: &dyn Observer,
-    ) -> (SpeciesPaths, Vec<Traced<3>>) {
-        let samples = self.samples();
-        let last = samples - 1;
-        let (stride, cols) = mesh_columns(last);
-        let highlight_stride = samples.div_ceil(HIGHLIGHT_POINTS).max(1);
+    ) -> (Stage1, Vec<Traced<3>>) {
+        let last = self.samples() - 1;
+        let (stride, _) = mesh_columns(last);
         let times = (self.t_end, self.dt);
         let starts = tracer.even_starts(self.tracers);
         let rows: Vec<(f64, Option<Row>, Stats, Traced<3>)> = starts
@@ -169,16 +193,39 @@ impl Release {
                 (y0, row, t.run.stats, t)
             })
             .collect();
-        let mut stats: Stats = rows.iter().map(|r| r.2).sum();
+        let stats: Stats = rows.iter().map(|r| r.2).sum();
         let status: Vec<Status> = rows.iter().map(|r| r.3.run.status).collect();
         let (rows, runs): (Vec<_>, Vec<Traced<3>>) =
             rows.into_iter().map(|r| ((r.0, r.1), r.3)).unzip();
+        let highlighted = highlighted(sp, wave, tracer.cell().width, &starts);
+        let highlight_runs = highlighted.iter().map(|&i| runs[i].clone()).collect();
+        let one = Stage1 {
+            species: sp,
+            starts,
+            rows,
+            status,
+            stats,
+            highlighted,
+            highlight_runs,
+        };
+        (one, runs)
+    }
+
+    /// Stage 2 for one species: the surface refined and the highlighted paths sampled from
+    /// their runs.
+    fn stage_two(&self, one: Stage1, tracer: &Tracer) -> SpeciesPaths {
+        let samples = self.samples();
+        let last = samples - 1;
+        let (stride, cols) = mesh_columns(last);
+        let highlight_stride = samples.div_ceil(HIGHLIGHT_POINTS).max(1);
+        let times = (self.t_end, self.dt);
+        let mut stats = one.stats;
         let refined = refine(
             tracer,
             &self.settings,
             times,
             (stride, last),
-            rows,
+            one.rows,
             (self.refine_cap, self.resolution, self.end_gap()),
         );
         stats += refined.stats;
@@ -188,29 +235,21 @@ impl Release {
             .filter_map(|(y, r)| r.map(|r| (y, r)))
             .unzip();
         let end_line = points.iter().filter_map(|r| r.last().copied()).collect();
-        let highlighted = highlighted(sp, wave, tracer.cell().width, &starts);
-        let hl: Vec<(Vec<[f64; 3]>, Stats)> = highlighted
-            .par_iter()
-            .map(|&i| {
-                highlight_path(
-                    runs[i].clone(),
-                    tracer,
-                    &self.settings,
-                    times,
-                    highlight_stride,
-                )
-            })
+        let hl: Vec<(Vec<[f64; 3]>, Stats)> = one
+            .highlight_runs
+            .into_par_iter()
+            .map(|run| highlight_path(run, tracer, &self.settings, times, highlight_stride))
             .collect();
         for h in &hl {
             stats += h.1;
         }
-        let paths = SpeciesPaths {
-            species: sp,
-            starts,
+        SpeciesPaths {
+            species: one.species,
+            starts: one.starts,
             reached: Vec::new(),
-            status,
+            status: one.status,
             stats,
-            highlighted,
+            highlighted: one.highlighted,
             highlight_paths: hl.into_iter().map(|h| h.0).collect(),
             highlight_stride,
             surface: Surface {
@@ -222,7 +261,6 @@ impl Release {
             end_line_capped: refined.capped,
             gaps_left: refined.gaps,
             refine_failed: refined.failed,
-        };
-        (paths, runs)
+        }
     }
 }

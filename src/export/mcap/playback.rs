@@ -2,7 +2,7 @@
 //! is then with a trail of its recent path, so that playback in the 3D panel moves.
 
 use super::scene::{depth_lut, pose, stamp, y_offset};
-use crate::paths::Frames;
+use crate::paths::ByTime;
 use foxglove::messages::{PackedElementField, PointCloud, packed_element_field};
 
 /// Points of a playback trail behind each tracer.
@@ -11,47 +11,95 @@ pub const TRAIL_POINTS: usize = 3;
 /// [`crate::paths::HISTORY_SAMPLES`] samples).
 pub const TRAIL_SPAN: f64 = 0.3;
 
-/// The point cloud of one species at sample `k`: every tracer's position, then its trail, as
-/// `x, y, z` (f32) and `red, green, blue, alpha` (u8), 16 bytes a point, coloured by depth.
-pub(super) fn cloud(
-    frames: &Frames,
+/// The sample times of the trail behind sample `k`, newest first, as far as `block` holds them.
+fn trail(block: &ByTime, k: usize, trail_stride: usize) -> Vec<usize> {
+    (1..=TRAIL_POINTS)
+        .map_while(|j| {
+            k.checked_sub(j * trail_stride)
+                .filter(|&b| b >= block.base())
+        })
+        .collect()
+}
+
+/// One point of a cloud: `x, y, z` (f32) and `red, green, blue, alpha` (u8), coloured by depth.
+fn point(p: &[f64; 3], alpha: u8) -> [u8; 16] {
+    let rgb = depth_lut()[(p[2].clamp(0.0, 1.0) * 255.0) as usize];
+    let mut c = [0u8; 16];
+    c[0..4].copy_from_slice(&(p[0] as f32).to_le_bytes());
+    c[4..8].copy_from_slice(&(p[1] as f32).to_le_bytes());
+    c[8..12].copy_from_slice(&(p[2] as f32).to_le_bytes());
+    c[12..16].copy_from_slice(&[rgb[0], rgb[1], rgb[2], alpha]);
+    c
+}
+
+/// The point cloud of species `s` at sample `k`: every tracer's position, then its trail
+/// (of the tracers that reach `k`), 16 bytes a point. Built with the SDK's types, as the
+/// reference for [`encode_cloud`].
+pub fn cloud(
+    block: &ByTime,
     s: usize,
     k: usize,
     ns: u64,
     (trail_stride, width): (usize, f64),
 ) -> PointCloud {
-    let base = frames.k0 - frames.lead;
-    let rows = &frames.rows[s];
-    let lut = depth_lut();
-    let mut points: Vec<(&[f64; 3], u8)> = Vec::with_capacity(rows.len() * (TRAIL_POINTS + 1));
-    points.extend(
-        rows.iter()
-            .filter_map(|row| row.get(k - base).map(|p| (p, 255))),
-    );
-    for j in 1..=TRAIL_POINTS {
-        let Some(back) = k.checked_sub(j * trail_stride).filter(|&b| b >= base) else {
-            break;
-        };
-        // Fading from 200 to 60 along the trail.
-        let alpha = (200 - 140 * (j - 1) / (TRAIL_POINTS - 1).max(1)) as u8;
-        points.extend(
-            rows.iter()
-                .filter(|row| row.len() > k - base)
-                .filter_map(|row| row.get(back - base).map(|p| (p, alpha))),
-        );
-    }
-    let mut data = vec![0u8; points.len() * 16];
-    for (chunk, (p, alpha)) in data.chunks_exact_mut(16).zip(&points) {
-        chunk[0..4].copy_from_slice(&(p[0] as f32).to_le_bytes());
-        chunk[4..8].copy_from_slice(&(p[1] as f32).to_le_bytes());
-        chunk[8..12].copy_from_slice(&(p[2] as f32).to_le_bytes());
-        let rgb = lut[(p[2].clamp(0.0, 1.0) * 255.0) as usize];
-        chunk[12..16].copy_from_slice(&[rgb[0], rgb[1], rgb[2], *alpha]);
+    let mut data: Vec<u8> = block.at(k).flat_map(|(_, p)| point(p, 255)).collect();
+    for (j, back) in trail(block, k, trail_stride).into_iter().enumerate() {
+        let alpha = trail_alpha(j + 1);
+        for (i, _) in block.at(k) {
+            if let Some(p) = block.get(i, back) {
+                data.extend_from_slice(&point(p, alpha));
+            }
+        }
     }
     PointCloud {
         data: data.into(),
         ..cloud_header(ns, s, width)
     }
+}
+
+/// The protobuf bytes of [`cloud`], written straight from the block: the header (all but the
+/// points) by the SDK, then the points as field 6 (`data`), which the header leaves out since
+/// it is empty. Building the points as a message of their own first and copying them in took a
+/// tenth of a recording's CPU. A test decodes both encodings with the SDK's schema and compares.
+pub fn encode_cloud(
+    block: &ByTime,
+    s: usize,
+    k: usize,
+    ns: u64,
+    (trail_stride, width): (usize, f64),
+) -> Result<Vec<u8>, <PointCloud as foxglove::Encode>::Error> {
+    use foxglove::Encode;
+    let trail = trail(block, k, trail_stride);
+    let data_len = block.count_at(k) * (1 + trail.len()) * 16;
+    let header = cloud_header(ns, s, width);
+    let mut buf = Vec::with_capacity(header.encoded_len().unwrap_or(256) + 11 + data_len);
+    header.encode(&mut buf)?;
+    // Field 6, length-delimited.
+    buf.push(6 << 3 | 2);
+    let mut v = data_len as u64;
+    while v >= 0x80 {
+        buf.push((v as u8) | 0x80);
+        v >>= 7;
+    }
+    buf.push(v as u8);
+    for (_, p) in block.at(k) {
+        buf.extend_from_slice(&point(p, 255));
+    }
+    for (j, &back) in trail.iter().enumerate() {
+        let alpha = trail_alpha(j + 1);
+        // The tracers that reach `k` have every earlier sample of the block.
+        for (i, _) in block.at(k) {
+            if let Some(p) = block.get(i, back) {
+                buf.extend_from_slice(&point(p, alpha));
+            }
+        }
+    }
+    Ok(buf)
+}
+
+/// The alpha of trail point `j` (1 is the newest), fading from 200 to 60 along the trail.
+fn trail_alpha(j: usize) -> u8 {
+    (200 - 140 * (j - 1) / (TRAIL_POINTS - 1).max(1)) as u8
 }
 
 /// A point cloud of species `s` at log time `ns` without its points: what every cloud carries

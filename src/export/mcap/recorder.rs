@@ -3,7 +3,7 @@
 //! the end.
 
 use super::line::{LineMeasures, line_message};
-use super::playback::{TRAIL_POINTS, TRAIL_SPAN, cloud};
+use super::playback::{TRAIL_POINTS, TRAIL_SPAN, encode_cloud};
 use super::samples::{TracerSamples, encode_samples};
 use super::{RecordError, log_time, metadata, scene_updates};
 use crate::paths::{Frames, PathsData, SampleSink, SinkError};
@@ -329,7 +329,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
     fn write_frames(&mut self, frames: &Frames, c: &Channels) -> Result<(), RecordError> {
         // Messages are encoded in parallel a few sample times at a time, then written in time
         // order.
-        let tracers: usize = frames.rows.iter().map(Vec::len).sum();
+        let tracers: usize = frames.blocks.iter().map(|b| b.tracers()).sum();
         let batch = (BATCH_BYTES / (BYTES_PER_TRACER_FRAME * tracers).max(1)).clamp(1, 32);
         for first in (frames.k0..frames.k0 + frames.len).step_by(batch) {
             let ks: Vec<usize> = (first..(first + batch).min(frames.k0 + frames.len)).collect();
@@ -339,20 +339,22 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                     let ns = log_time(k as f64 * frames.dt);
                     (0..c.species.len())
                         .map(|s| {
-                            let n = frames.rows[s].len();
                             Ok((
                                 encode_samples(
-                                    &frames.rows[s],
-                                    frames.k0 - frames.lead,
+                                    &frames.blocks[s],
                                     k,
                                     frames.dt,
                                     c.species[s],
                                     c.wave.as_ref(),
                                 ),
-                                encode(
-                                    &cloud(frames, s, k, ns, (c.trail_stride, c.width)),
-                                    64 * n + 256,
-                                )?,
+                                encode_cloud(
+                                    &frames.blocks[s],
+                                    s,
+                                    k,
+                                    ns,
+                                    (c.trail_stride, c.width),
+                                )
+                                .map_err(|e| RecordError::Protobuf(Box::new(e)))?,
                             ))
                         })
                         .collect::<Result<Vec<_>, RecordError>>()

@@ -1,6 +1,7 @@
 //! The `/tracers/<species>` channel: every tracer's sample at one time, its schema derived by
 //! the SDK from [`TracerSamples`], and the bytes of that message written straight from the rows.
 
+use crate::paths::ByTime;
 use crate::tracer::Species;
 
 /// One tracer at one sample time (schema `tracersamples.TracerSample`, derived by the SDK).
@@ -29,18 +30,15 @@ pub struct TracerSamples {
 
 /// The samples of one species at sample `k`.
 pub fn samples_message(
-    rows: &[Vec<[f64; 3]>],
-    base: usize,
+    block: &ByTime,
     k: usize,
     dt: f64,
     species: Species,
     wave: Option<&crate::wave::Wave>,
 ) -> TracerSamples {
-    let tracers = rows
-        .iter()
-        .enumerate()
-        .filter_map(|(id, row)| {
-            row.get(k - base).map(|p| TracerSample {
+    let tracers = (0..block.tracers())
+        .filter_map(|id| {
+            block.get(id, k).map(|p| TracerSample {
                 id: id as u32,
                 x: p[0],
                 y: p[1],
@@ -78,23 +76,19 @@ fn put_double(buf: &mut Vec<u8>, field: u64, v: f64) {
 /// recording's time. The schema stays the derived one; a test decodes both encodings with it
 /// and compares.
 pub fn encode_samples(
-    rows: &[Vec<[f64; 3]>],
-    base: usize,
+    block: &ByTime,
     k: usize,
     dt: f64,
     species: Species,
     wave: Option<&crate::wave::Wave>,
 ) -> Vec<u8> {
     let name = species.name().as_bytes();
-    let mut buf = Vec::with_capacity(16 + name.len() + rows.len() * 48);
+    let mut buf = Vec::with_capacity(16 + name.len() + block.count_at(k) * 48);
     put_double(&mut buf, 1, k as f64 * dt);
     put_varint(&mut buf, 2 << 3 | 2);
     put_varint(&mut buf, name.len() as u64);
     buf.extend_from_slice(name);
-    for (id, row) in rows.iter().enumerate() {
-        let Some(p) = row.get(k - base) else {
-            continue;
-        };
+    for (id, p) in block.at(k) {
         let phi = wave.map(|w| w.phi(p[1], p[2]));
         let len = 1 + varint_len(id as u64) + 27 + if phi.is_some() { 9 } else { 0 };
         put_varint(&mut buf, 3 << 3 | 2);
