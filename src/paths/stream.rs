@@ -133,19 +133,36 @@ impl ByTime {
             .then(|| &self.points[(k - self.base) * self.tracers + i])
     }
 
-    /// The tracers with a sample at `k`, in release order, with their index.
-    pub fn at(&self, k: usize) -> impl Iterator<Item = (usize, &[f64; 3])> {
+    /// Every tracer's entry at `k` (nothing where `k` is not held), whether it has a sample
+    /// there or not.
+    fn column(&self, k: usize) -> &[[f64; 3]] {
         let n = self.tracers;
-        let column = match k.checked_sub(self.base) {
+        match k.checked_sub(self.base) {
             Some(j) if j < self.times() => &self.points[j * n..(j + 1) * n],
             _ => &[],
-        };
-        column
+        }
+    }
+
+    /// The tracers with a sample at `k`, in release order, with their index.
+    pub fn at(&self, k: usize) -> impl Iterator<Item = (usize, &[f64; 3])> {
+        self.column(k)
             .iter()
             .zip(&self.ends)
             .enumerate()
             .filter(move |(_, (_, e))| k < **e)
             .map(|(i, (p, _))| (i, p))
+    }
+
+    /// The samples at `back` of the tracers with a sample at `k`, in release order: what
+    /// trails behind them, if `back <= k` is held (a tracer that reaches `k` has every sample
+    /// of the block before it).
+    pub fn behind(&self, k: usize, back: usize) -> impl Iterator<Item = &[f64; 3]> {
+        debug_assert!(back <= k);
+        self.column(back)
+            .iter()
+            .zip(&self.ends)
+            .filter(move |(_, e)| k < **e)
+            .map(|(p, _)| p)
     }
 
     /// How many tracers have a sample at `k`.

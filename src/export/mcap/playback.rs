@@ -43,6 +43,7 @@ pub fn cloud(
     (trail_stride, width): (usize, f64),
 ) -> PointCloud {
     let mut data: Vec<u8> = block.at(k).flat_map(|(_, p)| point(p, 255)).collect();
+    // The reference reads each trail point by tracer, the encoder by column.
     for (j, back) in trail(block, k, trail_stride).into_iter().enumerate() {
         let alpha = trail_alpha(j + 1);
         for (i, _) in block.at(k) {
@@ -87,11 +88,8 @@ pub fn encode_cloud(
     }
     for (j, &back) in trail.iter().enumerate() {
         let alpha = trail_alpha(j + 1);
-        // The tracers that reach `k` have every earlier sample of the block.
-        for (i, _) in block.at(k) {
-            if let Some(p) = block.get(i, back) {
-                buf.extend_from_slice(&point(p, alpha));
-            }
+        for p in block.behind(k, back) {
+            buf.extend_from_slice(&point(p, alpha));
         }
     }
     Ok(buf)

@@ -91,16 +91,53 @@ pub fn encode_samples(
     for (id, p) in block.at(k) {
         let phi = wave.map(|w| w.phi(p[1], p[2]));
         let len = 1 + varint_len(id as u64) + 27 + if phi.is_some() { 9 } else { 0 };
-        put_varint(&mut buf, 3 << 3 | 2);
-        put_varint(&mut buf, len as u64);
-        put_varint(&mut buf, 1 << 3);
-        put_varint(&mut buf, id as u64);
-        put_double(&mut buf, 2, p[0]);
-        put_double(&mut buf, 3, p[1]);
-        put_double(&mut buf, 4, p[2]);
+        // One tracer's record on the stack, then one copy: a push a byte took half the time.
+        let mut r = Record::default();
+        r.varint(3 << 3 | 2);
+        r.varint(len as u64);
+        r.varint(1 << 3);
+        r.varint(id as u64);
+        r.double(2, p[0]);
+        r.double(3, p[1]);
+        r.double(4, p[2]);
         if let Some(phi) = phi {
-            put_double(&mut buf, 5, phi);
+            r.double(5, phi);
         }
+        buf.extend_from_slice(&r.bytes[..r.len]);
     }
     buf
+}
+
+/// One tracer's sample as protobuf bytes: its tag and length (at most 1 + 2), its id (at most
+/// 1 + 10) and four doubles (9 each).
+struct Record {
+    bytes: [u8; 64],
+    len: usize,
+}
+
+impl Default for Record {
+    fn default() -> Self {
+        Record {
+            bytes: [0; 64],
+            len: 0,
+        }
+    }
+}
+
+impl Record {
+    fn varint(&mut self, mut v: u64) {
+        while v >= 0x80 {
+            self.bytes[self.len] = (v as u8) | 0x80;
+            self.len += 1;
+            v >>= 7;
+        }
+        self.bytes[self.len] = v as u8;
+        self.len += 1;
+    }
+
+    fn double(&mut self, field: u64, v: f64) {
+        self.varint(field << 3 | 1);
+        self.bytes[self.len..self.len + 8].copy_from_slice(&v.to_le_bytes());
+        self.len += 8;
+    }
 }
