@@ -221,9 +221,9 @@ impl<'a, const N: usize> Sampler<'a, N> {
                     // an extrapolation (seen off by up to 1e10). An output at the run's end is
                     // never taken; that sample comes from a partial step instead.
                     for (x, s) in points {
-                        let k = (x / dt).round();
-                        if k as usize == self.next
-                            && (x - k * dt).abs() <= 1e-9 * dt
+                        // The next grid time, to a rounding (as `x` was stepped to it by
+                        // repeated addition); `round` would be a libm call a sample.
+                        if (x - self.next as f64 * dt).abs() <= 1e-9 * dt
                             && self.next <= k_last
                             && x > self.t
                             && x < to - 0.5 * dt
