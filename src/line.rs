@@ -21,6 +21,7 @@ use crate::loops::{Measure, Solver, sweep};
 use crate::observe::Silent;
 use crate::paths::SpeciesPaths;
 use crate::tracer::{Species, Tracer};
+use rayon::prelude::*;
 use serde::Serialize;
 
 /// Half-width of the cores about the fan centres A and C, as a share of W: the release starts
@@ -228,7 +229,9 @@ pub fn measure(
     } else {
         0
     };
+    // Each mesh time on its own, in parallel: one core took them all while the other idled.
     let times = (0..columns)
+        .into_par_iter()
         .map(|c| {
             let col: Vec<&[f64; 3]> = s.points.iter().map(|row| &row[c]).collect();
             let rows: Vec<(f64, &[f64; 3])> =
