@@ -303,4 +303,45 @@ fn a_release_of_few_tracers_highlights_each_once() {
     let sp = &data.species[0];
     assert_eq!(sp.highlight_paths.len(), sp.highlighted.len());
     assert!(sp.highlighted.len() <= 3, "{:?}", sp.highlighted);
+    // The figures' keys count the paths drawn (they said "five" for any release).
+    let words = ["no", "one", "two", "three", "four", "five"];
+    let key = |data: &stripes::paths::PathsData| {
+        let n = data
+            .species
+            .iter()
+            .map(|s| s.highlighted.len())
+            .max()
+            .unwrap();
+        format!(
+            "{} highlighted path{}",
+            words[n],
+            if n == 1 { "" } else { "s" }
+        )
+    };
+    let big = release(40, 2.0, 0.1)
+        .run(&FLOW_30_70, 1 << 33, &Silent, &mut stripes::paths::Discard)
+        .unwrap();
+    assert_eq!(key(&big), "five highlighted paths");
+    for data in [&data, &big] {
+        let want = key(data);
+        for svg in [
+            stripes::export::svg::paths_axis_svg(data, "t").unwrap(),
+            stripes::export::svg::paths_3d_svg(data, "t").unwrap(),
+        ] {
+            let doc = roxmltree::Document::parse(&svg).unwrap();
+            let texts: Vec<&str> = doc
+                .descendants()
+                .filter(|n| n.tag_name().name() == "text")
+                .filter_map(|n| n.text())
+                .collect();
+            assert!(
+                texts.iter().any(|t| t.trim() == want),
+                "{want:?} not in {texts:?}"
+            );
+            assert!(
+                data.species[0].highlighted.len() == 5 || !texts.iter().any(|t| t.contains("five")),
+                "{texts:?}"
+            );
+        }
+    }
 }

@@ -12,7 +12,7 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
     let n = data.species.len().max(1);
     render("paths-axis", (520 * n as u32, 380), |root| {
         let (top, body) = root.split_vertically(px(50));
-        title_and_key(&top, title, data.t_end)?;
+        title_and_key(&top, title, data)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             let caption = format!("{} paths", sp.species.name());
             let area = captioned(area, 10, &caption, 16)?;
@@ -59,8 +59,17 @@ pub fn paths_axis_svg(data: &PathsData, title: &str) -> Result<String, PlotError
 }
 
 /// The figure's title and, beneath it, what its lines are: the release line (orange), the
-/// released tracers at the end time (red), the five highlighted paths.
-fn title_and_key(top: &Area<'_>, title: &str, t_end: f64) -> Result<(), super::DrawError> {
+/// released tracers at the end time (red), the highlighted paths (five, fewer in a release of
+/// few tracers: the key counts those of the species with most).
+fn title_and_key(top: &Area<'_>, title: &str, data: &PathsData) -> Result<(), super::DrawError> {
+    let t_end = data.t_end;
+    let shown = data
+        .species
+        .iter()
+        .map(|sp| sp.highlighted.len())
+        .max()
+        .unwrap_or(0)
+        .min(HIGHLIGHT.len());
     let (w, _) = top.dim_in_pixel();
     let centred = TextStyle::from(font(18)).pos(plotters::style::text_anchor::Pos::new(
         plotters::style::text_anchor::HPos::Center,
@@ -72,11 +81,15 @@ fn title_and_key(top: &Area<'_>, title: &str, t_end: f64) -> Result<(), super::D
         centred,
     ))?;
     let key = font(13);
-    let entries: [(&[RGBColor], String); 3] = [
+    let count = ["no", "one", "two", "three", "four", "five"][shown];
+    let paths = if shown == 1 { "path" } else { "paths" };
+    let mut entries: Vec<(&[RGBColor], String)> = vec![
         (&[RELEASE], "release line, x̃ = 0, z̃ = 1/2 at t̃ = 0".into()),
         (&[END_LINE], format!("the same tracers at t̃ = {t_end}")),
-        (&HIGHLIGHT, "five highlighted paths".into()),
     ];
+    if shown > 0 {
+        entries.push((&HIGHLIGHT[..shown], format!("{count} highlighted {paths}")));
+    }
     // Centred as a whole: about 7 pixels a character and 30 a mark.
     let width: i32 = entries
         .iter()
@@ -121,7 +134,7 @@ pub fn paths_3d_svg(data: &PathsData, title: &str) -> Result<String, PlotError> 
         .fold(1.0, f64::max);
     render("paths-3d", (560 * n as u32, 520), |root| {
         let (top, body) = root.split_vertically(px(50));
-        title_and_key(&top, title, data.t_end)?;
+        title_and_key(&top, title, data)?;
         for (area, sp) in body.split_evenly((1, n)).iter().zip(&data.species) {
             let caption = format!(
                 "{}: x̃ downslope in u*/Ω (Λ times (7.3b)'s u*H/q), ỹ across, z̃ up",
