@@ -20,10 +20,25 @@ const BULK_LOOP: f64 = 2.7e-5;
 const WAVE_LOOP: f64 = 6.8e-5;
 /// CPU seconds of one closed-form loop (tanh-sinh over its pieces); measured 4.3e-4.
 const EXACT_LOOP: f64 = 4.3e-4;
-/// The accuracy study's CPU seconds per (configuration, species, start), its tight tolerances,
-/// rk4's small steps and the approach starts included; measured 2.8e-4 to 3.6e-4 on the two
-/// accuracy scenes.
-const STUDY_POINT: f64 = 3.5e-4;
+/// The accuracy study's CPU seconds at the paper's flow with its default configurations
+/// ([`STUDY_CONFIGS`]), per species: per configuration and start of its sweep (the start's
+/// closed-form reference included); its approach study whole (every configuration at every
+/// approach start, their references and their error bars); and per start of the sweep's error
+/// bars (every method's checked loop at `study::BAR_RTOL`). Fitted to studies of one species at
+/// 10 and 200 starts, with and without the approach (`scenarios/accuracy-30-70.json` so edited).
+/// A cost per configuration and start alone (3.5e-4 s, fitted to the two accuracy scenes) put
+/// a study of 10 starts of large grains at 0.2 s; it took 6.8 s of CPU, nearly all of it the
+/// approach study, which does not grow with the starts.
+fn study_units(species: Species) -> (f64, f64, f64) {
+    match species {
+        Species::Bulk => (7.3e-5, 0.94, 1.2e-3),
+        Species::Small => (8.9e-5, 2.0, 1.05e-3),
+        Species::Large => (1.08e-4, 6.7, 5.7e-3),
+    }
+}
+/// Configurations of a study at its defaults (rk4 at its steps, every adaptive method at every
+/// rtol): what [`study_units`] were measured with.
+pub const STUDY_CONFIGS: usize = 52;
 /// CPU seconds of one flow's mixing analysis with the closed form (0.1-0.3 s measured), per
 /// species; with an integrator at the default tolerance, per species through the wave (about
 /// 19 s of CPU each, `stripes mixing --method dop853-regions`) and for bulk (0.3 s).
@@ -258,6 +273,11 @@ pub struct Cost {
     /// Whether a pilot loop ran out its step cap and was counted at the work's own
     /// `max_steps`: the estimate is then an upper bound.
     pub at_most: bool,
+    /// Whether a pilot loop ran out its step cap and was counted at the work it did, for a
+    /// sample that stands for starts it did not run (a study's): the estimate is then rough,
+    /// no bound either way. Seen, counted as an upper bound: "up to 19 s" for a study that ran
+    /// past 150 s, and "up to 8.7 min" for one of 45 s.
+    pub rough: bool,
 }
 
 impl std::ops::Add for Cost {
@@ -270,6 +290,7 @@ impl std::ops::Add for Cost {
             bytes: self.bytes.saturating_add(o.bytes),
             cpu_seconds: self.cpu_seconds + o.cpu_seconds,
             at_most: self.at_most || o.at_most,
+            rough: self.rough || o.rough,
         }
     }
 }
@@ -366,15 +387,195 @@ impl Sweep {
 }
 
 impl crate::study::Plan {
-    /// The work of the study: every configuration on every start of every species.
+    /// The work of the study at the paper's flow: every configuration on every start of every
+    /// species, and the approach study when asked for.
     pub fn cost(&self) -> Cost {
-        let points = (self.configs.len() * self.species.len() * self.starts) as u64;
-        Cost {
-            loops: points,
-            cpu_seconds: points as f64 * STUDY_POINT,
-            ..Cost::default()
+        self.cost_with(&StudyPilot::default())
+    }
+
+    /// [`Plan::cost`](crate::study::Plan::cost), each species' loops costed at the study's
+    /// flow by `pilot` ([`study_pilot`]) where it ran one.
+    pub fn cost_with(&self, pilot: &StudyPilot) -> Cost {
+        let configs = self.configs.len() as f64;
+        let mut cost = Cost::default();
+        for &sp in &self.species {
+            let (point, approach, bars) = study_units(sp);
+            let f = pilot.of(sp).unwrap_or_default();
+            let sweep = configs * self.starts as f64 * point * f.sweep;
+            let approach = if self.approach {
+                approach * configs / STUDY_CONFIGS as f64 * f.approach * f.approach_starts
+                    + self.starts as f64 * bars * f.sweep
+            } else {
+                0.0
+            };
+            cost = cost
+                + Cost {
+                    loops: (self.configs.len() * self.starts) as u64,
+                    cpu_seconds: sweep + approach,
+                    rough: f.capped,
+                    ..Cost::default()
+                };
+        }
+        cost
+    }
+}
+
+/// What a study's loops of one species cost at its flow against the paper's ([`study_pilot`]):
+/// the right-hand sides of a loop from its sweep's starts and from its approach starts, each
+/// over the same at the paper's flow, and its approach starts over the paper's.
+#[derive(Debug, Clone, Copy, PartialEq)]
+pub struct StudyFactors {
+    pub sweep: f64,
+    pub approach: f64,
+    pub approach_starts: f64,
+    /// A pilot loop ran out its steps: the factors are then rough (see [`Cost::rough`]).
+    pub capped: bool,
+}
+
+impl Default for StudyFactors {
+    fn default() -> Self {
+        StudyFactors {
+            sweep: 1.0,
+            approach: 1.0,
+            approach_starts: 1.0,
+            capped: false,
         }
     }
+}
+
+/// A study's [`StudyFactors`], per species.
+#[derive(Debug, Clone, Default, PartialEq)]
+pub struct StudyPilot {
+    pub per_species: Vec<(Species, StudyFactors)>,
+}
+
+impl StudyPilot {
+    /// The factors of `species`, if the pilot ran it.
+    pub fn of(&self, species: Species) -> Option<StudyFactors> {
+        self.per_species
+            .iter()
+            .find(|(s, _)| *s == species)
+            .map(|(_, f)| *f)
+    }
+}
+
+/// The geometric mean of the right-hand sides of a loop at the default settings (at most
+/// [`PILOT_STEPS`] steps) from [`PILOT_RUNS`] of the tracer's even starts and, if `approach`,
+/// as many of its approach starts (one from each of as many equal parts of their list, which runs over every point and distances from 1e-1 to
+/// 1e-12); and whether one ran out its steps. Only starts the closed form reaches are taken, as
+/// the study runs no other: one it skips ran out 500,000 steps in a pilot at 50:50, which put a
+/// 5 s study at "up to 2.3 min".
+fn study_sample(tracer: &Tracer, approach: bool) -> (f64, f64, bool) {
+    let settings = pilot_settings(&Settings::default());
+    let mean = |starts: &[f64]| -> (f64, bool) {
+        if starts.is_empty() {
+            return (0.0, false);
+        }
+        let runs: Vec<(u64, bool)> = starts
+            .par_iter()
+            .map(|&y0| {
+                let r = crate::loops::measure(tracer, y0, &settings);
+                (r.rhs_evals, r.status == Status::MaxSteps)
+            })
+            .collect();
+        // The geometric mean: a loop's work spreads over starts by factors of a thousand (at
+        // Λ = 1e4, 423 to 4 million right-hand sides among eight approach starts), and the
+        // study's looser configurations spread it less. The arithmetic mean of the sample put
+        // that study at 4.8 min; it took 16 s, as the geometric means' ratios (9.5 and 3.4
+        // there, against 11 and 6 measured with and without the approach) say, within two.
+        let worked: Vec<f64> = runs
+            .iter()
+            .filter(|r| r.0 > 0)
+            .map(|r| (r.0 as f64).ln())
+            .collect();
+        let rhs = if worked.is_empty() {
+            0.0
+        } else {
+            (worked.iter().sum::<f64>() / worked.len() as f64).exp()
+        };
+        (rhs, runs.iter().any(|r| r.1))
+    };
+    let all: Vec<f64> = if approach {
+        crate::study::approach_starts(tracer)
+            .iter()
+            .map(|a| a.y0)
+            .collect()
+    } else {
+        Vec::new()
+    };
+    let reached = |y0: &f64| crate::reference::exact_loop(tracer, *y0).is_ok();
+    let parts = PILOT_RUNS.min(all.len());
+    let approach: Vec<f64> = (0..parts)
+        .into_par_iter()
+        .filter_map(|i| {
+            // From the middle of the part outwards.
+            let (a, b) = (i * all.len() / parts, (i + 1) * all.len() / parts);
+            let mid = (a + b) / 2;
+            (0..b - a)
+                .map(|j| {
+                    if j % 2 == 0 {
+                        mid + j / 2
+                    } else {
+                        mid - j.div_ceil(2)
+                    }
+                })
+                .filter(|&k| (a..b).contains(&k))
+                .map(|k| all[k])
+                .find(reached)
+        })
+        .collect();
+    let even: Vec<f64> = tracer
+        .even_starts(PILOT_RUNS)
+        .into_iter()
+        .filter(reached)
+        .collect();
+    let (sweep, c1) = mean(&even);
+    let (near, c2) = mean(&approach);
+    (sweep, near, c1 || c2)
+}
+
+/// How much a study's loops cost at its flow (`tracers`, one per species) against the paper's
+/// flow (Λ = 1.5, W = 1.85, 30:70), where [`study_units`] were measured: [`study_sample`] at
+/// both, per species. At Λ = 1e4 a study of 10 small-grain starts took 21 s of CPU against
+/// 2 s at 1.5, all but 0.3 s of it the approach study.
+pub fn study_pilot(tracers: &[Tracer], approach: bool) -> StudyPilot {
+    // Per species: its samples' means at the paper's flow and its approach starts there.
+    type Paper = (Species, (f64, f64, usize));
+    static PAPER: std::sync::Mutex<Vec<Paper>> = std::sync::Mutex::new(Vec::new());
+    let mut pilot = StudyPilot::default();
+    let Ok(paper_wave) = crate::wave::Wave::solve(1.5, 1.85, 0.7) else {
+        return pilot;
+    };
+    for tracer in tracers {
+        let sp = tracer.species();
+        let known = PAPER
+            .lock()
+            .ok()
+            .and_then(|p| p.iter().find(|(s, _)| *s == sp).map(|(_, v)| *v));
+        let (paper_sweep, paper_near, paper_n) = known.unwrap_or_else(|| {
+            let t = Tracer::new(sp, Some(paper_wave), paper_wave.cell);
+            // Both samples, once: the paper's side does not hang on the study.
+            let (a, b, _) = study_sample(&t, true);
+            let v = (a, b, crate::study::approach_starts(&t).len());
+            if let Ok(mut p) = PAPER.lock() {
+                p.push((sp, v));
+            }
+            v
+        });
+        let (sweep, near, capped) = study_sample(tracer, approach);
+        let n = crate::study::approach_starts(tracer).len();
+        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
+        pilot.per_species.push((
+            sp,
+            StudyFactors {
+                sweep: ratio(sweep, paper_sweep),
+                approach: ratio(near, paper_near),
+                approach_starts: ratio(n as f64, paper_n as f64),
+                capped,
+            },
+        ));
+    }
+    pilot
 }
 
 impl crate::mixing::Plan {
@@ -425,6 +626,7 @@ impl Release {
                 + samples as f64 * SAMPLE
                 + frames * FRAME,
             at_most: false,
+            rough: false,
         }
     }
 
@@ -481,7 +683,21 @@ impl crate::scenario::Scene {
             };
         }
         if let Some(s) = &self.study {
-            c = c + s.plan().cost();
+            let plan = s.plan();
+            let wave = flow
+                .as_ref()
+                .and_then(|f| crate::wave::Wave::solve(f.lambda, f.width, f.small_fraction).ok());
+            c = c + match wave {
+                Some(w) => {
+                    let tracers: Vec<Tracer> = plan
+                        .species
+                        .iter()
+                        .map(|&sp| Tracer::new(sp, Some(w), w.cell))
+                        .collect();
+                    plan.cost_with(&study_pilot(&tracers, plan.approach))
+                }
+                None => plan.cost(),
+            };
         }
         if let Some(s) = &self.mixing {
             c = c + s.plan().cost();

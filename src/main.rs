@@ -398,9 +398,16 @@ fn announce(what: &str, cost: &stripes::cost::Cost) {
 }
 
 /// An estimate's time on rayon's threads, "up to" where a pilot loop ran out its step cap
-/// and was counted at the work's own `max_steps`.
+/// and was counted at the work's own `max_steps`, "roughly" where one was counted at the work
+/// it did (which wins: the sum is then no bound).
 fn estimated(cost: &stripes::cost::Cost) -> String {
-    let up_to = if cost.at_most { "up to " } else { "" };
+    let up_to = if cost.rough {
+        "roughly "
+    } else if cost.at_most {
+        "up to "
+    } else {
+        ""
+    };
     format!(
         "{up_to}{}",
         seconds(cost.seconds(rayon::current_num_threads()))

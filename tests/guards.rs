@@ -531,3 +531,85 @@ fn a_sweep_is_costed_at_its_own_flow() {
         "the fixed cost said {fixed:e}, it took {work:e}"
     );
 }
+
+/// A study is costed with its approach study, which does not grow with its starts (a 10-start
+/// study of large grains took 6.8 s of CPU where a cost per configuration and start said 0.2 s),
+/// and at its own flow, from a pilot of its own kinds of starts against the same at the paper's
+/// flow: there the pilot's factors are exactly one, and at Λ = 1e4 its sweep factor follows the
+/// right-hand sides the study's own loops take there against the paper's flow (measured 4.75,
+/// the pilot 3.34).
+#[test]
+fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
+    use stripes::cost::study_pilot;
+    use stripes::tracer::Species;
+    let plan = |species: Species, approach: bool| stripes::study::Plan {
+        species: vec![species],
+        starts: 10,
+        configs: serde_json::from_str::<stripes::scenario::StudySpec>("{}")
+            .unwrap()
+            .configs(),
+        singular_margin: 1e-3,
+        approach,
+    };
+    assert_eq!(
+        plan(Species::Small, true).configs.len(),
+        stripes::cost::STUDY_CONFIGS,
+        "the study's costs were measured with its default configurations"
+    );
+    let paper = stripes::flow::Flow {
+        lambda: 1.5,
+        width: 1.85,
+        small_fraction: 0.7,
+    };
+    let high = stripes::flow::Flow {
+        lambda: 1e4,
+        ..paper
+    };
+    let tracer = |flow: &stripes::flow::Flow, sp: Species| {
+        let w = stripes::wave::Wave::solve(flow.lambda, flow.width, flow.small_fraction).unwrap();
+        stripes::tracer::Tracer::new(sp, Some(w), w.cell)
+    };
+    for sp in Species::ALL {
+        let p = study_pilot(&[tracer(&paper, sp)], true);
+        let f = p.of(sp).unwrap();
+        assert_eq!(
+            (f.sweep, f.approach, f.approach_starts, f.capped),
+            (1.0, 1.0, 1.0, false),
+            "{sp:?}"
+        );
+        // At 10 starts the approach study is most of the work.
+        let with = plan(sp, true).cost_with(&p).cpu_seconds;
+        let without = plan(sp, false).cost_with(&p).cpu_seconds;
+        assert!(
+            with > 10.0 * without,
+            "{sp:?}: {with} s against {without} s"
+        );
+    }
+    // The sweep's right-hand sides at Λ = 1e4 against the paper's flow, as the study runs them
+    // (every configuration), and the pilot's factor for them.
+    let work = |flow: &stripes::flow::Flow| {
+        let data = stripes::study::run(
+            &plan(Species::Small, false),
+            flow,
+            &stripes::observe::Silent,
+        )
+        .unwrap();
+        data.rows
+            .iter()
+            .map(|r| r.mean_rhs_evals * r.starts as f64)
+            .sum::<f64>()
+    };
+    let measured = work(&high) / work(&paper);
+    let f = study_pilot(&[tracer(&high, Species::Small)], false)
+        .of(Species::Small)
+        .unwrap();
+    assert!(
+        measured > 3.0,
+        "Λ = 1e4 should cost more than the paper's flow: {measured}"
+    );
+    assert!(
+        f.sweep > measured / 2.0 && f.sweep < measured * 2.0,
+        "the pilot's factor {} against the study's {measured}",
+        f.sweep
+    );
+}
