@@ -429,9 +429,11 @@ fn a_block_by_time_holds_each_row_s_samples() {
     }
 }
 
-/// The playback clouds are written by hand for speed; decoded with the SDK's schema they must
-/// be the cloud built with the SDK's types, with and without the trail, where runs stopped
-/// early; and the points are every tracer that reaches `k`, then each trail point behind it.
+/// The playback clouds are written by hand for speed: they must be the bytes the SDK writes for
+/// the cloud built with its types, with and without the trail, where runs stopped early and
+/// where every tracer has stopped (no points: the SDK leaves the field out, and so must they,
+/// or a recording grows past the SDK's and its counted size); and the points are every tracer
+/// that reaches `k`, then each trail point behind it.
 #[test]
 fn hand_encoded_clouds_decode_as_the_sdk_encoded_message() {
     use foxglove::Encode;
@@ -448,7 +450,7 @@ fn hand_encoded_clouds_decode_as_the_sdk_encoded_message() {
     let base = 64;
     let block = stripes::paths::ByTime::from_rows(base, &rows);
     let stride = 4;
-    for k in [base, base + 5, base + 13, base + 20, base + 39] {
+    for k in [base, base + 5, base + 13, base + 20, base + 39, base + 45] {
         for s in 0..2 {
             let ns = k as u64 * 1_000_000;
             let ours = encode_cloud(&block, s, k, ns, (stride, W)).unwrap();
@@ -456,6 +458,7 @@ fn hand_encoded_clouds_decode_as_the_sdk_encoded_message() {
             cloud(&block, s, k, ns, (stride, W))
                 .encode(&mut sdk)
                 .unwrap();
+            assert_eq!(ours, sdk, "k = {k}, species {s}");
             let a = DynamicMessage::decode(desc.clone(), &ours[..]).unwrap();
             let b = DynamicMessage::decode(desc.clone(), &sdk[..]).unwrap();
             assert_eq!(a, b, "k = {k}, species {s}");

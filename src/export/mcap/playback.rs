@@ -75,7 +75,11 @@ pub fn encode_cloud(
     let header = cloud_header(ns, s, width);
     let mut buf = Vec::with_capacity(header.encoded_len().unwrap_or(256) + 11 + data_len);
     header.encode(&mut buf)?;
-    // Field 6, length-delimited.
+    // Field 6, length-delimited; left out when empty, as the SDK leaves it (once every tracer
+    // of a species has failed: written, it made each such cloud 2 bytes longer than the SDK's).
+    if data_len == 0 {
+        return Ok(buf);
+    }
     buf.push(6 << 3 | 2);
     let mut v = data_len as u64;
     while v >= 0x80 {
