@@ -33,6 +33,17 @@ fn descriptor(schema: &mcap::Schema) -> MessageDescriptor {
         .unwrap_or_else(|| panic!("{}: not in its own descriptor set", schema.name))
 }
 
+/// The descriptor of `T`'s schema as the SDK derives it.
+fn sdk_descriptor<T: foxglove::Encode>() -> MessageDescriptor {
+    let schema = T::get_schema().unwrap();
+    descriptor(&mcap::Schema {
+        id: 1,
+        name: schema.name.clone(),
+        encoding: schema.encoding.clone(),
+        data: std::borrow::Cow::Owned(schema.data.to_vec()),
+    })
+}
+
 fn field<'a>(m: &'a DynamicMessage, name: &str) -> std::borrow::Cow<'a, Value> {
     assert!(
         prost_reflect::ReflectMessage::descriptor(m)
@@ -353,13 +364,7 @@ fn hand_encoded_samples_decode_as_the_sdk_encoded_message() {
     use foxglove::Encode;
     use stripes::export::mcap::{TracerSamples, encode_samples, samples_message};
     use stripes::tracer::Species;
-    let schema = TracerSamples::get_schema().unwrap();
-    let desc = descriptor(&mcap::Schema {
-        id: 1,
-        name: schema.name.clone(),
-        encoding: schema.encoding.clone(),
-        data: std::borrow::Cow::Owned(schema.data.to_vec()),
-    });
+    let desc = sdk_descriptor::<TracerSamples>();
     let wave = stripes::wave::Wave::solve(1.5, W, 0.7).unwrap();
     let mut rng = common::Rng(0x9e37_79b9_7f4a_7c15);
     let rows: Vec<Vec<[f64; 3]>> = (0..300)
@@ -439,13 +444,7 @@ fn hand_encoded_clouds_decode_as_the_sdk_encoded_message() {
     use foxglove::Encode;
     use foxglove::messages::PointCloud;
     use stripes::export::mcap::playback::{TRAIL_POINTS, cloud, encode_cloud};
-    let schema = PointCloud::get_schema().unwrap();
-    let desc = descriptor(&mcap::Schema {
-        id: 1,
-        name: schema.name.clone(),
-        encoding: schema.encoding.clone(),
-        data: std::borrow::Cow::Owned(schema.data.to_vec()),
-    });
+    let desc = sdk_descriptor::<PointCloud>();
     let rows = ragged_rows(300, 40);
     let base = 64;
     let block = stripes::paths::ByTime::from_rows(base, &rows);
