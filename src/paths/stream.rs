@@ -31,7 +31,8 @@ pub struct Frames<'a> {
 /// One species' samples of a block, by time: the tracers at one sample time lie together,
 /// since every sink reads them so (a recording's message, a table's batch of rows, a VTK file
 /// are each one time). Read from rows of one tracer each, every sample of a time was a cache
-/// miss, four of them for a recording's trail: a fifth of a recording's CPU.
+/// miss, five for a playback point with its trail: the encoders took 15-17 % of a recording's
+/// CPU, and 12-13 % held so.
 #[derive(Debug, Clone, Default)]
 pub struct ByTime {
     /// Grid index of the first time held, and of the first after the lead.
