@@ -93,7 +93,7 @@ fn samples_message_bytes(n: u64, name: &str, phi: bool) -> u64 {
 
 /// Bytes of a protobuf varint holding `v`.
 fn varint_len(v: u64) -> u64 {
-    u64::from(64 - (v | 1).leading_zeros()).div_ceil(7)
+    super::samples::varint_len(v) as u64
 }
 
 /// Bytes of the playback cloud of species `s` with `points` points, at most: its header as

@@ -80,13 +80,10 @@ pub fn encode_cloud(
     if data_len == 0 {
         return Ok(buf);
     }
-    buf.push(6 << 3 | 2);
-    let mut v = data_len as u64;
-    while v >= 0x80 {
-        buf.push((v as u8) | 0x80);
-        v >>= 7;
-    }
-    buf.push(v as u8);
+    let mut key = super::samples::Record::default();
+    key.varint(6 << 3 | 2);
+    key.varint(data_len as u64);
+    buf.extend_from_slice(key.bytes());
     for (_, p) in block.at(k) {
         buf.extend_from_slice(&point(p, 255));
     }

@@ -54,21 +54,9 @@ pub fn samples_message(
     }
 }
 
-fn put_varint(buf: &mut Vec<u8>, mut v: u64) {
-    while v >= 0x80 {
-        buf.push((v as u8) | 0x80);
-        v >>= 7;
-    }
-    buf.push(v as u8);
-}
-
-fn varint_len(v: u64) -> usize {
+/// Bytes of a protobuf varint holding `v`.
+pub(super) fn varint_len(v: u64) -> usize {
     (64 - (v | 1).leading_zeros() as usize).div_ceil(7)
-}
-
-fn put_double(buf: &mut Vec<u8>, field: u64, v: f64) {
-    put_varint(buf, field << 3 | 1);
-    buf.extend_from_slice(&v.to_le_bytes());
 }
 
 /// The protobuf bytes of [`samples_message`], written straight from the rows: the SDK's derived
@@ -84,9 +72,11 @@ pub fn encode_samples(
 ) -> Vec<u8> {
     let name = species.name().as_bytes();
     let mut buf = Vec::with_capacity(16 + name.len() + block.count_at(k) * 48);
-    put_double(&mut buf, 1, k as f64 * dt);
-    put_varint(&mut buf, 2 << 3 | 2);
-    put_varint(&mut buf, name.len() as u64);
+    let mut head = Record::default();
+    head.double(1, k as f64 * dt);
+    head.varint(2 << 3 | 2);
+    head.varint(name.len() as u64);
+    buf.extend_from_slice(head.bytes());
     buf.extend_from_slice(name);
     for (id, p) in block.at(k) {
         let phi = wave.map(|w| w.phi(p[1], p[2]));
@@ -103,14 +93,15 @@ pub fn encode_samples(
         if let Some(phi) = phi {
             r.double(5, phi);
         }
-        buf.extend_from_slice(&r.bytes[..r.len]);
+        buf.extend_from_slice(r.bytes());
     }
     buf
 }
 
-/// One tracer's sample as protobuf bytes: its tag and length (at most 1 + 2), its id (at most
-/// 1 + 10) and four doubles (9 each).
-struct Record {
+/// A few protobuf fields written on the stack, the one writer of the hand encoders: one
+/// tracer's sample (its tag and length, at most 1 + 2, its id, at most 1 + 10, and four doubles
+/// of 9), a message's head, or a field's key and length.
+pub(super) struct Record {
     bytes: [u8; 64],
     len: usize,
 }
@@ -125,7 +116,7 @@ impl Default for Record {
 }
 
 impl Record {
-    fn varint(&mut self, mut v: u64) {
+    pub(super) fn varint(&mut self, mut v: u64) {
         while v >= 0x80 {
             self.bytes[self.len] = (v as u8) | 0x80;
             self.len += 1;
@@ -135,9 +126,13 @@ impl Record {
         self.len += 1;
     }
 
-    fn double(&mut self, field: u64, v: f64) {
+    pub(super) fn double(&mut self, field: u64, v: f64) {
         self.varint(field << 3 | 1);
         self.bytes[self.len..self.len + 8].copy_from_slice(&v.to_le_bytes());
         self.len += 8;
+    }
+
+    pub(super) fn bytes(&self) -> &[u8] {
+        &self.bytes[..self.len]
     }
 }
