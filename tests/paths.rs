@@ -148,6 +148,8 @@ fn samples_at_block_ends_and_at_the_end_time_are_right() {
         kept: Default::default(),
     };
     let r = release(9, 6.0, 0.01);
+    // Made in stage 1's own pass (the second integration is tested above, by `run`).
+    assert!(r.one_pass());
     let data = r.run(&FLOW_30_70, 1 << 34, &Silent, &mut keep).unwrap();
     assert_eq!(data.samples, 601);
     for (s, sp) in data.species.iter().enumerate() {
@@ -342,6 +344,67 @@ fn a_release_of_few_tracers_highlights_each_once() {
                 data.species[0].highlighted.len() == 5 || !texts.iter().any(|t| t.contains("five")),
                 "{texts:?}"
             );
+        }
+    }
+}
+
+/// Samples made in the run's own pass (a release of 64 samples or more, by Dop853), with no
+/// second integration: within 1e-8 of a run at rtol 1e-13 that ends at the sample time, as the
+/// second integration's are, for every species, right next to the walls and the fan centres
+/// (1e-12 … 1e-6 W) and next to the starts whose loops graze the wave.
+///
+/// Not asserted at a fan centre or a grazing start itself, where the paths hang on a step's
+/// luck whichever way they are sampled (see the README, "Samples in one pass").
+#[test]
+fn samples_made_in_the_pass_are_within_1e_8_of_a_tight_run_at_the_singular_starts() {
+    use stripes::integrate::trace_sampled;
+    let settings = Settings::default();
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    let (dt, stride) = (0.01, 20);
+    for small in [0.7, 0.5] {
+        let w = Wave::solve(1.5, W, small).unwrap();
+        for sp in Species::ALL {
+            let field = Tracer::new(sp, Some(w), w.cell);
+            let (lo, hi) = field.domain();
+            let mut starts = field.even_starts(3);
+            for d in [1e-12, 1e-9, 1e-6] {
+                starts.push(lo + d * W);
+                starts.push(hi - d * W);
+            }
+            for g in [W - w.xi_a, W - w.xi_c] {
+                let off_fans = [w.xi_a, w.xi_c].iter().all(|c| (g - c).abs() > 1e-6 * W);
+                if g > lo && g < hi && off_fans {
+                    starts.extend([g * (1.0 - 1e-9), g * (1.0 + 1e-9)]);
+                }
+            }
+            for y0 in starts {
+                let one =
+                    trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(6.0), (dt, stride));
+                assert!(
+                    one.sampled_in_pass(dt),
+                    "{small} {sp:?} y0 = {y0}: not in the pass"
+                );
+                assert_eq!(one.run.status, stripes::integrate::Status::Ok);
+                let mut samples = Vec::new();
+                one.sampler(&field, &settings, dt)
+                    .until(usize::MAX, &mut samples)
+                    .unwrap();
+                assert_eq!(samples.len(), 601);
+                assert!((samples[0][0] - y0).abs() < 1e-15 && samples[0][1] == 0.5);
+                for k in (1..=600).step_by(97).chain([600]) {
+                    let direct =
+                        run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * 0.01), None);
+                    let e = (samples[k] - direct.state).norm();
+                    assert!(
+                        e < 1e-8,
+                        "{small} {sp:?} y0 = {y0}, sample {k}: {e:e} from the tight run"
+                    );
+                }
+            }
         }
     }
 }

@@ -32,7 +32,7 @@ use crate::wave::Region;
 pub use frame::power_of_two_at_most;
 use ode_solvers::SVector;
 pub use sampler::{Sampler, last_sample};
-pub use trace::trace;
+pub use trace::{trace, trace_sampled};
 
 /// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
 /// centre at the origin (`η = y - W/2`, `ζ = z - 1/2`), so that tolerances act relative to a
@@ -88,6 +88,8 @@ pub struct Traced<const N: usize> {
     pub run: Run<N>,
     pieces: Vec<Piece<N>>,
     marks: Vec<State<N>>,
+    /// The samples the run made in its own pass, when asked ([`trace::trace_sampled`]).
+    samples: Option<sampler::Stored<N>>,
 }
 
 impl<const N: usize> Traced<N> {
@@ -105,7 +107,16 @@ impl<const N: usize> Traced<N> {
         settings: &'a Settings,
         dt: f64,
     ) -> Sampler<'a, N> {
-        Sampler::new(tracer, settings, dt, self.pieces, self.run.t)
+        match self.samples {
+            Some(s) if s.dt == dt => Sampler::stored(tracer, settings, s, self.run.t),
+            _ => Sampler::new(tracer, settings, dt, self.pieces, self.run.t),
+        }
+    }
+
+    /// Whether the run made its samples every `dt` in its own pass, so that a [`Sampler`] of
+    /// them integrates nothing.
+    pub fn sampled_in_pass(&self, dt: f64) -> bool {
+        self.samples.as_ref().is_some_and(|s| s.dt == dt)
     }
 }
 

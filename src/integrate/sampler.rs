@@ -26,7 +26,17 @@ pub fn last_sample(t_end: f64, dt: f64) -> usize {
 }
 
 /// Samples a dense run makes at most before the next starts afresh from the last of them.
-const DENSE_RUN: usize = 256;
+pub(super) const DENSE_RUN: usize = 256;
+
+/// Samples a run made in its own pass, with its continuous output (see [`super::trace`]): at
+/// `t = k·dt` from `k = 0`, in cell coordinates, as far as they reached, and why they stopped
+/// short of the run's end if they did.
+#[derive(Debug, Clone)]
+pub(crate) struct Stored<const N: usize> {
+    pub dt: f64,
+    pub states: Vec<State<N>>,
+    pub failed: Option<Status>,
+}
 
 /// Samples of one finished run at `t = k·dt`, made on demand in time order.
 pub struct Sampler<'a, const N: usize> {
@@ -44,6 +54,8 @@ pub struct Sampler<'a, const N: usize> {
     next: usize,
     stats: Stats,
     failed: Option<Status>,
+    /// Samples the run made itself, handed out instead of integrating again.
+    stored: Option<Stored<N>>,
 }
 
 impl<'a, const N: usize> Sampler<'a, N> {
@@ -69,7 +81,52 @@ impl<'a, const N: usize> Sampler<'a, N> {
             next: 0,
             stats: Stats::default(),
             failed: None,
+            stored: None,
         }
+    }
+
+    /// A sampler that hands out the samples `stored` (made every `dt`) of a run that ended at
+    /// `end`, and integrates nothing.
+    pub(super) fn stored(
+        tracer: &'a Tracer,
+        settings: &'a Settings,
+        stored: Stored<N>,
+        end: f64,
+    ) -> Self {
+        let mut s = Sampler::new(tracer, settings, stored.dt, Vec::new(), end);
+        s.stored = Some(stored);
+        s
+    }
+
+    /// Whether the samples are the run's own, held ([`Sampler::held`]).
+    pub fn holds(&self) -> bool {
+        self.stored.is_some()
+    }
+
+    /// [`Sampler::until`] for a sampler that [holds](Sampler::holds) its samples: the next of
+    /// them up to `k_last`, lent rather than copied (none from one that does not hold them).
+    pub fn held(&mut self, k_last: usize) -> (&[State<N>], Result<(), Status>) {
+        let Some(st) = &self.stored else {
+            return (&[], Ok(()));
+        };
+        if let Some(s) = self.failed {
+            return (&[], Err(s));
+        }
+        let end = k_last.saturating_add(1).min(st.states.len());
+        let from = self.next.min(end);
+        self.next = self.next.max(end);
+        let r = match st.failed {
+            Some(f) if k_last >= self.next => {
+                self.failed = Some(f);
+                Err(f)
+            }
+            _ => Ok(()),
+        };
+        let st = self
+            .stored
+            .as_ref()
+            .map_or(&[][..], |s| &s.states[from..end]);
+        (st, r)
     }
 
     /// Index of the next sample to be made.
@@ -160,6 +217,11 @@ impl<'a, const N: usize> Sampler<'a, N> {
     pub fn until(&mut self, k_last: usize, out: &mut Vec<State<N>>) -> Result<(), Status> {
         if let Some(s) = self.failed {
             return Err(s);
+        }
+        if self.holds() {
+            let (held, r) = self.held(k_last);
+            out.extend_from_slice(held);
+            return r;
         }
         let r = self.fill(k_last.min(self.last_index()), out);
         if let Err(s) = r {

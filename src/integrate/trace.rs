@@ -7,9 +7,9 @@ use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
-use super::sampler::Marks;
+use super::sampler::{DENSE_RUN, Marks, Stored, last_sample};
 use super::settings::Settings;
-use super::stepper::{Span, drive};
+use super::stepper::{Driven, Span, drive, drive_dense_watched};
 use super::watch::{Segment, Stop, Watch};
 use super::{Goal, Piece, Run, State, Traced};
 use crate::tracer::Tracer;
@@ -100,6 +100,54 @@ struct Tracing<'a, const N: usize, const M: usize> {
     /// The time of each finished piece with its frozen formula ([`Run::residence`]).
     residence: Vec<(Region, f64)>,
     watch: Watch<N>,
+    /// The samples the run makes itself, when asked ([`trace_sampled`]).
+    one_pass: Option<OnePass<N>>,
+}
+
+/// Samples at `t = k·dt` made by a run in its own pass: each stretch from a sample time to at
+/// most [`DENSE_RUN`] samples on is driven with Dop853's continuous output every `dt`, and a
+/// run that leaves the grid at a boundary (or a change of frame) is driven back onto it to the
+/// next sample time, as the samplers of a finished run do ([`super::Sampler`]), whose second
+/// integration of every piece this saves.
+struct OnePass<const N: usize> {
+    dt: f64,
+    /// Index of the next sample, and of the last that the run's end time allows.
+    next: usize,
+    last: usize,
+    /// The samples so far, in cell coordinates.
+    states: Vec<State<N>>,
+    /// A sample out of the cell (or not finite) ends them, as it ends a sampler's.
+    failed: Option<Status>,
+    /// Lost: a step's end that the dense drive did not give back, or a sample time the
+    /// crate's output times (stepped by repeated addition) missed by more than a rounding. The
+    /// run's pieces then make the samples afterwards.
+    lost: bool,
+}
+
+impl<const N: usize> OnePass<N> {
+    fn active(&self) -> bool {
+        !self.lost && self.failed.is_none() && self.next <= self.last
+    }
+
+    fn grid(&self, k: usize) -> f64 {
+        k as f64 * self.dt
+    }
+
+    /// How far from a sample time `t_k` a run may stand and be at it: a rounding of either,
+    /// and at the run's end the slack of [`last_sample`].
+    fn slack(&self, t_k: f64, at_end: bool) -> f64 {
+        1e-12 * self.dt + 4.0 * f64::EPSILON * t_k.abs() + if at_end { 1e-12 * t_k } else { 0.0 }
+    }
+
+    /// The next sample, `cell` in cell coordinates.
+    fn push(&mut self, cell: State<N>, width: f64) {
+        if cell.iter().all(|v| v.is_finite()) && crate::flow::in_cell(cell[0], cell[1], width) {
+            self.states.push(cell);
+            self.next += 1;
+        } else {
+            self.failed = Some(Status::LeftCell);
+        }
+    }
 }
 
 impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
@@ -167,7 +215,69 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     (y, y)
                 },
                 marks: marks.map(|every| Marks::new(every, start)),
+                h_before: 0.0,
             },
+            one_pass: None,
+        }
+    }
+
+    /// Takes the sample at the present time if it is the next sample time; a run found past
+    /// one it did not take has lost its samples (never seen).
+    fn take_sample(&mut self) {
+        let width = self.tracer.cell().width;
+        let at_end = self.t >= self.t_end;
+        let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) else {
+            return;
+        };
+        let t_k = p.grid(p.next);
+        let off = t_k - self.t;
+        if off.abs() <= p.slack(t_k, at_end) {
+            p.push(self.frame.cell_state(width, &self.state), width);
+        } else if off < 0.0 {
+            p.lost = true;
+        }
+    }
+
+    /// Where the next drive ends and the spacing of its continuous output: from a sample time,
+    /// a dense run; off the grid, a plain drive to the next sample time; the end time when no
+    /// samples are made in the pass.
+    fn stretch(&self) -> (f64, Option<f64>) {
+        let Some(p) = self.one_pass.as_ref().filter(|p| p.active()) else {
+            return (self.t_end, None);
+        };
+        let on_grid = p.next > 0 && {
+            let t_k = p.grid(p.next - 1);
+            (t_k - self.t).abs() <= p.slack(t_k, false)
+        };
+        if on_grid {
+            let to = p.grid((p.next - 1 + DENSE_RUN).min(p.last));
+            (to.min(self.t_end), Some(p.dt))
+        } else {
+            (p.grid(p.next).min(self.t_end), None)
+        }
+    }
+
+    /// Takes the samples of a dense drive, measured in `frame`, that ended at `to` (or before,
+    /// stopped): those at sample times up to where the run goes on from. The crate's output
+    /// at the drive's end is left out: ode_solvers 0.6.2 may push it from the step before the
+    /// end, an extrapolation; that sample is taken from the step's end by the next drive.
+    fn collect(&mut self, (xs, ss): (&[f64], &[State<N>]), frame: Frame, to: f64, lost: bool) {
+        let width = self.tracer.cell().width;
+        let until = self.t;
+        let Some(p) = self.one_pass.as_mut() else {
+            return;
+        };
+        p.lost |= lost;
+        for (x, s) in xs.iter().zip(ss) {
+            if !p.active() {
+                break;
+            }
+            if (x - p.grid(p.next)).abs() <= 1e-9 * p.dt && *x < to - 0.5 * p.dt && *x <= until {
+                p.push(frame.cell_state(width, s), width);
+            }
+        }
+        if p.active() && p.grid(p.next) < until.min(to - 0.5 * p.dt) - 1e-9 * p.dt {
+            p.lost = true;
         }
     }
 
@@ -192,6 +302,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
     /// a failure, and handles what stopped it: a located boundary starts a new piece, the loop's
     /// end or the end time ends the run, a step across two boundaries is retried shorter.
     fn step(&mut self) -> Stepped {
+        self.take_sample();
         if self.t >= self.t_end {
             let status = if self.loops {
                 Status::NoReturn
@@ -221,6 +332,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             }
             self.new_piece = false;
         }
+        let (to, dense) = self.stretch();
         let watch = &mut self.watch;
         watch.prev_t = t;
         watch.prev = state;
@@ -250,106 +362,128 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         };
         let span = Span {
             from: t,
-            to: self.t_end,
+            to,
             first: self.h,
-            max: settings.max_step(self.h_cap.min(self.t_end - t).min(cap)),
+            max: settings.max_step(self.h_cap.min(to - t).min(cap)),
         };
-        let d = drive(
-            self.scheme,
-            seg,
-            span,
-            state,
-            settings,
-            budget.max(1),
-            false,
-        );
-        let watch = &mut self.watch;
-        let (prev, last) = ((watch.prev_t, watch.prev), (watch.last_t, watch.last));
-        match d.result {
-            Ok(s) => self.stats += s,
-            Err(status) => {
-                // Failed, the drive's statistics are lost: count what it evaluated, and the
-                // steps of a drive that took all it was given (seen: `max-steps` after "8
-                // steps" for large grains next to A at Λ = 100, whose last drive took two
-                // million).
-                self.stats.rhs_evals += d.evals;
-                if status == Status::MaxSteps {
-                    self.stats.steps += u64::from(budget.max(1));
+        let Driven {
+            result,
+            evals,
+            lost,
+            dense,
+            ..
+        } = match dense {
+            Some(dx) => drive_dense_watched(seg, span, state, settings, budget.max(1), dx),
+            None => drive(
+                self.scheme,
+                seg,
+                span,
+                state,
+                settings,
+                budget.max(1),
+                false,
+            ),
+        };
+        let stepped = 'settle: {
+            let watch = &mut self.watch;
+            let (prev, last) = ((watch.prev_t, watch.prev), (watch.last_t, watch.last));
+            match result {
+                Ok(s) => self.stats += s,
+                Err(status) => {
+                    // Failed, the drive's statistics are lost: count what it evaluated, and the
+                    // steps of a drive that took all it was given (seen: `max-steps` after "8
+                    // steps" for large grains next to A at Λ = 100, whose last drive took two
+                    // million).
+                    self.stats.rhs_evals += evals;
+                    if status == Status::MaxSteps {
+                        self.stats.steps += u64::from(budget.max(1));
+                    }
+                    break 'settle self.stop_at(status, last);
                 }
-                return self.stop_at(status, last);
             }
+            let last_step = last.0 - prev.0;
+            match watch.stop {
+                None => {
+                    if !last.1.iter().all(|v| v.is_finite()) {
+                        break 'settle Stepped::Stopped(Status::StepUnderflow);
+                    }
+                    (self.t, self.state) = last;
+                    // Cut at a sample time ([`OnePass`]): the next drive starts with the
+                    // step before the cut one, as the crate's own estimate costs two
+                    // right-hand sides and starts small.
+                    if span.to < self.t_end && watch.h_before > 0.0 {
+                        self.h = watch.h_before;
+                    }
+                }
+                Some(Stop::LoopEnd) | Some(Stop::Boundary(..)) => {
+                    let (crossing, to) = match watch.stop {
+                        Some(Stop::Boundary(to, c)) => (c, Some(to)),
+                        _ => (Crossing::Midline, None),
+                    };
+                    self.stats.events += 1;
+                    let located = match locate::<N, M>(
+                        tracer,
+                        frozen,
+                        frame,
+                        crossing,
+                        (prev.0, &prev.1),
+                        (last.0, &last.1),
+                        settings,
+                        &mut self.stats,
+                    ) {
+                        Ok(l) => l,
+                        Err(s) => break 'settle self.stop_at(s, prev),
+                    };
+                    let watch = &mut self.watch;
+                    if let Some(m) = watch.marks.as_mut() {
+                        let mut f = State::<N>::zeros();
+                        rhs.eval(&located.state, &mut f);
+                        let f0 = m.f_last;
+                        m.between(
+                            &frame,
+                            tracer.cell().width,
+                            (prev.0, &prev.1, &f0),
+                            (located.t, &located.state, &f),
+                        );
+                    }
+                    let Some(to) = to else {
+                        break 'settle self.stop_at(Status::Ok, (located.t, located.state));
+                    };
+                    watch.met_wave |= !to.region.is_pure();
+                    watch.place = to;
+                    (self.t, self.state) = (located.t, located.state);
+                    self.h = last_step;
+                    self.h_cap = self.h_limit;
+                    self.retries = 0;
+                    self.new_piece = true;
+                }
+                Some(Stop::Reframe(next)) => {
+                    // A change of origin only: the formula, the place and the step size go on.
+                    self.t = last.0;
+                    self.state = frame.rebase(tracer.cell().width, &next, &last.1);
+                    self.frame = next;
+                    self.h = last_step;
+                    self.new_piece = true;
+                }
+                Some(Stop::LeftCell) => break 'settle self.stop_at(Status::LeftCell, last),
+                Some(Stop::Ambiguous) => {
+                    // Two boundaries in one step (near a fan centre): go back and take shorter steps.
+                    self.retries += 1;
+                    if self.retries > 40 || last_step <= 1e-14 {
+                        break 'settle self.stop_at(Status::StepUnderflow, prev);
+                    }
+                    (self.t, self.state) = prev;
+                    self.h_cap = (0.25 * last_step).min(self.h_limit);
+                    self.h = self.h_cap;
+                }
+            }
+            Stepped::On
+        };
+        if let Some(d) = dense {
+            let (x, s) = d.get();
+            self.collect((x, s), frame, span.to, lost);
         }
-        let last_step = last.0 - prev.0;
-        match watch.stop {
-            None => {
-                if !last.1.iter().all(|v| v.is_finite()) {
-                    return Stepped::Stopped(Status::StepUnderflow);
-                }
-                (self.t, self.state) = last;
-            }
-            Some(Stop::LoopEnd) | Some(Stop::Boundary(..)) => {
-                let (crossing, to) = match watch.stop {
-                    Some(Stop::Boundary(to, c)) => (c, Some(to)),
-                    _ => (Crossing::Midline, None),
-                };
-                self.stats.events += 1;
-                let located = match locate::<N, M>(
-                    tracer,
-                    frozen,
-                    frame,
-                    crossing,
-                    (prev.0, &prev.1),
-                    (last.0, &last.1),
-                    settings,
-                    &mut self.stats,
-                ) {
-                    Ok(l) => l,
-                    Err(s) => return self.stop_at(s, prev),
-                };
-                let watch = &mut self.watch;
-                if let Some(m) = watch.marks.as_mut() {
-                    let mut f = State::<N>::zeros();
-                    rhs.eval(&located.state, &mut f);
-                    let f0 = m.f_last;
-                    m.between(
-                        &frame,
-                        tracer.cell().width,
-                        (prev.0, &prev.1, &f0),
-                        (located.t, &located.state, &f),
-                    );
-                }
-                let Some(to) = to else {
-                    return self.stop_at(Status::Ok, (located.t, located.state));
-                };
-                watch.met_wave |= !to.region.is_pure();
-                watch.place = to;
-                (self.t, self.state) = (located.t, located.state);
-                self.h = last_step;
-                self.h_cap = self.h_limit;
-                self.retries = 0;
-                self.new_piece = true;
-            }
-            Some(Stop::Reframe(next)) => {
-                // A change of origin only: the formula, the place and the step size go on.
-                self.t = last.0;
-                self.state = frame.rebase(tracer.cell().width, &next, &last.1);
-                self.frame = next;
-                self.h = last_step;
-                self.new_piece = true;
-            }
-            Some(Stop::LeftCell) => return self.stop_at(Status::LeftCell, last),
-            Some(Stop::Ambiguous) => {
-                // Two boundaries in one step (near a fan centre): go back and take shorter steps.
-                self.retries += 1;
-                if self.retries > 40 || last_step <= 1e-14 {
-                    return self.stop_at(Status::StepUnderflow, prev);
-                }
-                (self.t, self.state) = prev;
-                self.h_cap = (0.25 * last_step).min(self.h_limit);
-                self.h = self.h_cap;
-            }
-        }
-        Stepped::On
+        stepped
     }
 
     /// Counts the present piece's time, up to `end`, in its frozen formula's residence.
@@ -362,6 +496,12 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
 
     /// The finished run, ended with `status` where it stands, in cell coordinates.
     fn finish(mut self, status: Status) -> Traced<N> {
+        self.take_sample();
+        let samples = self.one_pass.take().filter(|p| !p.lost).map(|p| Stored {
+            dt: p.dt,
+            states: p.states,
+            failed: p.failed,
+        });
         let state = self.frame.cell_state(self.tracer.cell().width, &self.state);
         let (met_wave, span) = self.watch.seen();
         self.close_piece(self.t);
@@ -379,6 +519,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             },
             pieces: self.pieces,
             marks: self.watch.marks.map(|m| m.out).unwrap_or_default(),
+            samples,
         }
     }
 }
@@ -396,6 +537,46 @@ pub fn trace<const N: usize, const M: usize>(
     traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
 }
 
+/// [`trace`], also making the samples every `dt` in the run's own pass ([`OnePass`]) when its
+/// method is Dop853's (the others' are made afterwards, [`Traced::sampler`]).
+///
+/// The marks, at every `stride`-th sample time, stay the cubic Hermite ones of [`trace`]: the
+/// refined surface's added rows have only those, and exact samples beside them made the
+/// released line zigzag by the marks' error (its length's error estimate, full rows against
+/// every other row, grew twentyfold). A pass whose samples stopped short (a sample out of the
+/// cell) or were lost is run again as [`trace`] runs it, and its samples are made afterwards.
+pub fn trace_sampled<const N: usize, const M: usize>(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    goal: Goal,
+    (dt, stride): (f64, usize),
+) -> Traced<N> {
+    let marks = Some(dt * stride as f64);
+    let pass = settings.method.info().scheme == Scheme::Dop853
+        && matches!(goal, Goal::Until(_))
+        && dt > 0.0
+        && dt.is_finite()
+        && stride > 0;
+    if pass {
+        let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, true, 1.0);
+        let last = last_sample(run.t_end, dt);
+        run.one_pass = Some(OnePass {
+            dt,
+            next: 0,
+            last,
+            states: Vec::with_capacity(last.saturating_add(1).min(1 << 24)),
+            failed: None,
+            lost: false,
+        });
+        let t = go(run);
+        if t.samples.as_ref().is_some_and(|s| s.failed.is_none()) {
+            return t;
+        }
+    }
+    traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
+}
+
 /// [`trace`], keeping the pieces for samples only when `keep_pieces`; without them the
 /// [`Traced`] has no samples to give. The state is measured from its origin in units of `unit`
 /// ([`Frame::start`]).
@@ -408,9 +589,21 @@ pub(super) fn traced<const N: usize, const M: usize>(
     keep_pieces: bool,
     unit: f64,
 ) -> Traced<N> {
+    go(Tracing::<N, M>::new(
+        tracer,
+        y0,
+        settings,
+        goal,
+        marks,
+        keep_pieces,
+        unit,
+    ))
+}
+
+/// Steps a run from its start to its end.
+fn go<const N: usize, const M: usize>(mut run: Tracing<'_, N, M>) -> Traced<N> {
     assert!(N == 2 || N == 3, "states are (y, z) or (y, z, x)");
     assert_eq!(M, N + 1, "the Hénon state adds time");
-    let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, keep_pieces, unit);
     if run.stagnant() {
         // Not a mark either: a stagnant start made none.
         run.watch.marks = None;
@@ -462,6 +655,7 @@ mod tests {
                 met_wave: false,
                 span: (0.0, 0.0),
                 marks: None,
+                h_before: 0.0,
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {

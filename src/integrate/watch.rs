@@ -50,6 +50,8 @@ pub(super) struct Watch<const N: usize> {
     pub(super) span: (f64, f64),
     /// States at fixed intervals, when asked for ([`Traced::marks`]).
     pub(super) marks: Option<Marks<N>>,
+    /// The length of the step before the last, for a drive cut at a sample time.
+    pub(super) h_before: f64,
 }
 
 impl<const N: usize> Watch<N> {
@@ -73,6 +75,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
 
     fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
         let w = &mut *self.watch;
+        w.h_before = w.last_t - w.prev_t;
         w.prev_t = w.last_t;
         w.prev = w.last;
         w.last_t = t;

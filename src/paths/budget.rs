@@ -23,9 +23,15 @@ impl Release {
         let surface = species.checked_mul(
             rows * (MESH_COLUMNS as u64 + 1) * 24 + 2000 * (MESH_COLUMNS as u64 + 1) * 200,
         )?;
+        let one_pass = if self.one_pass() {
+            self.one_pass_bytes()?
+        } else {
+            0
+        };
         tracers
             .checked_mul(BYTES_PER_TRACER)?
             .checked_add(surface)?
+            .checked_add(one_pass)?
             .checked_add(BYTES_FIXED)
     }
 

@@ -55,6 +55,19 @@ pub struct Release {
     pub resolution: f64,
 }
 
+/// A release of at least this many samples a tracer, by Dop853, whose samples take at most
+/// [`ONE_PASS_BYTES`], makes them in stage 1, each run with its continuous output
+/// ([`crate::integrate::trace_sampled`]), instead of integrating every piece a second time in
+/// stage 3: that second integration was 3.1 M of the 8.9 M right-hand sides of 1,000 small
+/// tracers × 2,001 samples. Fewer samples leave most pieces without one, which a second
+/// integration skips, while the pass pays three more right-hand sides for every step.
+pub const ONE_PASS_MIN_SAMPLES: usize = 64;
+
+/// The most bytes of samples a release holds whole to make them in one pass (1,000 tracers ×
+/// 2,001 samples are 46 MiB); a larger one streams them from a second integration, in bounded
+/// memory.
+pub const ONE_PASS_BYTES: u64 = 64 << 20;
+
 /// The most samples a tracer may take.
 pub const MAX_SAMPLES: f64 = 1e8;
 
@@ -68,6 +81,21 @@ impl Release {
     /// The gap the end-time line is refined to, share of W: a quarter of [`Release::resolution`].
     pub fn end_gap(&self) -> f64 {
         self.resolution * (END_LINE_GAP / MESH_GAP)
+    }
+
+    /// Whether the tracers make their samples in their own runs ([`one_pass_bytes`]).
+    ///
+    /// [`one_pass_bytes`]: Release::one_pass_bytes
+    pub fn one_pass(&self) -> bool {
+        self.samples() >= ONE_PASS_MIN_SAMPLES
+            && self.settings.method.info().scheme == crate::integrate::Scheme::Dop853
+            && self.one_pass_bytes().is_some_and(|b| b <= ONE_PASS_BYTES)
+    }
+
+    /// The bytes of every tracer's samples held whole, as a release made in one pass holds
+    /// them from stage 1 to the stream; `None` when the count overflows.
+    pub fn one_pass_bytes(&self) -> Option<u64> {
+        self.total_samples()?.checked_mul(24)
     }
 
     /// Samples of every tracer, or `None` when the count overflows.

@@ -184,11 +184,13 @@ impl Release {
         let last = self.samples() - 1;
         let (stride, _) = mesh_columns(last);
         let times = (self.t_end, self.dt);
+        let one_pass = self.one_pass();
         let starts = tracer.even_starts(self.tracers);
         let rows: Vec<(f64, Option<Row>, Stats, Traced<3>)> = starts
             .par_iter()
             .map(|&y0| {
-                let (t, row) = mesh_row(tracer, &self.settings, y0, times, (stride, last));
+                let (t, row) =
+                    mesh_row(tracer, &self.settings, y0, times, (stride, last), one_pass);
                 observer.advance(1);
                 (y0, row, t.run.stats, t)
             })

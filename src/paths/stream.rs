@@ -4,7 +4,7 @@
 //! ([`ByTime`]), the order in which every sink reads it.
 
 use super::{PathsData, Release, xyz};
-use crate::integrate::{Sampler, Status, Traced};
+use crate::integrate::{Sampler, State, Status, Traced};
 use crate::observe::Observer;
 use crate::tracer::{Species, Tracer};
 use rayon::prelude::*;
@@ -56,7 +56,7 @@ impl ByTime {
     pub fn from_rows(base: usize, rows: &[Vec<[f64; 3]>]) -> ByTime {
         let len = rows.iter().map(Vec::len).max().unwrap_or(0);
         let mut block = ByTime::after(None, (base, base, len), rows.len());
-        block.fill(0, rows);
+        block.fill(0, rows, |p| *p);
         block
     }
 
@@ -89,8 +89,14 @@ impl ByTime {
     }
 
     /// The new samples of tracers `first ..` (one row each, from the block's first new time
-    /// on, shorter where a run failed). A tracer with no new samples keeps where it ended.
-    fn fill(&mut self, first: usize, rows: &[Vec<[f64; 3]>]) {
+    /// on, shorter where a run failed), each `point(sample)`. A tracer with no new samples keeps
+    /// where it ended.
+    fn fill<R: AsRef<[T]> + Sync, T>(
+        &mut self,
+        first: usize,
+        rows: &[R],
+        point: impl Fn(&T) -> [f64; 3] + Sync,
+    ) {
         let n = self.tracers;
         if n == 0 || rows.is_empty() {
             return;
@@ -101,12 +107,14 @@ impl ByTime {
             .for_each(|(c, chunk)| {
                 let j0 = c * TIMES_PER_TASK;
                 for (g, row) in rows.iter().enumerate() {
+                    let row = row.as_ref();
                     for (dj, p) in row.iter().skip(j0).take(TIMES_PER_TASK).enumerate() {
-                        chunk[dj * n + first + g] = *p;
+                        chunk[dj * n + first + g] = point(p);
                     }
                 }
             });
         for (g, row) in rows.iter().enumerate() {
+            let row = row.as_ref();
             if !row.is_empty() {
                 self.ends[first + g] = self.k0 + row.len();
             }
@@ -234,24 +242,48 @@ fn sample_block(
                 ByTime::after(previous.map(|p| &p.1[s]), (k0 - lead, k0, len), sps.len());
             // A group of tracers at a time, so that their rows wait for the block briefly.
             for (g, group) in sps.chunks_mut(TRACERS_PER_GROUP).enumerate() {
-                let rows: Vec<Vec<[f64; 3]>> = group
+                let rows: Vec<Row> = group
                     .par_iter_mut()
                     .map(|(sampler, status)| {
-                        let mut out = Vec::with_capacity(len);
-                        if let Err(e) = sampler.until(k0 + len - 1, &mut out)
+                        let k_last = k0 + len - 1;
+                        let (row, r) = if sampler.holds() {
+                            let (held, r) = sampler.held(k_last);
+                            (Row::Held(held), r)
+                        } else {
+                            let mut out = Vec::with_capacity(len);
+                            let r = sampler.until(k_last, &mut out);
+                            (Row::Made(out), r)
+                        };
+                        if let Err(e) = r
                             && *status == Status::Ok
                         {
                             *status = e;
                         }
-                        out.iter().map(xyz).collect()
+                        row
                     })
                     .collect();
-                block.fill(g * TRACERS_PER_GROUP, &rows);
+                block.fill(g * TRACERS_PER_GROUP, &rows, xyz);
             }
             block
         })
         .collect();
     ((k0, len, lead), blocks)
+}
+
+/// One tracer's new samples in a block: lent by a sampler that holds them (made in stage 1's
+/// pass, and put in the block without a copy in between), or made now.
+enum Row<'a> {
+    Held(&'a [State<3>]),
+    Made(Vec<State<3>>),
+}
+
+impl AsRef<[State<3>]> for Row<'_> {
+    fn as_ref(&self) -> &[State<3>] {
+        match self {
+            Row::Held(s) => s,
+            Row::Made(v) => v,
+        }
+    }
 }
 
 /// Every tracer's sampler, per species, with how its run ended.

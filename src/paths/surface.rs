@@ -2,7 +2,7 @@
 //! tracers until neighbours stay close at every mesh time; its last column is the end-time line.
 
 use super::{Row, in_cell, xyz};
-use crate::integrate::{Goal, Settings, Stats, Status, Traced, trace};
+use crate::integrate::{Goal, Settings, Stats, Status, Traced, trace, trace_sampled};
 use crate::tracer::Tracer;
 use rayon::prelude::*;
 use serde::Serialize;
@@ -105,14 +105,19 @@ pub(super) fn mesh_row(
     y0: f64,
     (t_end, dt): (f64, f64),
     (stride, last): (usize, usize),
+    one_pass: bool,
 ) -> (Traced<3>, Option<Row>) {
-    let mut t = trace::<3, 4>(
-        tracer,
-        y0,
-        settings,
-        Goal::Until(t_end),
-        Some(dt * stride as f64),
-    );
+    let mut t = if one_pass {
+        trace_sampled::<3, 4>(tracer, y0, settings, Goal::Until(t_end), (dt, stride))
+    } else {
+        trace::<3, 4>(
+            tracer,
+            y0,
+            settings,
+            Goal::Until(t_end),
+            Some(dt * stride as f64),
+        )
+    };
     let row = surface_row(&t, stride, last, tracer.cell().width);
     if row.is_none() && t.run.status == Status::Ok {
         t.run.status = Status::LeftCell;
@@ -209,7 +214,7 @@ pub(super) fn refine(
         let new: Vec<(f64, Option<Row>, Stats)> = mids
             .par_iter()
             .map(|&y0| {
-                let (t, row) = mesh_row(tracer, settings, y0, (t_end, dt), (stride, last));
+                let (t, row) = mesh_row(tracer, settings, y0, (t_end, dt), (stride, last), false);
                 (y0, row, t.run.stats)
             })
             .collect();
