@@ -408,3 +408,80 @@ fn samples_made_in_the_pass_are_within_1e_8_of_a_tight_run_at_the_singular_start
         }
     }
 }
+
+/// A pass keeps its samples up to `ONE_PASS_MAX_SAMPLES` a tracer at any end time (the crate's
+/// output times, stepped by repeated addition, stay on the grid); far past it, where they drift
+/// off, the pass is run again with a second integration, whose samples are those of `run`, bit
+/// for bit.
+#[test]
+fn a_pass_keeps_its_samples_to_its_limit_and_one_that_loses_them_is_sampled_again() {
+    use stripes::integrate::trace_sampled;
+    use stripes::paths::ONE_PASS_MAX_SAMPLES;
+    let settings = Settings::default();
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let field = Tracer::new(Species::Small, Some(w), w.cell);
+    let y0 = field.even_starts(3)[1];
+    let t_end = 20_000.0;
+    let dt = t_end / (ONE_PASS_MAX_SAMPLES - 1) as f64;
+    let one = trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(t_end), (dt, 1));
+    assert!(
+        one.sampled_in_pass(dt),
+        "{ONE_PASS_MAX_SAMPLES} samples to t = {t_end}"
+    );
+    let mut s = Vec::new();
+    one.sampler(&field, &settings, dt)
+        .until(usize::MAX, &mut s)
+        .unwrap();
+    assert_eq!(s.len(), ONE_PASS_MAX_SAMPLES);
+
+    let (t_end, dt) = (2500.0, 0.001);
+    let lost = trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(t_end), (dt, 100));
+    assert!(!lost.sampled_in_pass(dt));
+    let mut s = Vec::new();
+    lost.sampler(&field, &settings, dt)
+        .until(usize::MAX, &mut s)
+        .unwrap();
+    let two = run::<3, 4>(&field, y0, &settings, Goal::Until(t_end), Some(dt));
+    assert_eq!(s.len(), 2_500_001);
+    assert!(
+        s == two.samples,
+        "the samples of a lost pass are the second integration's"
+    );
+}
+
+/// The samples in a step that a located crossing cut are made again up to the crossing, not
+/// read off that step's interpolant: built from stages past the crossing, in a formula
+/// continued beyond its region, it put `x` of large grains beside the surface (where the
+/// downslope speed is clamped) up to 7e-8 off at the default tolerance, isolated spikes among
+/// samples 1e-11 right (found by an adversarial round: 5,000 large tracers, `t̃ = 2`).
+#[test]
+fn samples_beside_a_crossing_are_as_right_as_the_rest() {
+    use stripes::integrate::trace_sampled;
+    let settings = Settings::default();
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    let w = Wave::solve(1.5, W, 0.7).unwrap();
+    let field = Tracer::new(Species::Large, Some(w), w.cell);
+    let starts = field.even_starts(5000);
+    let dt = 0.02;
+    for (i, k) in [(18, 21), (117, 24), (141, 24)] {
+        let y0 = starts[i];
+        let one = trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(2.0), (dt, 1));
+        assert!(one.sampled_in_pass(dt));
+        let mut s = Vec::new();
+        one.sampler(&field, &settings, dt)
+            .until(usize::MAX, &mut s)
+            .unwrap();
+        for k in k - 3..=k + 3 {
+            let d = run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * dt), None);
+            let e = (s[k] - d.state).norm();
+            assert!(
+                e < 1e-9,
+                "large tracer {i}, sample {k}: {e:e} from the tight run"
+            );
+        }
+    }
+}

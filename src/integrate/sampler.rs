@@ -10,6 +10,9 @@
 //!
 //! rk4 has no continuous output: its samples come from its own fixed steps, each sample
 //! interval taken in whole steps of at most the step size.
+//!
+//! A run that made its samples in its own pass ([`super::trace_sampled`]) hands them out
+//! through the same [`Sampler`], which then integrates nothing ([`Sampler::held`]).
 
 use super::frame::Frame;
 use super::outcome::{Stats, Status};
@@ -83,6 +86,21 @@ impl<'a, const N: usize> Sampler<'a, N> {
             failed: None,
             stored: None,
         }
+    }
+
+    /// A sampler of one piece from sample `next` on, to `end`: the stretch of a run that its
+    /// own pass could not sample (see `trace.rs`).
+    pub(super) fn tail(
+        tracer: &'a Tracer,
+        settings: &'a Settings,
+        dt: f64,
+        piece: Piece<N>,
+        next: usize,
+        end: f64,
+    ) -> Self {
+        let mut s = Sampler::new(tracer, settings, dt, vec![piece], end);
+        s.next = next;
+        s
     }
 
     /// A sampler that hands out the samples `stored` (made every `dt`) of a run that ended at

@@ -7,7 +7,7 @@ use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
 use super::rhs::Rhs;
-use super::sampler::{DENSE_RUN, Marks, Stored, last_sample};
+use super::sampler::{DENSE_RUN, Marks, Sampler, Stored, last_sample};
 use super::settings::Settings;
 use super::stepper::{Driven, Span, drive, drive_dense_watched};
 use super::watch::{Segment, Stop, Watch};
@@ -102,6 +102,8 @@ struct Tracing<'a, const N: usize, const M: usize> {
     watch: Watch<N>,
     /// The samples the run makes itself, when asked ([`trace_sampled`]).
     one_pass: Option<OnePass<N>>,
+    /// Whether a right-hand side strayed out of the cell ([`Segment::strays`]).
+    strays: std::cell::Cell<bool>,
 }
 
 /// Samples at `t = k·dt` made by a run in its own pass: each stretch from a sample time to at
@@ -216,8 +218,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 },
                 marks: marks.map(|every| Marks::new(every, start)),
                 h_before: 0.0,
+                strayed: false,
             },
             one_pass: None,
+            strays: std::cell::Cell::new(false),
         }
     }
 
@@ -258,12 +262,19 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
     }
 
     /// Takes the samples of a dense drive, measured in `frame`, that ended at `to` (or before,
-    /// stopped): those at sample times up to where the run goes on from. The crate's output
-    /// at the drive's end is left out: ode_solvers 0.6.2 may push it from the step before the
-    /// end, an extrapolation; that sample is taken from the step's end by the next drive.
-    fn collect(&mut self, (xs, ss): (&[f64], &[State<N>]), frame: Frame, to: f64, lost: bool) {
+    /// stopped): those at sample times up to `until`, where the run goes on from or where a
+    /// crossing's step began. The crate's output at the drive's end is left out: ode_solvers
+    /// 0.6.2 may push it from the step before the end, an extrapolation; that sample is taken
+    /// from the step's end by the next drive.
+    fn collect(
+        &mut self,
+        (xs, ss): (&[f64], &[State<N>]),
+        frame: Frame,
+        to: f64,
+        lost: bool,
+        until: f64,
+    ) {
         let width = self.tracer.cell().width;
-        let until = self.t;
         let Some(p) = self.one_pass.as_mut() else {
             return;
         };
@@ -355,10 +366,13 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         if let Some(m) = watch.marks.as_mut() {
             rhs.eval(&state, &mut m.f_last);
         }
+        self.strays.set(false);
+        watch.strayed = false;
         let seg = Segment {
             rhs,
             regions: self.regions,
             watch,
+            strays: dense.is_some().then_some(&self.strays),
         };
         let span = Span {
             from: t,
@@ -384,6 +398,9 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 false,
             ),
         };
+        // Where a located crossing cut the drive's last step, when that step strayed out of the
+        // cell: (its start, the crossing).
+        let mut crossed: Option<((f64, State<N>), f64)> = None;
         let stepped = 'settle: {
             let watch = &mut self.watch;
             let (prev, last) = ((watch.prev_t, watch.prev), (watch.last_t, watch.last));
@@ -451,6 +468,12 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     };
                     watch.met_wave |= !to.region.is_pure();
                     watch.place = to;
+                    // Within a fan the formula continued past its edge is clamped too
+                    // (`φ` to its range): the fans' crossings are sampled again as well.
+                    let fan = matches!(frozen, Some(Region::UpperFan | Region::LowerFan));
+                    if watch.strayed || fan {
+                        crossed = Some((prev, located.t));
+                    }
                     (self.t, self.state) = (located.t, located.state);
                     self.h = last_step;
                     self.h_cap = self.h_limit;
@@ -481,9 +504,52 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         };
         if let Some(d) = dense {
             let (x, s) = d.get();
-            self.collect((x, s), frame, span.to, lost);
+            let cut = crossed.map_or(self.t, |(prev, _)| prev.0);
+            self.collect((x, s), frame, span.to, lost, cut);
+        }
+        if let Some((prev, at)) = crossed {
+            let piece = Piece {
+                t: prev.0,
+                state: prev.1,
+                frozen,
+                h_max: self.h_limit.min(cap),
+                frame,
+            };
+            self.sample_crossing_step(piece, at);
         }
         stepped
+    }
+
+    /// The samples between the start of the step that a located crossing cut (`piece`, frozen
+    /// in the formula it left) and the crossing `at`, made as a second integration makes them:
+    /// that step's own interpolant is built from stages past the crossing, in the formula
+    /// continued beyond its region, and is not as smooth there (seen: `x` of large grains off
+    /// by up to 1e-6 beside the surface, where the downslope speed is clamped, while `y` and
+    /// `z` held; found by an adversarial round). A sample time at the crossing itself is the
+    /// next drive's.
+    fn sample_crossing_step(&mut self, piece: Piece<N>, at: f64) {
+        let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) else {
+            return;
+        };
+        let slack = p.slack(at, false);
+        let mut k_last = (at / p.dt).floor() as usize;
+        while k_last >= p.next && p.grid(k_last) >= at - slack && k_last > 0 {
+            k_last -= 1;
+        }
+        if k_last < p.next || p.grid(k_last) >= at - slack {
+            return;
+        }
+        let mut s = Sampler::tail(self.tracer, self.settings, p.dt, piece, p.next, at);
+        let mut out = Vec::with_capacity(k_last + 1 - p.next);
+        let r = s.until(k_last, &mut out);
+        self.stats += s.stats();
+        p.states.extend_from_slice(&out);
+        p.next += out.len();
+        match r {
+            Err(status) => p.failed = Some(status),
+            Ok(()) if p.next != k_last + 1 => p.lost = true,
+            Ok(()) => {}
+        }
     }
 
     /// Counts the present piece's time, up to `end`, in its frozen formula's residence.
@@ -537,8 +603,10 @@ pub fn trace<const N: usize, const M: usize>(
     traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
 }
 
-/// [`trace`], also making the samples every `dt` in the run's own pass ([`OnePass`]) when its
-/// method is Dop853's (the others' are made afterwards, [`Traced::sampler`]).
+/// [`trace`], also making the samples every `dt` in the run's own pass when its method is
+/// Dop853's (the others' are made afterwards, [`Traced::sampler`]): each stretch from a sample
+/// time on is driven with the crate's continuous output, and a run off the grid (after a
+/// located crossing) is driven to the next sample time first.
 ///
 /// The marks, at every `stride`-th sample time, stay the cubic Hermite ones of [`trace`]: the
 /// refined surface's added rows have only those, and exact samples beside them made the
@@ -573,6 +641,10 @@ pub fn trace_sampled<const N: usize, const M: usize>(
         if t.samples.as_ref().is_some_and(|s| s.failed.is_none()) {
             return t;
         }
+        // The pass's work was done: it counts.
+        let mut again = traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0);
+        again.run.stats += t.run.stats;
+        return again;
     }
     traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
 }
@@ -656,6 +728,7 @@ mod tests {
                 span: (0.0, 0.0),
                 marks: None,
                 h_before: 0.0,
+                strayed: false,
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {
@@ -669,6 +742,7 @@ mod tests {
                     rhs,
                     regions: true,
                     watch: &mut watch,
+                    strays: None,
                 };
                 for t in [1.0, -7.5, 1e6] {
                     let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());

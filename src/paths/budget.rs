@@ -6,8 +6,10 @@
 use super::{END_LINE_CAP, MESH_COLUMNS, Release};
 
 /// Bytes of memory a streamed tracer holds, with a margin: its pieces, two blocks of samples
-/// with their trail, its surface rows and its share of the messages in flight. Measured peak
-/// resident memory: 51-68 MiB for 1,000 small tracers × 2,001 samples, 299 MiB for 10,000.
+/// with their trail, its surface rows and its share of the messages in flight. The samples a
+/// release makes in one pass are counted on top ([`Release::one_pass_bytes`]). Measured peak
+/// resident memory: 97-105 MiB for 1,000 small tracers × 2,001 samples (46 MiB of it the
+/// samples of the pass; 51-68 MiB before it), 299 MiB for 10,000 (streamed).
 const BYTES_PER_TRACER: u64 = 40_000;
 /// Memory a release holds whatever its size: the wave, the writer's chunk and its compressor.
 const BYTES_FIXED: u64 = 64 << 20;

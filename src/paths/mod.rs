@@ -3,16 +3,19 @@
 //!
 //! A release runs in three stages, so that what it holds is bounded by the tracer count and not
 //! by the run's length:
-//! 1. every tracer is integrated to the end time, keeping only where the pieces of its run
-//!    start ([`crate::integrate::Traced`]);
+//! 1. every tracer is integrated to the end time, keeping where the pieces of its run start
+//!    ([`crate::integrate::Traced`]), and, in a release of [`ONE_PASS_MIN_SAMPLES`] samples or
+//!    more whose samples fit in [`ONE_PASS_BYTES`], its samples, made in the same pass
+//!    ([`crate::integrate::trace_sampled`]);
 //! 2. the surface swept out by the release line is built as a mesh of tracers × times, and
 //!    refined with added tracers until neighbours stay within [`END_LINE_GAP`]`·W` of each
 //!    other at every mesh time; its last column is the end-time line. The five highlighted
 //!    paths are sampled whole;
-//! 3. the samples of the tracers asked for are made a block of time at a time, from the
-//!    method's continuous output ([`crate::integrate::Sampler`]), and handed to a
-//!    [`SampleSink`] (the MCAP recording) in time order. The first block is made while stage
-//!    2 runs, since it needs only the runs.
+//! 3. the samples of the tracers asked for are handed to a [`SampleSink`] (the recording, the
+//!    table, the VTK series) a block of time at a time, in time order: those of stage 1's
+//!    pass as they are, the others made now from the method's continuous output
+//!    ([`crate::integrate::Sampler`]), a second integration of every piece. The first block
+//!    is made while stage 2 runs, since it needs only the runs.
 //!
 //! The pieces: [`budget`] (the memory a release needs), `surface` (the swept surface and its
 //! refinement), [`stream`] (the samples handed to a [`SampleSink`] a block at a time), and
@@ -63,6 +66,14 @@ pub struct Release {
 /// integration skips, while the pass pays three more right-hand sides for every step.
 pub const ONE_PASS_MIN_SAMPLES: usize = 64;
 
+/// The most samples a tracer may take to make them in one pass: the crate steps its output
+/// times by repeated addition, which over a dense run of 256 samples drifts by up to
+/// `256 ε t_end`; below this count that stays within the `1e-9 dt` that a sample time is
+/// matched to. Past it a pass could lose its samples part way (seen: one tracer × 2.5 M
+/// samples, its pass lost and run again, 1.5 times the work) and the second integration
+/// takes them.
+pub const ONE_PASS_MAX_SAMPLES: usize = 16_384;
+
 /// The most bytes of samples a release holds whole to make them in one pass (1,000 tracers ×
 /// 2,001 samples are 46 MiB); a larger one streams them from a second integration, in bounded
 /// memory.
@@ -87,7 +98,7 @@ impl Release {
     ///
     /// [`one_pass_bytes`]: Release::one_pass_bytes
     pub fn one_pass(&self) -> bool {
-        self.samples() >= ONE_PASS_MIN_SAMPLES
+        (ONE_PASS_MIN_SAMPLES..=ONE_PASS_MAX_SAMPLES).contains(&self.samples())
             && self.settings.method.info().scheme == crate::integrate::Scheme::Dop853
             && self.one_pass_bytes().is_some_and(|b| b <= ONE_PASS_BYTES)
     }
