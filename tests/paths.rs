@@ -475,9 +475,9 @@ fn samples_beside_a_crossing_are_as_right_as_the_rest() {
         one.sampler(&field, &settings, dt)
             .until(usize::MAX, &mut s)
             .unwrap();
-        for k in k - 3..=k + 3 {
+        for (k, p) in s.iter().enumerate().skip(k - 3).take(7) {
             let d = run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * dt), None);
-            let e = (s[k] - d.state).norm();
+            let e = (p - d.state).norm();
             assert!(
                 e < 1e-9,
                 "large tracer {i}, sample {k}: {e:e} from the tight run"
