@@ -102,8 +102,6 @@ struct Tracing<'a, const N: usize, const M: usize> {
     watch: Watch<N>,
     /// The samples the run makes itself, when asked ([`trace_sampled`]).
     one_pass: Option<OnePass<N>>,
-    /// Whether a right-hand side strayed out of the cell ([`Segment::strays`]).
-    strays: std::cell::Cell<bool>,
 }
 
 /// Samples at `t = k·dt` made by a run in its own pass: each stretch from a sample time to at
@@ -218,10 +216,8 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 },
                 marks: marks.map(|every| Marks::new(every, start)),
                 h_before: 0.0,
-                strayed: false,
             },
             one_pass: None,
-            strays: std::cell::Cell::new(false),
         }
     }
 
@@ -366,13 +362,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         if let Some(m) = watch.marks.as_mut() {
             rhs.eval(&state, &mut m.f_last);
         }
-        self.strays.set(false);
-        watch.strayed = false;
         let seg = Segment {
             rhs,
             regions: self.regions,
             watch,
-            strays: dense.is_some().then_some(&self.strays),
         };
         let span = Span {
             from: t,
@@ -398,8 +391,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 false,
             ),
         };
-        // Where a located crossing cut the drive's last step, when that step strayed out of the
-        // cell: (its start, the crossing).
+        // Where a located crossing cut the drive's last step: (its start, the crossing).
         let mut crossed: Option<((f64, State<N>), f64)> = None;
         let stepped = 'settle: {
             let watch = &mut self.watch;
@@ -468,12 +460,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     };
                     watch.met_wave |= !to.region.is_pure();
                     watch.place = to;
-                    // Within a fan the formula continued past its edge is clamped too
-                    // (`φ` to its range): the fans' crossings are sampled again as well.
-                    let fan = matches!(frozen, Some(Region::UpperFan | Region::LowerFan));
-                    if watch.strayed || fan {
-                        crossed = Some((prev, located.t));
-                    }
+                    crossed = Some((prev, located.t));
                     (self.t, self.state) = (located.t, located.state);
                     self.h = last_step;
                     self.h_cap = self.h_limit;
@@ -523,10 +510,14 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
     /// The samples between the start of the step that a located crossing cut (`piece`, frozen
     /// in the formula it left) and the crossing `at`, made as a second integration makes them:
     /// that step's own interpolant is built from stages past the crossing, in the formula
-    /// continued beyond its region, and is not as smooth there (seen: `x` of large grains off
-    /// by up to 1e-6 beside the surface, where the downslope speed is clamped, while `y` and
-    /// `z` held; found by an adversarial round). A sample time at the crossing itself is the
-    /// next drive's.
+    /// continued beyond its region, which is clamped there (the downslope speed outside the
+    /// cell, `φ` in a fan). Found by two adversarial rounds: `x` of large grains beside the
+    /// surface up to 7e-7 off where `y` and `z` held, from fans and from stages out of the cell;
+    /// re-sampling only those left `y` of large grains leaving a pure region beside the surface
+    /// 7 times the second integration's error (1.5e-9 at rtol 1e-9). Every crossing's step is
+    /// sampled again: 0.4 M more right-hand sides than those alone, on the 1,000-tracer scene
+    /// 7.1 M in all against 8.9 M with every piece integrated twice. A sample time at the
+    /// crossing itself is the next drive's.
     fn sample_crossing_step(&mut self, piece: Piece<N>, at: f64) {
         let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) else {
             return;
@@ -728,7 +719,6 @@ mod tests {
                 span: (0.0, 0.0),
                 marks: None,
                 h_before: 0.0,
-                strayed: false,
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {
@@ -742,7 +732,6 @@ mod tests {
                     rhs,
                     regions: true,
                     watch: &mut watch,
-                    strays: None,
                 };
                 for t in [1.0, -7.5, 1e6] {
                     let (mut d, mut e) = (State::<3>::zeros(), State::<3>::zeros());

@@ -52,9 +52,6 @@ pub(super) struct Watch<const N: usize> {
     pub(super) marks: Option<Marks<N>>,
     /// The length of the step before the last, for a drive cut at a sample time.
     pub(super) h_before: f64,
-    /// Whether the last accepted step (its stages, or a rejected try before it) evaluated the
-    /// formula outside the cell, where it is continued and clamped, when asked ([`Segment`]).
-    pub(super) strayed: bool,
 }
 
 impl<const N: usize> Watch<N> {
@@ -69,31 +66,15 @@ pub(super) struct Segment<'a, const N: usize> {
     pub(super) rhs: Rhs<'a>,
     pub(super) regions: bool,
     pub(super) watch: &'a mut Watch<N>,
-    /// Set by a right-hand side evaluated outside the cell since the last step's end, when
-    /// the run's samples are made in its pass: a step cut by a crossing near the cell's edge
-    /// may have stages past it, where the downslope speed is clamped, and its interpolant is
-    /// then not to be sampled.
-    pub(super) strays: Option<&'a std::cell::Cell<bool>>,
 }
 
 impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
     fn system(&self, _t: f64, s: &State<N>, d: &mut State<N>) {
         self.rhs.eval(s, d);
-        if let Some(strays) = self.strays {
-            let f = &self.rhs.frame;
-            let width = self.rhs.tracer.cell().width;
-            let (y, z) = (f.cell_y(width, s[0]), f.cell_z(s[1]));
-            if !(0.0..=width).contains(&y) || !(0.0..=1.0).contains(&z) {
-                strays.set(true);
-            }
-        }
     }
 
     fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
         let w = &mut *self.watch;
-        if let Some(strays) = self.strays {
-            w.strayed = strays.replace(false);
-        }
         w.h_before = w.last_t - w.prev_t;
         w.prev_t = w.last_t;
         w.prev = w.last;
