@@ -484,4 +484,27 @@ fn samples_beside_a_crossing_are_as_right_as_the_rest() {
             );
         }
     }
+    // Leaving a pure region beside the surface (the second round: Λ = 0.05, 50:50, rtol 1e-9,
+    // `y` 1.56e-9 off against 2.6e-10 from a second integration, 1.9e-10 sampled again).
+    let loose = Settings {
+        rtol: 1e-9,
+        ..Settings::default()
+    };
+    let w = Wave::solve(0.05, W, 0.5).unwrap();
+    let field = Tracer::new(Species::Large, Some(w), w.cell);
+    let y0 = field.even_starts(5000)[93];
+    let one = trace_sampled::<3, 4>(&field, y0, &loose, Goal::Until(2.1), (dt, 1));
+    assert!(one.sampled_in_pass(dt));
+    let mut s = Vec::new();
+    one.sampler(&field, &loose, dt)
+        .until(usize::MAX, &mut s)
+        .unwrap();
+    for (k, p) in s.iter().enumerate().skip(95).take(6) {
+        let d = run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * dt), None);
+        let e = (p - d.state).norm();
+        assert!(
+            e < 6e-10,
+            "large tracer 93 at Λ = 0.05, sample {k}: {e:e} from the tight run"
+        );
+    }
 }
