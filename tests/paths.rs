@@ -348,6 +348,36 @@ fn a_release_of_few_tracers_highlights_each_once() {
     }
 }
 
+/// The samples every `dt` to `t_end` that the run from `y0` made in its own pass (marks every
+/// `stride` samples), which it must have made there and ended well.
+fn pass_samples(
+    field: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    t_end: f64,
+    (dt, stride): (f64, usize),
+) -> Vec<stripes::integrate::State<3>> {
+    let goal = Goal::Until(t_end);
+    let one = stripes::integrate::trace_sampled::<3, 4>(field, y0, settings, goal, (dt, stride));
+    assert!(one.sampled_in_pass(dt), "y0 = {y0}: not in the pass");
+    assert_eq!(one.run.status, stripes::integrate::Status::Ok);
+    let mut s = Vec::new();
+    one.sampler(field, settings, dt)
+        .until(usize::MAX, &mut s)
+        .unwrap();
+    s
+}
+
+/// How far `p` lies from the run from `y0` at rtol 1e-13 that ends at `t`.
+fn off_tight(field: &Tracer, y0: f64, p: &stripes::integrate::State<3>, t: f64) -> f64 {
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    (p - run::<3, 4>(field, y0, &tight, Goal::Until(t), None).state).norm()
+}
+
 /// Samples made in the run's own pass (a release of 64 samples or more, by Dop853), with no
 /// second integration: within 1e-8 of a run at rtol 1e-13 that ends at the sample time, as the
 /// second integration's are, for every species, right next to the walls and the fan centres
@@ -357,13 +387,7 @@ fn a_release_of_few_tracers_highlights_each_once() {
 /// luck whichever way they are sampled (see the README, "Samples in one pass").
 #[test]
 fn samples_made_in_the_pass_are_within_1e_8_of_a_tight_run_at_the_singular_starts() {
-    use stripes::integrate::trace_sampled;
     let settings = Settings::default();
-    let tight = Settings {
-        rtol: 1e-13,
-        atol: 1e-15,
-        ..Settings::default()
-    };
     let (dt, stride) = (0.01, 20);
     for small in [0.7, 0.5] {
         let w = Wave::solve(1.5, W, small).unwrap();
@@ -382,23 +406,11 @@ fn samples_made_in_the_pass_are_within_1e_8_of_a_tight_run_at_the_singular_start
                 }
             }
             for y0 in starts {
-                let one =
-                    trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(6.0), (dt, stride));
-                assert!(
-                    one.sampled_in_pass(dt),
-                    "{small} {sp:?} y0 = {y0}: not in the pass"
-                );
-                assert_eq!(one.run.status, stripes::integrate::Status::Ok);
-                let mut samples = Vec::new();
-                one.sampler(&field, &settings, dt)
-                    .until(usize::MAX, &mut samples)
-                    .unwrap();
+                let samples = pass_samples(&field, y0, &settings, 6.0, (dt, stride));
                 assert_eq!(samples.len(), 601);
                 assert!((samples[0][0] - y0).abs() < 1e-15 && samples[0][1] == 0.5);
                 for k in (1..=600).step_by(97).chain([600]) {
-                    let direct =
-                        run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * 0.01), None);
-                    let e = (samples[k] - direct.state).norm();
+                    let e = off_tight(&field, y0, &samples[k], k as f64 * dt);
                     assert!(
                         e < 1e-8,
                         "{small} {sp:?} y0 = {y0}, sample {k}: {e:e} from the tight run"
@@ -423,15 +435,7 @@ fn a_pass_keeps_its_samples_to_its_limit_and_one_that_loses_them_is_sampled_agai
     let y0 = field.even_starts(3)[1];
     let t_end = 20_000.0;
     let dt = t_end / (ONE_PASS_MAX_SAMPLES - 1) as f64;
-    let one = trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(t_end), (dt, 1));
-    assert!(
-        one.sampled_in_pass(dt),
-        "{ONE_PASS_MAX_SAMPLES} samples to t = {t_end}"
-    );
-    let mut s = Vec::new();
-    one.sampler(&field, &settings, dt)
-        .until(usize::MAX, &mut s)
-        .unwrap();
+    let s = pass_samples(&field, y0, &settings, t_end, (dt, 1));
     assert_eq!(s.len(), ONE_PASS_MAX_SAMPLES);
 
     let (t_end, dt) = (2500.0, 0.001);
@@ -456,28 +460,16 @@ fn a_pass_keeps_its_samples_to_its_limit_and_one_that_loses_them_is_sampled_agai
 /// samples 1e-11 right (found by an adversarial round: 5,000 large tracers, `t̃ = 2`).
 #[test]
 fn samples_beside_a_crossing_are_as_right_as_the_rest() {
-    use stripes::integrate::trace_sampled;
     let settings = Settings::default();
-    let tight = Settings {
-        rtol: 1e-13,
-        atol: 1e-15,
-        ..Settings::default()
-    };
     let w = Wave::solve(1.5, W, 0.7).unwrap();
     let field = Tracer::new(Species::Large, Some(w), w.cell);
     let starts = field.even_starts(5000);
     let dt = 0.02;
     for (i, k) in [(18, 21), (117, 24), (141, 24)] {
         let y0 = starts[i];
-        let one = trace_sampled::<3, 4>(&field, y0, &settings, Goal::Until(2.0), (dt, 1));
-        assert!(one.sampled_in_pass(dt));
-        let mut s = Vec::new();
-        one.sampler(&field, &settings, dt)
-            .until(usize::MAX, &mut s)
-            .unwrap();
+        let s = pass_samples(&field, y0, &settings, 2.0, (dt, 1));
         for (k, p) in s.iter().enumerate().skip(k - 3).take(7) {
-            let d = run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * dt), None);
-            let e = (p - d.state).norm();
+            let e = off_tight(&field, y0, p, k as f64 * dt);
             assert!(
                 e < 1e-9,
                 "large tracer {i}, sample {k}: {e:e} from the tight run"
@@ -493,15 +485,9 @@ fn samples_beside_a_crossing_are_as_right_as_the_rest() {
     let w = Wave::solve(0.05, W, 0.5).unwrap();
     let field = Tracer::new(Species::Large, Some(w), w.cell);
     let y0 = field.even_starts(5000)[93];
-    let one = trace_sampled::<3, 4>(&field, y0, &loose, Goal::Until(2.1), (dt, 1));
-    assert!(one.sampled_in_pass(dt));
-    let mut s = Vec::new();
-    one.sampler(&field, &loose, dt)
-        .until(usize::MAX, &mut s)
-        .unwrap();
+    let s = pass_samples(&field, y0, &loose, 2.1, (dt, 1));
     for (k, p) in s.iter().enumerate().skip(95).take(6) {
-        let d = run::<3, 4>(&field, y0, &tight, Goal::Until(k as f64 * dt), None);
-        let e = (p - d.state).norm();
+        let e = off_tight(&field, y0, p, k as f64 * dt);
         assert!(
             e < 6e-10,
             "large tracer 93 at Λ = 0.05, sample {k}: {e:e} from the tight run"
