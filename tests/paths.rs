@@ -383,8 +383,10 @@ fn off_tight(field: &Tracer, y0: f64, p: &stripes::integrate::State<3>, t: f64) 
 /// second integration's are, for every species, right next to the walls and the fan centres
 /// (1e-12 … 1e-6 W) and next to the starts whose loops graze the wave.
 ///
-/// Not asserted at a fan centre or a grazing start itself, where the paths hang on a step's
-/// luck whichever way they are sampled (see the README, "Samples in one pass").
+/// Not asserted at a fan centre itself, where a tracer circles in place at 1e5 steps a unit
+/// time and the reference at rtol 1e-13 runs out of steps, nor at a grazing start itself,
+/// where the path hangs on where the steps fall whichever way it is sampled (see the README,
+/// "Samples in one pass").
 #[test]
 fn samples_made_in_the_pass_are_within_1e_8_of_a_tight_run_at_the_singular_starts() {
     let settings = Settings::default();
