@@ -15,6 +15,7 @@ pub mod events;
 mod frame;
 pub mod method;
 pub mod outcome;
+mod pass;
 mod rhs;
 mod sampler;
 pub mod settings;

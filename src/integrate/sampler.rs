@@ -28,6 +28,15 @@ pub fn last_sample(t_end: f64, dt: f64) -> usize {
     (t_end / dt * (1.0 + 1e-12)).floor() as usize
 }
 
+/// Whether a dense run's output at `x` is sample `k` (every `dt`), to be taken: on the grid to a
+/// rounding (the crate steps its output times by repeated addition), and not the run's end
+/// `to`, which ode_solvers 0.6.2 pushes as soon as its next output time comes within rounding
+/// of it, from the step *before* the end: an extrapolation (seen off by up to 1e10). That
+/// sample comes from a partial step, or from the step's end, instead.
+pub(super) fn dense_sample(x: f64, k: usize, dt: f64, to: f64) -> bool {
+    (x - k as f64 * dt).abs() <= 1e-9 * dt && x < to - 0.5 * dt
+}
+
 /// Samples a dense run makes at most before the next starts afresh from the last of them.
 pub(super) const DENSE_RUN: usize = 256;
 
@@ -89,7 +98,7 @@ impl<'a, const N: usize> Sampler<'a, N> {
     }
 
     /// A sampler of one piece from sample `next` on, to `end`: the stretch of a run that its
-    /// own pass could not sample (see `trace.rs`).
+    /// own pass could not sample ([`super::pass::OnePass::sample_cut_step`]).
     pub(super) fn tail(
         tracer: &'a Tracer,
         settings: &'a Settings,
@@ -296,18 +305,10 @@ impl<'a, const N: usize> Sampler<'a, N> {
                 Some(r) => {
                     let (points, stats) = r?;
                     self.stats += stats;
-                    // ode_solvers 0.6.2 pushes the end of a dense run as soon as its next
-                    // output time comes within rounding of it, from the step *before* the end:
-                    // an extrapolation (seen off by up to 1e10). An output at the run's end is
-                    // never taken; that sample comes from a partial step instead.
+                    // The next grid time, to a rounding and short of the run's end
+                    // ([`dense_sample`]); `round` would be a libm call a sample.
                     for (x, s) in points {
-                        // The next grid time, to a rounding (as `x` was stepped to it by
-                        // repeated addition); `round` would be a libm call a sample.
-                        if (x - self.next as f64 * dt).abs() <= 1e-9 * dt
-                            && self.next <= k_last
-                            && x > self.t
-                            && x < to - 0.5 * dt
-                        {
+                        if dense_sample(x, self.next, dt, to) && self.next <= k_last && x > self.t {
                             if !s.iter().all(|v| v.is_finite()) {
                                 return Err(Status::StepUnderflow);
                             }

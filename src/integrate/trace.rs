@@ -6,8 +6,9 @@ use super::events::{self, Crossing, locate};
 use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
+use super::pass::OnePass;
 use super::rhs::Rhs;
-use super::sampler::{DENSE_RUN, Marks, Sampler, Stored, last_sample};
+use super::sampler::Marks;
 use super::settings::Settings;
 use super::stepper::{Driven, Span, drive, drive_dense_watched};
 use super::watch::{Segment, Stop, Watch};
@@ -100,54 +101,8 @@ struct Tracing<'a, const N: usize, const M: usize> {
     /// The time of each finished piece with its frozen formula ([`Run::residence`]).
     residence: Vec<(Region, f64)>,
     watch: Watch<N>,
-    /// The samples the run makes itself, when asked ([`trace_sampled`]).
+    /// The samples the run makes itself, when asked ([`trace_sampled`], [`OnePass`]).
     one_pass: Option<OnePass<N>>,
-}
-
-/// Samples at `t = k·dt` made by a run in its own pass: each stretch from a sample time to at
-/// most [`DENSE_RUN`] samples on is driven with Dop853's continuous output every `dt`, and a
-/// run that leaves the grid at a boundary (or a change of frame) is driven back onto it to the
-/// next sample time, as the samplers of a finished run do ([`super::Sampler`]), whose second
-/// integration of every piece this saves.
-struct OnePass<const N: usize> {
-    dt: f64,
-    /// Index of the next sample, and of the last that the run's end time allows.
-    next: usize,
-    last: usize,
-    /// The samples so far, in cell coordinates.
-    states: Vec<State<N>>,
-    /// A sample out of the cell (or not finite) ends them, as it ends a sampler's.
-    failed: Option<Status>,
-    /// Lost: a step's end that the dense drive did not give back, or a sample time the
-    /// crate's output times (stepped by repeated addition) missed by more than a rounding. The
-    /// run's pieces then make the samples afterwards.
-    lost: bool,
-}
-
-impl<const N: usize> OnePass<N> {
-    fn active(&self) -> bool {
-        !self.lost && self.failed.is_none() && self.next <= self.last
-    }
-
-    fn grid(&self, k: usize) -> f64 {
-        k as f64 * self.dt
-    }
-
-    /// How far from a sample time `t_k` a run may stand and be at it: a rounding of either,
-    /// and at the run's end the slack of [`last_sample`].
-    fn slack(&self, t_k: f64, at_end: bool) -> f64 {
-        1e-12 * self.dt + 4.0 * f64::EPSILON * t_k.abs() + if at_end { 1e-12 * t_k } else { 0.0 }
-    }
-
-    /// The next sample, `cell` in cell coordinates.
-    fn push(&mut self, cell: State<N>, width: f64) {
-        if cell.iter().all(|v| v.is_finite()) && crate::flow::in_cell(cell[0], cell[1], width) {
-            self.states.push(cell);
-            self.next += 1;
-        } else {
-            self.failed = Some(Status::LeftCell);
-        }
-    }
 }
 
 impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
@@ -221,70 +176,12 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         }
     }
 
-    /// Takes the sample at the present time if it is the next sample time; a run found past
-    /// one it did not take has lost its samples (never seen).
+    /// Takes the sample at the present time, if it is the next ([`OnePass::take`]).
     fn take_sample(&mut self) {
         let width = self.tracer.cell().width;
         let at_end = self.t >= self.t_end;
-        let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) else {
-            return;
-        };
-        let t_k = p.grid(p.next);
-        let off = t_k - self.t;
-        if off.abs() <= p.slack(t_k, at_end) {
-            p.push(self.frame.cell_state(width, &self.state), width);
-        } else if off < 0.0 {
-            p.lost = true;
-        }
-    }
-
-    /// Where the next drive ends and the spacing of its continuous output: from a sample time,
-    /// a dense run; off the grid, a plain drive to the next sample time; the end time when no
-    /// samples are made in the pass.
-    fn stretch(&self) -> (f64, Option<f64>) {
-        let Some(p) = self.one_pass.as_ref().filter(|p| p.active()) else {
-            return (self.t_end, None);
-        };
-        let on_grid = p.next > 0 && {
-            let t_k = p.grid(p.next - 1);
-            (t_k - self.t).abs() <= p.slack(t_k, false)
-        };
-        if on_grid {
-            let to = p.grid((p.next - 1 + DENSE_RUN).min(p.last));
-            (to.min(self.t_end), Some(p.dt))
-        } else {
-            (p.grid(p.next).min(self.t_end), None)
-        }
-    }
-
-    /// Takes the samples of a dense drive, measured in `frame`, that ended at `to` (or before,
-    /// stopped): those at sample times up to `until`, where the run goes on from or where a
-    /// crossing's step began. The crate's output at the drive's end is left out: ode_solvers
-    /// 0.6.2 may push it from the step before the end, an extrapolation; that sample is taken
-    /// from the step's end by the next drive.
-    fn collect(
-        &mut self,
-        (xs, ss): (&[f64], &[State<N>]),
-        frame: Frame,
-        to: f64,
-        lost: bool,
-        until: f64,
-    ) {
-        let width = self.tracer.cell().width;
-        let Some(p) = self.one_pass.as_mut() else {
-            return;
-        };
-        p.lost |= lost;
-        for (x, s) in xs.iter().zip(ss) {
-            if !p.active() {
-                break;
-            }
-            if (x - p.grid(p.next)).abs() <= 1e-9 * p.dt && *x < to - 0.5 * p.dt && *x <= until {
-                p.push(frame.cell_state(width, s), width);
-            }
-        }
-        if p.active() && p.grid(p.next) < until.min(to - 0.5 * p.dt) - 1e-9 * p.dt {
-            p.lost = true;
+        if let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) {
+            p.take(self.t, (&self.frame, &self.state), width, at_end);
         }
     }
 
@@ -339,7 +236,10 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             }
             self.new_piece = false;
         }
-        let (to, dense) = self.stretch();
+        let (to, dense) = match self.one_pass.as_ref().filter(|p| p.active()) {
+            Some(p) => p.stretch(t, self.t_end),
+            None => (self.t_end, None),
+        };
         let watch = &mut self.watch;
         watch.prev_t = t;
         watch.prev = state;
@@ -417,7 +317,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                         break 'settle Stepped::Stopped(Status::StepUnderflow);
                     }
                     (self.t, self.state) = last;
-                    // Cut at a sample time ([`OnePass`]): the next drive starts with the
+                    // Cut at a sample time ([`OnePass::stretch`]): the next drive starts with the
                     // step before the cut one, as the crate's own estimate costs two
                     // right-hand sides and starts small.
                     if span.to < self.t_end && watch.h_before > 0.0 {
@@ -489,10 +389,13 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             }
             Stepped::On
         };
+        let Some(p) = self.one_pass.as_mut() else {
+            return stepped;
+        };
         if let Some(d) = dense {
             let (x, s) = d.get();
             let cut = crossed.map_or(self.t, |(prev, _)| prev.0);
-            self.collect((x, s), frame, span.to, lost, cut);
+            p.collect((x, s), (&frame, tracer.cell().width), span.to, lost, cut);
         }
         if let Some((prev, at)) = crossed {
             let piece = Piece {
@@ -502,45 +405,9 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 h_max: self.h_limit.min(cap),
                 frame,
             };
-            self.sample_crossing_step(piece, at);
+            self.stats += p.sample_cut_step((tracer, settings), piece, at);
         }
         stepped
-    }
-
-    /// The samples between the start of the step that a located crossing cut (`piece`, frozen
-    /// in the formula it left) and the crossing `at`, made as a second integration makes them:
-    /// that step's own interpolant is built from stages past the crossing, in the formula
-    /// continued beyond its region, which is clamped there (the downslope speed outside the
-    /// cell, `φ` in a fan). Found by two adversarial rounds: `x` of large grains beside the
-    /// surface up to 7e-7 off where `y` and `z` held, from fans and from stages out of the cell;
-    /// re-sampling only those left `y` of large grains leaving a pure region beside the surface
-    /// 7 times the second integration's error (1.5e-9 at rtol 1e-9). Every crossing's step is
-    /// sampled again: 0.4 M more right-hand sides than those alone, on the 1,000-tracer scene
-    /// 7.1 M in all against 8.9 M with every piece integrated twice. A sample time at the
-    /// crossing itself is the next drive's.
-    fn sample_crossing_step(&mut self, piece: Piece<N>, at: f64) {
-        let Some(p) = self.one_pass.as_mut().filter(|p| p.active()) else {
-            return;
-        };
-        let slack = p.slack(at, false);
-        let mut k_last = (at / p.dt).floor() as usize;
-        while k_last >= p.next && p.grid(k_last) >= at - slack && k_last > 0 {
-            k_last -= 1;
-        }
-        if k_last < p.next || p.grid(k_last) >= at - slack {
-            return;
-        }
-        let mut s = Sampler::tail(self.tracer, self.settings, p.dt, piece, p.next, at);
-        let mut out = Vec::with_capacity(k_last + 1 - p.next);
-        let r = s.until(k_last, &mut out);
-        self.stats += s.stats();
-        p.states.extend_from_slice(&out);
-        p.next += out.len();
-        match r {
-            Err(status) => p.failed = Some(status),
-            Ok(()) if p.next != k_last + 1 => p.lost = true,
-            Ok(()) => {}
-        }
     }
 
     /// Counts the present piece's time, up to `end`, in its frozen formula's residence.
@@ -554,11 +421,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
     /// The finished run, ended with `status` where it stands, in cell coordinates.
     fn finish(mut self, status: Status) -> Traced<N> {
         self.take_sample();
-        let samples = self.one_pass.take().filter(|p| !p.lost).map(|p| Stored {
-            dt: p.dt,
-            states: p.states,
-            failed: p.failed,
-        });
+        let samples = self.one_pass.take().and_then(OnePass::into_stored);
         let state = self.frame.cell_state(self.tracer.cell().width, &self.state);
         let (met_wave, span) = self.watch.seen();
         self.close_piece(self.t);
@@ -617,27 +480,20 @@ pub fn trace_sampled<const N: usize, const M: usize>(
         && dt > 0.0
         && dt.is_finite()
         && stride > 0;
+    // The work of a pass whose samples are made again afterwards: it was done, it counts.
+    let mut spent = Stats::default();
     if pass {
         let mut run = Tracing::<N, M>::new(tracer, y0, settings, goal, marks, true, 1.0);
-        let last = last_sample(run.t_end, dt);
-        run.one_pass = Some(OnePass {
-            dt,
-            next: 0,
-            last,
-            states: Vec::with_capacity(last.saturating_add(1).min(1 << 24)),
-            failed: None,
-            lost: false,
-        });
+        run.one_pass = Some(OnePass::new(dt, run.t_end));
         let t = go(run);
         if t.samples.as_ref().is_some_and(|s| s.failed.is_none()) {
             return t;
         }
-        // The pass's work was done: it counts.
-        let mut again = traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0);
-        again.run.stats += t.run.stats;
-        return again;
+        spent = t.run.stats;
     }
-    traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0)
+    let mut t = traced::<N, M>(tracer, y0, settings, goal, marks, true, 1.0);
+    t.run.stats += spent;
+    t
 }
 
 /// [`trace`], keeping the pieces for samples only when `keep_pieces`; without them the
