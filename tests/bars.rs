@@ -514,3 +514,58 @@ fn a_check_that_errs_as_far_as_its_run_does_not_shrink_the_bar() {
     assert!(error <= bar, "{what}");
     assert!(bar <= 100.0 * error, "{what}");
 }
+
+/// A bulk loop's bar comes from its closed-form period, with no check run, for every method:
+/// it covers the run's error against an independent tight integration (dop853-regions at rtol
+/// 1e-13) from the walls to the vortex centre. A run measuring the drift, which has no closed
+/// form, is still checked by a second run.
+#[test]
+fn a_bulk_loop_is_checked_by_its_closed_form_without_a_second_run() {
+    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let bulk = Tracer::new(Species::Bulk, Some(wave), wave.cell);
+    let tight = Settings {
+        rtol: 1e-13,
+        atol: 1e-15,
+        ..Settings::default()
+    };
+    let starts: Vec<f64> = approach(&bulk).into_iter().chain(even(&bulk)).collect();
+    for method in Method::ALL {
+        for rtol in [1e-4, 1e-10] {
+            let s = Settings {
+                method,
+                rtol,
+                atol: rtol * 1e-2,
+                ..Settings::default()
+            };
+            let mut ok = 0;
+            for &y0 in &starts {
+                let r = measure_checked(&bulk, y0, &Solver::Integrate(s), Measure::Period);
+                assert_eq!(r.check_rhs_evals, 0, "{method:?} y0 = {y0}");
+                let (Some(t), Some(bar)) = (r.period, r.period_error) else {
+                    continue;
+                };
+                let reference = measure_with(&bulk, y0, &Solver::Integrate(tight), Measure::Period);
+                let Some(truth) = reference.period else {
+                    continue;
+                };
+                assert!(
+                    (t - truth).abs() <= bar + 1e-12 * truth,
+                    "{method:?} rtol {rtol:e} y0 = {y0}: off by {:e}, bar {bar:e}",
+                    (t - truth).abs()
+                );
+                ok += usize::from(r.status == Status::Ok);
+            }
+            assert!(
+                ok * 10 >= starts.len() * 9,
+                "{method:?} rtol {rtol:e}: {ok} ok"
+            );
+        }
+    }
+    let drift = measure_checked(
+        &bulk,
+        0.3,
+        &Solver::Integrate(Settings::default()),
+        Measure::PeriodAndDrift,
+    );
+    assert!(drift.check_rhs_evals > 0 && drift.drift_error.is_some());
+}

@@ -75,7 +75,8 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 
 /// [`measure_with`], with the period's error bar.
 ///
-/// An integrated loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
+/// A bulk loop's period is checked by its closed form ([`bulk_checked`]). Any other integrated
+/// loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
 /// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
 /// on it ([`conditioning`]) and the check's own `rtol` of the period. Where the method keeps
 /// its tolerance proportionally the check's own error is a hundredth of the run's, so the
@@ -94,6 +95,9 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     let Some(period) = r.period else {
         return r;
     };
+    if tracer.species() == crate::tracer::Species::Bulk && what == Measure::Period {
+        return bulk_checked(tracer, y0, settings, r, period);
+    }
     let check = Settings {
         max_steps: rerun_budget(settings, r.steps),
         ..check_settings(settings)
@@ -206,6 +210,35 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     if r.drift.is_some() {
         r.drift_error = Some(drift_bar);
     }
+    earn(settings, r, bar, period)
+}
+
+/// A bulk loop's error bar, from its closed-form period (the AGM of
+/// [`crate::reference::bulk_period`], to [`crate::reference::BULK_PERIOD_ULPS`]) instead of a
+/// check run: the change is then the run's error itself, and costs no integration (the check
+/// runs were 1.6 times the runs' right-hand sides on the figure-15 sweep's bulk loops). The
+/// bar adds what rounding of the start may put on the period ([`conditioning`]), the closed
+/// form's own ulps and [`CHECK_ULPS`]; the drift has no closed form, so a run measuring it is
+/// checked by a second run as every other loop.
+fn bulk_checked(
+    tracer: &Tracer,
+    y0: f64,
+    settings: &Settings,
+    mut r: LoopResult,
+    period: f64,
+) -> LoopResult {
+    let exact = crate::reference::bulk_period(&tracer.cell(), y0);
+    let bar = (period - exact).abs()
+        + (conditioning(tracer, y0, f64::INFINITY)
+            + (crate::reference::BULK_PERIOD_ULPS + CHECK_ULPS) * f64::EPSILON)
+            * exact.abs();
+    r.period_error = Some(bar);
+    earn(settings, r, bar, period)
+}
+
+/// The `uncertain` status of an adaptive method's loop whose bar exceeds
+/// [`ERROR_BAR_MULTIPLE`] `× rtol` of its period (or is not a number).
+fn earn(settings: &Settings, mut r: LoopResult, bar: f64, period: f64) -> LoopResult {
     let adaptive = settings.method.info().adaptive();
     if adaptive && (bar.is_nan() || bar > ERROR_BAR_MULTIPLE * settings.rtol * period) {
         r.status = Status::Uncertain;

@@ -111,8 +111,9 @@ pub struct LoopResult {
     pub period: Option<f64>,
     /// An estimate of the absolute error of `period` (see [`measure_checked`]): for an
     /// integrator twice the change from a check run at a hundredth of the tolerance (for rk4,
-    /// by dop853-regions at 1e-12) plus what rounding of the start alone may put on it; for the
-    /// closed form the quadrature's own estimate. `None` where not checked.
+    /// by dop853-regions at 1e-12) plus what rounding of the start alone may put on it, and for
+    /// a bulk loop's period its distance from the closed form; for the closed form the
+    /// quadrature's own estimate. `None` where not checked.
     pub period_error: Option<f64>,
     /// `|y_return - y0|`; `None` unless `status` is ok.
     pub closure_error: Option<f64>,

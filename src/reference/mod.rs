@@ -13,7 +13,9 @@ mod small;
 mod spans;
 mod streamline;
 
-pub use streamline::{bulk_period, piece_region, streamline_by_region, time_by_zone};
+pub use streamline::{
+    BULK_PERIOD_ULPS, bulk_period, piece_region, streamline_by_region, time_by_zone,
+};
 
 use crate::flow::Sheet;
 use crate::integrate::Status;

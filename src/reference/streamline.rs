@@ -58,7 +58,7 @@ pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
 
 /// Rounding ulps of [`bulk_period`]: a few operations and an AGM that converges
 /// quadratically, each correct to an ulp (against 40-digit arithmetic it was within 4).
-const BULK_PERIOD_ULPS: f64 = 16.0;
+pub const BULK_PERIOD_ULPS: f64 = 16.0;
 
 /// The period of the bulk streamline through `(y0, 1/2)` (A3), in closed form. Along
 /// `ψ = -s0/4` (`s0 = sin(πy0/W)`), `|v| = √(s² - s0 s)`, and with `S = sin(πξ/W)` the period
