@@ -229,45 +229,97 @@ fn exact_loops_report_no_work_and_mirror_for_50_50() {
     }
 }
 
+/// Next to a fan centre the closed form reaches loops down to 1e-11 of the cell from A or C,
+/// within its bar of an independent reference: appendix A's path integrated by mpmath at 40
+/// digits on the same double-precision wave (`tests/tools/mp_small_loop.py`, `--large` for
+/// large grains through the half-turned cell; converged to 1e-20). Issue 18 item 5's case, large
+/// grains 6.3e-8 beyond `ỹ_C` at 50:50 (a loop 1.3e-7 across), was refused: the quadrature's
+/// estimate, the square of its last change, was taken as if the integrand were of order 1,
+/// where `1/|v|` is 1e4, and came to 2.4e-14 against the 1.8e-15 allowed; scaled, and allowed a
+/// tenth of what rounding of the crossings puts on the bar, it is now 1.5e-13 from the
+/// reference, inside a bar of 1.8e-11.
+#[test]
+fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
+    for (small_fraction, species, y0, reference) in [
+        (
+            0.5,
+            Species::Large,
+            1.2179343432964291,
+            0.001843036817972155,
+        ),
+        (
+            0.5,
+            Species::Small,
+            0.632065656703571,
+            0.0018430369700500068,
+        ),
+        (
+            0.7,
+            Species::Large,
+            1.5030509912798233,
+            9.589247738588999e-5,
+        ),
+        (0.5, Species::Small, 0.632065719909151, 7.330872250997328e-6),
+        (
+            0.5,
+            Species::Large,
+            1.2179342800998596,
+            2.318215476074447e-5,
+        ),
+        (0.7, Species::Small, 0.8525032397435, 5.247500639554085),
+    ] {
+        let wave = Wave::solve(1.5, 1.85, small_fraction).unwrap();
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        let r = exact(&tracer, y0, Measure::Period);
+        assert_eq!(r.status, Status::Ok, "{species:?} {y0}: {:?}", r.reason);
+        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+        let off = (t - reference).abs();
+        assert!(off <= bar, "{species:?} {y0}: off by {off:e}, bar {bar:e}");
+        // Not a useless bar: rounding of the crossings next to the centre dominates it.
+        assert!(bar <= 1e-3 * t, "{species:?} {y0}: bar {bar:e} of {t:e}");
+    }
+}
+
 /// A loop out of the quadrature's reach says how far: the summed estimate against the share
-/// allowed, and the piece that carries the most (issue 18 item 5's case, large grains 6e-8
-/// beyond `ỹ_C` at 50:50, where the upper fan's piece alone is over the 1e-12 allowed). The
-/// numbers are those of the same loop taken with any estimate accepted.
+/// allowed and against a tenth of the crossings' rounding, and the piece that carries the most
+/// (small grains 1e-9 from the left wall, 30:70, whose pure piece along the base the quadrature
+/// does not resolve to that). The numbers are those of the same loop with any estimate accepted.
 #[test]
 fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
     use stripes::reference::{ReferenceError, exact_loop_within};
-    let wave = Wave::solve(1.5, 1.85, 0.5).unwrap();
-    let large = Tracer::new(Species::Large, Some(wave), wave.cell);
-    let y0 = 1.2179343432964291;
+    let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
+    let y0 = 1e-9;
     let Err(ReferenceError::Unconverged {
         estimate,
         share,
         period,
+        rounding,
         largest,
         piece,
         ..
-    }) = exact_loop(&large, y0)
+    }) = exact_loop(&small, y0)
     else {
-        panic!("the closed form now reaches the issue's case: update README item 5");
+        panic!("the closed form now reaches 1e-9 from the wall: pick another case");
     };
-    let all = exact_loop_within(&large, y0, 1.0).unwrap();
+    let all = exact_loop_within(&small, y0, 1.0).unwrap();
     let sum: f64 = all.pieces.iter().map(|p| p.time_error).sum();
+    let rounded: f64 = all.pieces.iter().map(|p| p.rounding).sum();
     let worst = all
         .pieces
         .iter()
         .max_by(|a, b| a.time_error.total_cmp(&b.time_error))
         .unwrap();
-    assert_eq!((estimate, period), (sum, all.period));
+    assert_eq!((estimate, period, rounding), (sum, all.period, rounded));
     assert_eq!((largest, piece), (worst.time_error, worst.name));
-    assert!(
-        estimate > share * period,
-        "{estimate} within {share} of {period}"
-    );
-    assert_eq!(piece, "upper-fan");
-    let r = exact(&large, y0, Measure::Period);
+    assert!(estimate > share * period && estimate > 0.1 * rounding);
+    let r = exact(&small, y0, Measure::Period);
     assert_eq!(r.status, Status::OutOfReach);
     let why = r.reason.unwrap();
-    assert!(why.contains("upper-fan") && why.contains("1e-12"), "{why}");
+    assert!(
+        why.contains(piece) && why.contains("1e-12") && why.contains("a tenth of what rounding"),
+        "{why}"
+    );
 }
 
 /// Next to a wall the closed form's bar covers its error against an independent reference:

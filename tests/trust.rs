@@ -191,7 +191,10 @@ fn exact_and_dop853_regions_agree_over_a_grid() {
 
 /// The approach study at the default tolerance and at 1e-12: starts 1e-1 ... 1e-12 from every
 /// wall, fan centre and core edge, both mixes. The default method is never silently wrong
-/// there, and flags at most a quarter of the starts.
+/// there, and flags at most a quarter of the starts for any reason but the start's own rounding
+/// (`ill-conditioned`, which `loops::conditioning` decides before any work). Since the closed
+/// form reaches loops down to 1e-11 of the cell from a fan centre, the study counts those too,
+/// and rounding flags most of them: at 50:50 99 of 346 results are flagged, 94 of them so.
 #[test]
 fn the_default_method_is_never_silently_wrong_on_the_approach() {
     use stripes::flow::Flow;
@@ -222,11 +225,11 @@ fn the_default_method_is_never_silently_wrong_on_the_approach() {
         let flagged = data
             .approach
             .iter()
-            .filter(|p| p.status != Status::Ok)
+            .filter(|p| !matches!(p.status, Status::Ok | Status::IllConditioned))
             .count();
         assert!(
             4 * flagged <= data.approach.len(),
-            "{small_fraction}: {flagged} of {} flagged",
+            "{small_fraction}: {flagged} of {} flagged but not for rounding",
             data.approach.len()
         );
     }

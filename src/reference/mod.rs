@@ -120,17 +120,20 @@ pub enum ReferenceError {
     /// A start the closed-form paths of appendices A and B do not cover.
     #[error("y0 = {0}: outside the reach of the closed-form paths: {1}")]
     OutOfReach(f64, &'static str),
-    /// A start whose quadrature's error estimate is over the share of its period allowed.
+    /// A start whose quadrature's error estimate is over what is allowed: the share of its
+    /// period, or a tenth of what rounding of its crossings puts on it when that is more.
     #[error(
         "y0 = {y0}: outside the reach of the closed-form paths: the quadrature of the time along \
-         the path did not converge: its error estimate {estimate:e} is over {share:e} of the \
-         period it gives, {period} (the largest part, {largest:e}, in its {piece} piece)"
+         the path did not converge: its error estimate {estimate:e} is over both {share:e} of the \
+         period it gives, {period}, and a tenth of what rounding of its crossings may put on \
+         it, {rounding:e} (the largest part, {largest:e}, in its {piece} piece)"
     )]
     Unconverged {
         y0: f64,
         estimate: f64,
         share: f64,
         period: f64,
+        rounding: f64,
         largest: f64,
         piece: &'static str,
     },
@@ -234,9 +237,13 @@ pub fn regions_crossed(tracer: &Tracer, y0: f64) -> Option<Vec<Region>> {
 }
 
 /// Why a loop of `pieces` is out of reach when their quadratures' summed error estimate is
-/// over `share` of `period` (or not a number), naming the piece that carries the most: the
-/// user sees how far the estimate is from what is allowed, and where (next to a fan centre, the
-/// fan the path crawls round).
+/// over `share` of `period` and over a tenth of what rounding of the crossings puts on the
+/// pieces (or not a number), naming the piece that carries the most: the user sees how far the
+/// estimate is from what is allowed, and where (next to a fan centre, the fan the path crawls
+/// round). Below a tenth of the rounding the bar covers a quadrature ten times worse than its
+/// estimate, and a finer quadrature would not narrow it: a loop 1.3e-7 across next to A (small
+/// grains 6.3e-8 left of it at 50:50) carries 1.8e-11 of rounding, its quadrature estimated
+/// 5.9e-14 against 1.8e-15 allowed by the share, and it was 6.3e-13 from a 40-digit reference.
 pub fn unconverged<'a>(
     y0: f64,
     pieces: impl Iterator<Item = &'a Piece> + Clone,
@@ -244,7 +251,8 @@ pub fn unconverged<'a>(
     share: f64,
 ) -> Option<ReferenceError> {
     let estimate: f64 = pieces.clone().map(|p| p.time_error).sum();
-    if !(estimate.is_nan() || estimate > share * period) {
+    let rounding: f64 = pieces.clone().map(|p| p.rounding).sum();
+    if !(estimate.is_nan() || estimate > (share * period).max(0.1 * rounding)) {
         return None;
     }
     let worst = pieces.max_by(|a, b| a.time_error.total_cmp(&b.time_error))?;
@@ -253,6 +261,7 @@ pub fn unconverged<'a>(
         estimate,
         share,
         period,
+        rounding,
         largest: worst.time_error,
         piece: worst.name,
     })

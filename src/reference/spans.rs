@@ -69,9 +69,28 @@ impl Span {
 }
 
 /// `∫ f` over `[a, b]` by tanh-sinh quadrature, with its error estimate.
+///
+/// The crate's estimate is the square of a level's change once the changes square from level
+/// to level, which holds for an integrand of order 1: for one of size `m` the change squares
+/// as a share of `m`, and the right estimate is `change²/m`. So `f` is divided by the power of
+/// two at most its mean size over five points of `[a, b]` (exactly, so the nodes' values keep
+/// every bit) and the integral and estimate multiplied back. Unscaled, the estimate overstated
+/// the error of pieces where the path is slow (`1/|v|` of `1e4` in a loop 1.3e-7 across next
+/// to C, which was refused as unconverged, 2.4e-14 against 1.8e-15 allowed, though 1.5e-13 from
+/// a 40-digit reference) and understated it where it is fast.
 pub(super) fn quad(f: impl Fn(f64) -> f64, a: f64, b: f64) -> (f64, f64) {
-    let o = quadrature::double_exponential::integrate(f, a, b, 1e-15);
-    (o.integral, o.error_estimate)
+    let m = [0.1, 0.3, 0.5, 0.7, 0.9]
+        .iter()
+        .map(|u| f(a + u * (b - a)).abs())
+        .sum::<f64>()
+        / 5.0;
+    let scale = if m.is_finite() && m >= f64::MIN_POSITIVE {
+        crate::integrate::power_of_two_at_most(m)
+    } else {
+        1.0
+    };
+    let o = quadrature::double_exponential::integrate(|x| f(x) / scale, a, b, 1e-15);
+    (o.integral * scale, o.error_estimate * scale)
 }
 
 /// [`quad`] over `[a, b]` split geometrically towards an end where the integrand changes on a

@@ -3,8 +3,9 @@
 appendix A integrated with mpmath at 40 digits, on the same double-precision wave `stripes wave`
 prints (so it differs from `--method exact` only by the latter's double-precision quadrature).
 
-    python3 tests/tools/mp_small_loop.py LAMBDA MIX Y0 [DIGITS] [SPLITS]
+    python3 tests/tools/mp_small_loop.py LAMBDA MIX Y0 [DIGITS] [SPLITS] [--large]
     e.g. python3 tests/tools/mp_small_loop.py 0.05 1:99 1.85e-06
+    (`--large`: a large-grain loop from Y0, through the cell turned half round its axis)
 
 Covers pure starts left of A whose loop passes through the wave (the ordered crossings of
 figure 12b). Each piece's time is the integral of dxi / sqrt(s (s + 4 psi(xi))), s = sin(pi xi/W),
@@ -28,6 +29,11 @@ import sys
 
 import mpmath as mp
 
+# `--large`: a large-grain loop, traced as the binary traces it, as the small-grain loop from
+# `W - y0` of the cell turned half round its axis (`Wave::half_turned`, `reference/large.rs`),
+# with the turned wave's doubles formed in double precision exactly as the binary forms them.
+large = "--large" in sys.argv
+sys.argv = [a for a in sys.argv if a != "--large"]
 lam, mix, y0s = sys.argv[1], sys.argv[2], sys.argv[3]
 mp.mp.dps = int(sys.argv[4]) if len(sys.argv) > 4 else 40
 SPLITS = int(sys.argv[5]) if len(sys.argv) > 5 else 60
@@ -38,6 +44,17 @@ w = json.loads(
     ).stdout
 )
 # Exactly the doubles the binary uses.
+if large:
+    width = float(w["width"])
+    w = dict(
+        w,
+        xi_a=width - float(w["xi_c"]),
+        psi_a=float(w["psi_c"]),
+        xi_c=width - float(w["xi_a"]),
+        psi_c=float(w["psi_a"]),
+        phi_eye=1.0 - float(w["phi_eye"]),
+    )
+    y0s = repr(width - float(y0s))
 W = mp.mpf(float(w["width"]))
 l = mp.mpf(float(lam))
 e = mp.mpf(float(w["phi_eye"]))
