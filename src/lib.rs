@@ -3,8 +3,8 @@
 //!
 //! Modules in the order data flows: [`scenario`] (scene files) → [`flow`] (the vortex) →
 //! [`wave`] (the exact field) → [`tracer`] (species, velocities, start domains) → [`integrate`]
-//! (methods, events, sampling) → [`loops`], [`reference`], [`study`], [`paths`] (measurements)
-//! → [`line`] (the released line over time) → [`field`] (figure data) → [`export`] (CSV, JSON, MCAP, SVG) ; [`run`] ties a scene to its
+//! (methods, events, sampling) → [`loops`], [`reference`](mod@reference), [`study`], [`paths`] (measurements)
+//! → [`line`](mod@line) (the released line over time) → [`field`] (figure data) → [`export`] (CSV, JSON, MCAP, SVG) ; [`run`] ties a scene to its
 //! files, and [`cost`] counts its work before it starts.
 //!
 //! ```

@@ -45,7 +45,7 @@ fn study_units(species: Species) -> (f64, f64, f64) {
     }
 }
 /// Configurations of a study at its defaults (rk4 at its steps, every adaptive method at every
-/// rtol): what [`study_units`] were measured with.
+/// rtol): what `study_units` were measured with.
 pub const STUDY_CONFIGS: usize = 52;
 /// CPU seconds of one flow's mixing analysis with the closed form (0.1-0.3 s measured), per
 /// species; with an integrator at the default tolerance, per species through the wave (about

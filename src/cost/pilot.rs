@@ -131,7 +131,7 @@ pub fn loop_pilot(jobs: &[(Tracer, Vec<f64>)], solver: &Solver) -> Pilot {
 /// How much a unit of tracer time of each of `tracers` costs at their flow and `settings`,
 /// against the paper's flow at the default tolerances: [`PILOT_RUNS`] tracers per species,
 /// evenly spread across its domain, each run for [`PILOT_TIME`] (at most `t_end`) as a release
-/// runs them, their right-hand sides per unit of time over [`reference_rate`].
+/// runs them, their right-hand sides per unit of time over `reference_rate`.
 pub fn path_pilot(tracers: &[Tracer], settings: &Settings, t_end: f64) -> Pilot {
     // A scene's release is costed, checked and run: the same pilot each time (it is
     // deterministic), made once. Seen: three pilots of 3.4 s each for a release of 1.4 s at
@@ -316,8 +316,8 @@ fn study_sample(tracer: &Tracer, approach: bool) -> (f64, f64, bool, usize) {
 }
 
 /// How much a study's loops cost at its flow (`tracers`, one per species) against the paper's
-/// flow (Λ = 1.5, W = 1.85, 30:70), where [`super::study_units`] were measured:
-/// [`study_sample`] at both, per species. At Λ = 1e4 a study of 10 small-grain starts took 21 s of CPU against
+/// flow (Λ = 1.5, W = 1.85, 30:70), where `super::study_units` were measured:
+/// `study_sample` at both, per species. At Λ = 1e4 a study of 10 small-grain starts took 21 s of CPU against
 /// 2 s at 1.5, all but 0.3 s of it the approach study.
 pub fn study_pilot(tracers: &[Tracer], approach: bool) -> StudyPilot {
     // Per species: its samples' means at the paper's flow and its approach starts there.

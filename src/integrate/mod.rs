@@ -8,7 +8,7 @@
 //! kink.
 //!
 //! The pieces: [`method`] (the method table), [`settings`], [`outcome`] (status and work),
-//! [`stepper`] (one driver for fixed and adaptive schemes), [`events`], [`sampler`], `trace`
+//! [`stepper`] (one driver for fixed and adaptive schemes), [`events`], `sampler`, `trace`
 //! (the run's state, stepped segment by segment), and here what a run hands back.
 
 pub mod events;
@@ -38,7 +38,7 @@ pub use trace::{trace, trace_sampled};
 /// A state: `(η, ζ)` for the projected system, `(η, ζ, x)` when `x` is wanted, with the vortex
 /// centre at the origin (`η = y - W/2`, `ζ = z - 1/2`), so that tolerances act relative to a
 /// loop's own size and the midline is exactly `ζ = 0`; next to a wall, measured from the walls
-/// instead ([`frame`]). Results are handed back in cell coordinates.
+/// instead (`frame`). Results are handed back in cell coordinates.
 pub type State<const N: usize> = SVector<f64, N>;
 
 /// Where a run stops.

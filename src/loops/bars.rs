@@ -75,7 +75,7 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 
 /// [`measure_with`], with the period's error bar.
 ///
-/// A bulk loop's period is checked by its closed form ([`bulk_checked`]). Any other integrated
+/// A bulk loop's period is checked by its closed form (`bulk_checked`). Any other integrated
 /// loop is run again at a hundredth of its tolerances (rk4 by dop853-regions at
 /// [`RK4_CHECK_RTOL`]) and its bar is twice the change, plus what rounding of the start may put
 /// on it ([`conditioning`]) and the check's own `rtol` of the period. Where the method keeps
@@ -84,7 +84,7 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 /// unevenly across the wave's shocks (the plain methods, seen up to 4.7 times beyond a single
 /// change). An `ok` loop whose bar exceeds [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or
 /// whose check did not close, is `uncertain`, and keeps its period and bar; a check may take at
-/// most a hundred times the run's steps ([`rerun_budget`]). The closed form carries its
+/// most a hundred times the run's steps (`rerun_budget`). The closed form carries its
 /// quadrature's estimate and what rounding of its crossings may put on it
 /// ([`crate::reference::Piece::time_bar`]).
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
@@ -252,7 +252,7 @@ fn earn(settings: &Settings, mut r: LoopResult, bar: f64, period: f64) -> LoopRe
     r
 }
 
-/// [`sweep`] with every loop's error bar ([`measure_checked`]).
+/// [`super::sweep`] with every loop's error bar ([`measure_checked`]).
 pub fn sweep_checked(
     tracer: &Tracer,
     starts: &[f64],

@@ -337,7 +337,7 @@ impl Loop {
 }
 
 /// Measures one loop by `solver`. A region method's loop that never entered a region its
-/// closed form passes through is `missed-wave` ([`status::skipped`]).
+/// closed form passes through is `missed-wave` (`status::skipped`).
 pub fn measure_with(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let settings = match solver {
         Solver::Exact { t_max } => return exact_until(tracer, y0, what, *t_max),

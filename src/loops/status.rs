@@ -182,7 +182,7 @@ const WALL_SHARE: f64 = 1e-2;
 /// formulas of the cell's own coordinates: against a 40-digit quadrature of the closed-form
 /// path (`tests/tools/mp_small_loop.py`; small grains, Λ = 0.05, 1:99) dop853-regions at rtol
 /// 1e-12 and 1e-13 came out `1e-2 ε W/d` off at `d = 1e-6, 1e-5, 1e-4 W` (2e-12 of the period
-/// at 1e-6 W, the same at both tolerances and 3.9-5.5 times its bar). [`WALL_ROUNDING`] times
+/// at 1e-6 W, the same at both tolerances and 3.9-5.5 times its bar). `WALL_ROUNDING` times
 /// `ε W/d` is added.
 ///
 /// A loop that never meets the wave (every bulk loop) moves with the bulk (4.16)-(4.17) and

@@ -93,7 +93,7 @@ fn loop_cuts(species: Species, wave: Option<&Wave>, width: f64) -> Vec<f64> {
 }
 
 /// The ends of the stretches of the midline that the integrals over starts take one by one:
-/// the species' domain cut at every point of [`midline_cuts`] and [`loop_cuts`].
+/// the species' domain cut at every point of [`midline_cuts`] and `loop_cuts`.
 pub fn stretches_cuts(tracer: &Tracer, wave: Option<&Wave>) -> Vec<f64> {
     let species = tracer.species();
     let cell = tracer.cell();

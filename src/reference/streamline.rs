@@ -89,7 +89,7 @@ pub fn bulk_period(cell: &Cell, y0: f64) -> f64 {
 /// (6.28) and the eye chord (6.33) are straight lines, and the shocks (6.25), (6.31) read
 /// `ψ = -(√(Λ|ξ - ξ_0|) - √(-ψ_0))²` about A and C. The time of a piece is the streamline's time
 /// from its left turning point to each end, so the pieces add up to the period of
-/// [`exact_loop`] to rounding.
+/// [`super::exact_loop`] to rounding.
 pub fn streamline_by_region(
     wave: &Wave,
     y0: f64,

@@ -1,5 +1,5 @@
 //! Recording 3-D paths to MCAP for Foxglove and the `mcap` readers, written as a stream while
-//! the samples are made ([`Recorder`], a [`SampleSink`]).
+//! the samples are made ([`Recorder`], a [`crate::paths::SampleSink`]).
 //!
 //! Channels:
 //! - `/scene`: a `foxglove.SceneUpdate` per species at `t̃ = 0` that stays: the release line
@@ -26,8 +26,8 @@
 //! with the crate's indexes, summary and CRCs.
 //!
 //! The pieces: [`limits`] (the time base and the bytes a recording takes), [`scene`] (the
-//! Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds), [`line`] (the line's measures),
-//! [`samples`] (the samples' schema and their hand-written encoder), [`metadata`] (the file's
+//! Foxglove scene at `t̃ = 0`), [`playback`] (the point clouds), [`line`](mod@line) (the line's measures),
+//! [`samples`] (the samples' schema and their hand-written encoder), [`metadata`](mod@metadata) (the file's
 //! metadata record) and [`recorder`] (the [`SampleSink`](crate::paths::SampleSink) with its
 //! writer thread). What was recorded is summed up by the JSON and notes exporters.
 
