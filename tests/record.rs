@@ -516,11 +516,13 @@ fn sized(
 }
 
 /// The disk a recording is checked against is an upper bound on what it writes, and a close
-/// one: within 5 % uncompressed (the layouts are counted, not averaged), within 1.5× compressed,
+/// one: within 5 % uncompressed (the layouts are counted, not averaged), within 1.6× compressed
+/// (zstd took a third off the 150-tracer case, 1.55×, once the playback clouds came at a
+/// display's rate; 1.47× when every sample had one),
 /// for one tracer with many samples (where the per-message costs dominate), a few tracers (where
 /// the fixed parts do), many tracers, and a bulk-only release without `φ^s`.
 #[test]
-fn the_recording_size_bound_holds_and_stays_within_one_and_a_half_times() {
+fn the_recording_size_bound_holds_and_stays_close() {
     use stripes::tracer::Species::{Bulk, Large, Small};
     let all = [Bulk, Small, Large];
     let cases: [(&[_], (usize, f64, f64), Compression); 6] = [
@@ -534,7 +536,7 @@ fn the_recording_size_bound_holds_and_stays_within_one_and_a_half_times() {
     for (species, size, c) in cases {
         let (bound, real) = sized(species, size, c, None).unwrap();
         let ratio = bound as f64 / real as f64;
-        let most = if c == Compression::None { 1.05 } else { 1.5 };
+        let most = if c == Compression::None { 1.05 } else { 1.6 };
         assert!(
             (1.0..=most).contains(&ratio),
             "{species:?} {size:?} {c:?}: bound {bound} for {real} bytes ({ratio:.3}×)"
@@ -561,4 +563,59 @@ fn a_recording_that_does_not_fit_is_refused_once_its_surface_is_known() {
         "{text} / {all}"
     );
     assert!(sized(&[Small], size, Compression::None, Some(bound)).is_ok());
+}
+
+/// Playback clouds come at most `MAX_FRAME_RATE` a second of log time (a display's rate), and
+/// at the last sample, while the samples keep every sample time: at `dt = 0.01` a cloud every
+/// second sample. Each cloud's tracers are the samples at its own time.
+#[test]
+fn playback_clouds_come_at_a_display_s_rate_and_hold_the_samples_of_their_time() {
+    use stripes::export::mcap::playback::{MAX_FRAME_RATE, frame_count, frame_stride, is_frame};
+    assert_eq!(frame_stride(0.01), 2);
+    assert_eq!(frame_stride(0.02), 1);
+    assert_eq!(frame_stride(1.0 / MAX_FRAME_RATE), 1);
+    assert_eq!(frame_stride(0.001), 17);
+    assert_eq!(frame_count(26, 2), 14);
+    assert_eq!(frame_count(25, 2), 13);
+    assert_eq!(frame_count(1, 5), 1);
+    let (data, bytes) = record(4, 0.25, 0.01, Compression::None);
+    let samples = data.samples;
+    assert_eq!(samples, 26);
+    // Tracer 0's sample and cloud point by species and log time.
+    let mut sample: HashMap<(String, u64), [f32; 3]> = HashMap::new();
+    let mut clouds: HashMap<String, Vec<(u64, [f32; 3])>> = HashMap::new();
+    for m in mcap::MessageStream::new(&bytes).unwrap() {
+        let m = m.unwrap();
+        let desc = descriptor(m.channel.schema.as_ref().unwrap());
+        let v = DynamicMessage::decode(desc, &m.data[..]).unwrap();
+        let topic = m.channel.topic.clone();
+        if let Some(s) = topic.strip_prefix("/playback/") {
+            let cloud = field(&v, "data").as_bytes().unwrap().to_vec();
+            clouds
+                .entry(s.to_string())
+                .or_default()
+                .push((m.log_time, cloud_point(&cloud, 0).0));
+        } else if let Some(s) = topic.strip_prefix("/tracers/") {
+            let first = list(&v, "tracers")
+                .iter()
+                .map(|t| msg(t).clone())
+                .find(|t| num(t, "id") == 0.0)
+                .expect("tracer 0");
+            sample.insert((s.to_string(), m.log_time), xyz(&first).map(|c| c as f32));
+        }
+    }
+    let want: Vec<u64> = (0..samples)
+        .filter(|&k| is_frame(k, 2, samples - 1))
+        .map(|k| stripes::export::mcap::log_time(k as f64 * 0.01))
+        .collect();
+    assert_eq!(want.len(), 14);
+    assert_eq!(clouds.len(), 3);
+    for (s, frames) in &clouds {
+        let times: Vec<u64> = frames.iter().map(|f| f.0).collect();
+        assert_eq!(times, want, "{s}");
+        for (t, p) in frames {
+            assert_eq!(Some(p), sample.get(&(s.clone(), *t)), "{s} at {t}");
+        }
+    }
+    assert_eq!(sample.len(), 3 * samples);
 }

@@ -4,8 +4,8 @@
 //!
 //! The size is counted from the encoders' own layouts rather than from a measured average, so
 //! that it is an upper bound that stays close: a recording without compression comes within a
-//! few per cent of it (tested), and compression only takes bytes away (zstd a quarter at most
-//! on these binary floats, so the bound stays within 1.5× of what is written).
+//! few per cent of it (tested), and compression only takes bytes away (zstd a third at most
+//! on these binary floats, so the bound stays within 1.6× of what is written).
 
 use super::playback::{TRAIL_POINTS, cloud_header};
 use crate::paths::{PathsData, Release, RoomError};
@@ -109,22 +109,29 @@ fn cloud_bytes(s: usize, points: u64, t_end: f64) -> Option<u64> {
     (header.len() as u64 + 1 + varint_len(data)).checked_add(data)
 }
 
-/// What the sample stream of a recording takes, records and indexes included: per species and
-/// sample time, a samples message and a playback cloud.
+/// What the sample stream of a recording takes, records and indexes included: per species, a
+/// samples message at every sample time and a playback cloud at every frame
+/// ([`super::playback::frame_count`]).
 fn stream_bytes(
     species: &[crate::tracer::Species],
-    (tracers, samples, t_end): (u64, u64, f64),
+    (tracers, samples, dt, t_end): (u64, u64, f64, f64),
     phi: bool,
 ) -> Option<u64> {
     let points = tracers.checked_mul(1 + TRAIL_POINTS as u64)?;
+    let frames = super::playback::frame_count(samples, super::playback::frame_stride(dt));
     let mut per_time = 0u64;
+    let mut per_frame = 0u64;
     for (s, sp) in species.iter().enumerate() {
         per_time = per_time
             .checked_add(samples_message_bytes(tracers, sp.name(), phi))?
+            .checked_add(RECORD_BYTES)?;
+        per_frame = per_frame
             .checked_add(cloud_bytes(s, points, t_end)?)?
-            .checked_add(2 * RECORD_BYTES)?;
+            .checked_add(RECORD_BYTES)?;
     }
-    samples.checked_mul(per_time)
+    samples
+        .checked_mul(per_time)?
+        .checked_add(frames.checked_mul(per_frame)?)
 }
 
 /// The recording's size at most, given its scene messages' bytes (`scene`, `scene_messages`).
@@ -148,7 +155,12 @@ impl Release {
     pub fn file_needed(&self) -> Option<u64> {
         let stream = stream_bytes(
             &self.species,
-            (self.tracers as u64, self.samples() as u64, self.t_end),
+            (
+                self.tracers as u64,
+                self.samples() as u64,
+                self.dt,
+                self.t_end,
+            ),
             true,
         )?;
         file_bound(
@@ -194,7 +206,7 @@ impl PathsData {
         let tracers = self.tracers_per_species();
         let stream = stream_bytes(
             &species,
-            (tracers as u64, self.samples as u64, self.t_end),
+            (tracers as u64, self.samples as u64, self.dt, self.t_end),
             self.wave.is_some(),
         )?;
         file_bound(

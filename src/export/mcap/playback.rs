@@ -11,6 +11,40 @@ pub const TRAIL_POINTS: usize = 3;
 /// [`crate::paths::HISTORY_SAMPLES`] samples).
 pub const TRAIL_SPAN: f64 = 0.3;
 
+/// The most playback clouds a second of log time (one `t̃`): a display's rate. At 1× a viewer
+/// draws at most this many frames a second whatever the recording holds, so a cloud at every
+/// sample of `dt = 0.01` (100 a second) was half of it never drawn, and the clouds were 58 %
+/// of the 1,000-tracer recording. The samples themselves (`/tracers/<species>`) keep every
+/// sample time.
+pub const MAX_FRAME_RATE: f64 = 60.0;
+
+/// Every how many samples of interval `dt` a playback cloud is written: the fewest that keep
+/// the clouds at most [`MAX_FRAME_RATE`] a second of log time.
+pub fn frame_stride(dt: f64) -> usize {
+    let stride = (1.0 / (MAX_FRAME_RATE * dt) * (1.0 - 1e-12)).ceil();
+    if stride.is_finite() && stride >= 1.0 {
+        stride.min(usize::MAX as f64) as usize
+    } else {
+        1
+    }
+}
+
+/// Whether sample `k` of a recording whose last sample is `last` gets a playback cloud: every
+/// `stride`-th, and the last, so that playback ends where the samples do.
+pub fn is_frame(k: usize, stride: usize, last: usize) -> bool {
+    k.is_multiple_of(stride) || k == last
+}
+
+/// How many of `samples` sample times get a playback cloud ([`is_frame`]).
+pub fn frame_count(samples: u64, stride: usize) -> u64 {
+    if samples == 0 {
+        return 0;
+    }
+    let stride = stride.max(1) as u64;
+    let last = samples - 1;
+    last / stride + 1 + u64::from(!last.is_multiple_of(stride))
+}
+
 /// The sample times of the trail behind sample `k`, newest first, as far as `block` holds them.
 fn trail(block: &ByTime, k: usize, trail_stride: usize) -> Vec<usize> {
     (1..=TRAIL_POINTS)

@@ -3,7 +3,7 @@
 //! the end.
 
 use super::line::{LineMeasures, line_message};
-use super::playback::{TRAIL_POINTS, TRAIL_SPAN, encode_cloud};
+use super::playback::{TRAIL_POINTS, TRAIL_SPAN, encode_cloud, is_frame};
 use super::samples::{TracerSamples, encode_samples};
 use super::{RecordError, log_time, metadata, scene_updates};
 use crate::paths::{Frames, PathsData, SampleSink, SinkError};
@@ -73,7 +73,13 @@ struct Channels {
     width: f64,
     wave: Option<crate::wave::Wave>,
     trail_stride: usize,
+    /// A playback cloud every this many samples, and at the last ([`super::playback::is_frame`]).
+    frame_stride: usize,
+    last_sample: usize,
 }
+
+/// One sample time's messages, per species: the samples and, at a frame, the playback cloud.
+type PerSpecies = Vec<(Vec<u8>, Option<Vec<u8>>)>;
 
 /// A message ready to write.
 struct Encoded {
@@ -268,6 +274,8 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
             // A trail reaches back as far as the samples a block carries before its first.
             trail_stride: ((TRAIL_SPAN / TRAIL_POINTS as f64 / data.dt).round() as usize)
                 .clamp(1, crate::paths::HISTORY_SAMPLES / TRAIL_POINTS),
+            frame_stride: super::playback::frame_stride(data.dt),
+            last_sample: data.samples.saturating_sub(1),
         });
         self.seconds += t0.elapsed().as_secs_f64();
         Ok(())
@@ -333,12 +341,25 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         let batch = (BATCH_BYTES / (BYTES_PER_TRACER_FRAME * tracers).max(1)).clamp(1, 32);
         for first in (frames.k0..frames.k0 + frames.len).step_by(batch) {
             let ks: Vec<usize> = (first..(first + batch).min(frames.k0 + frames.len)).collect();
-            let encoded: Vec<Vec<(Vec<u8>, Vec<u8>)>> = ks
+            let encoded: Vec<PerSpecies> = ks
                 .par_iter()
                 .map(|&k| {
                     let ns = log_time(k as f64 * frames.dt);
+                    let frame = is_frame(k, c.frame_stride, c.last_sample);
                     (0..c.species.len())
                         .map(|s| {
+                            let cloud = frame
+                                .then(|| {
+                                    encode_cloud(
+                                        &frames.blocks[s],
+                                        s,
+                                        k,
+                                        ns,
+                                        (c.trail_stride, c.width),
+                                    )
+                                })
+                                .transpose()
+                                .map_err(|e| RecordError::Protobuf(Box::new(e)))?;
                             Ok((
                                 encode_samples(
                                     &frames.blocks[s],
@@ -347,14 +368,7 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                                     c.species[s],
                                     c.wave.as_ref(),
                                 ),
-                                encode_cloud(
-                                    &frames.blocks[s],
-                                    s,
-                                    k,
-                                    ns,
-                                    (c.trail_stride, c.width),
-                                )
-                                .map_err(|e| RecordError::Protobuf(Box::new(e)))?,
+                                cloud,
                             ))
                         })
                         .collect::<Result<Vec<_>, RecordError>>()
@@ -365,12 +379,14 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
                 let log_time = log_time(k as f64 * frames.dt);
                 for (s, (samples, cloud)) in per_species.into_iter().enumerate() {
                     let sequence = k as u32;
-                    batch.push(Encoded {
-                        channel_id: c.playback[s],
-                        sequence,
-                        log_time,
-                        bytes: cloud,
-                    });
+                    if let Some(cloud) = cloud {
+                        batch.push(Encoded {
+                            channel_id: c.playback[s],
+                            sequence,
+                            log_time,
+                            bytes: cloud,
+                        });
+                    }
                     batch.push(Encoded {
                         channel_id: c.tracers[s],
                         sequence,
