@@ -237,9 +237,10 @@ fn exact_loops_report_no_work_and_mirror_for_50_50() {
 /// estimate, the square of its last change, was taken as if the integrand were of order 1,
 /// where `1/|v|` is 1e4, and came to 2.4e-14 against the 1.8e-15 allowed; scaled, and allowed a
 /// tenth of what rounding of the crossings puts on the bar, it is now 1.5e-13 from the
-/// reference, inside a bar of 1.8e-11.
+/// reference, inside a bar of 3.4e-11.
 #[test]
 fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
+    let mut ratios = Vec::new();
     for (small_fraction, species, y0, reference) in [
         (
             0.5,
@@ -275,9 +276,13 @@ fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_referenc
         let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
         let off = (t - reference).abs();
         assert!(off <= bar, "{species:?} {y0}: off by {off:e}, bar {bar:e}");
-        // Not a useless bar: rounding of the crossings next to the centre dominates it.
-        assert!(bar <= 1e-3 * t, "{species:?} {y0}: bar {bar:e} of {t:e}");
+        // Not a useless bar: rounding of the start and the crossings next to the centre
+        // dominates it (6e-5 of the period is what a double start leaves at 1e-11 from A).
+        assert!(bar <= 1e-2 * t, "{species:?} {y0}: bar {bar:e} of {t:e}");
+        ratios.push(bar / off.max(100.0 * f64::EPSILON * t));
     }
+    ratios.sort_by(f64::total_cmp);
+    assert!(ratios[ratios.len() / 2] <= 100.0, "bar / error {ratios:?}");
 }
 
 /// A loop out of the quadrature's reach says how far: the summed estimate against the share
@@ -351,6 +356,56 @@ fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
         assert!(
             bar <= 100.0 * (t - reference).abs().max(100.0 * f64::EPSILON * t),
             "{what}"
+        );
+    }
+}
+
+/// Cases an adversarial round found outside the closed form's bar against the 40-digit tool
+/// (`tests/tools/mp_small_loop.py`, `--large` for large grains; converged to 1e-20): the eye's
+/// far end next to the midline at Λ = 0.3 (2.4 times outside), a loop from `1e-7 W` passing C
+/// at about that distance (1.2), large grains `1e-10` from C at Λ = 0.05 (2.1: the start's
+/// rounding) and small grains `1e-10` from A at Λ = 0.05, 90:10 (1.8: the crossings' rounding
+/// at small Λ). Each is now `ok` and inside its bar.
+#[test]
+fn the_closed_form_s_bar_covers_ends_by_the_midline_the_start_s_rounding_and_small_lambda() {
+    for (lambda, small_fraction, species, y0, reference) in [
+        (
+            0.3,
+            0.5,
+            Species::Small,
+            0.24677908578171076,
+            6.593865207118227,
+        ),
+        (1.5, 0.5, Species::Small, 1.85e-7, 21.14289099109784),
+        (
+            0.05,
+            0.7,
+            Species::Large,
+            1.8295028565420837,
+            10.568426726820265,
+        ),
+        (
+            0.05,
+            0.1,
+            Species::Small,
+            0.002741003638091414,
+            12.9743117947034,
+        ),
+    ] {
+        let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        let r = exact(&tracer, y0, Measure::Period);
+        assert_eq!(
+            r.status,
+            Status::Ok,
+            "{lambda} {species:?} {y0}: {:?}",
+            r.reason
+        );
+        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+        let off = (t - reference).abs();
+        assert!(
+            off <= bar,
+            "{lambda} {species:?} {y0}: off by {off:e}, bar {bar:e}"
         );
     }
 }

@@ -194,7 +194,7 @@ fn exact_and_dop853_regions_agree_over_a_grid() {
 /// there, and flags at most a quarter of the starts for any reason but the start's own rounding
 /// (`ill-conditioned`, which `loops::conditioning` decides before any work). Since the closed
 /// form reaches loops down to 1e-11 of the cell from a fan centre, the study counts those too,
-/// and rounding flags most of them: at 50:50 99 of 346 results are flagged, 94 of them so.
+/// and rounding flags most of them: at 50:50 103 of 354 results are flagged, 99 of them so.
 #[test]
 fn the_default_method_is_never_silently_wrong_on_the_approach() {
     use stripes::flow::Flow;

@@ -42,7 +42,7 @@ fn sibling(m: crate::integrate::Method) -> Option<crate::integrate::Method> {
 }
 
 /// Whether `y0` lies within [`FAN_NEIGHBOURHOOD`]` W` of a fan centre or its mirror.
-fn next_to_fan_centre(tracer: &Tracer, y0: f64) -> bool {
+pub(super) fn next_to_fan_centre(tracer: &Tracer, y0: f64) -> bool {
     let Some(w) = tracer.wave() else {
         return false;
     };

@@ -178,9 +178,25 @@ pub(super) fn turning_span(
     };
     // With `d = D u²`, the integrand changes where `d` reaches the turning point's distance
     // from its wall, at `u = √(δ/D)`, and within `δ/(2D)` of `u = 1` for an end `δ` from one.
+    // It also changes fast where `q` (the line's height above the midline's curve, per unit
+    // of `d`) nearly vanishes at an end, as `1/√q`: where the line is nearly tangent to the
+    // midline curve at its turning point (on the scale `√(|q₀|/Δq)` in `u`), or meets it again
+    // just beyond its far end (`|q₁|/(2Δq)`). Seen: the eye's straight path at Λ = 0.3, 50:50,
+    // small grains 1e-5 beyond A, whose far end lies where `q` is 9e-5 of its value at the
+    // turning point; one rule over the piece left each eye half 5e-12 low with an estimate of
+    // 1.3e-12, and the period 2.4 times outside its bar against a 40-digit reference; split
+    // towards that end, the period is 1.1e-13 from it.
+    let q0 = cell.s_quotient(xi_t, 0.0) + 4.0 * m;
+    let q1 = cell.s_quotient(xi_t, sigma * d_total) + 4.0 * m;
+    let span_q = q0.abs().max(q1.abs());
+    let (tangent_a, tangent_b) = if span_q > 0.0 {
+        ((q0.abs() / span_q).sqrt(), q1.abs() / (2.0 * span_q))
+    } else {
+        (1.0, 1.0)
+    };
     let scales = (
-        (cell.wall_distance(xi_t) / d_total).sqrt(),
-        cell.wall_distance(xi_t + sigma * d_total) / (2.0 * d_total),
+        (cell.wall_distance(xi_t) / d_total).sqrt().min(tangent_a),
+        (cell.wall_distance(xi_t + sigma * d_total) / (2.0 * d_total)).min(tangent_b),
     );
     let (time, time_error) = quad_split(|u| parts(u).0, (0.0, 1.0), scales);
     let (x, _) = quad_split(|u| parts(u).1, (0.0, 1.0), scales);
@@ -260,9 +276,23 @@ pub(super) fn regular_span(
         let z = 0.5 + pm * 0.5 * ((s + 4.0 * p) / s).max(0.0).sqrt();
         (dt, dt * frame.u(z))
     };
+    // Besides the walls, an end where the path nearly meets the midline (`s + 4ψ` small, as
+    // where a loop from `d` off a wall passes C at about `d`) makes `1/|v|` grow there like
+    // the inverse square root of the distance: on the scale `(g_mid/g_end)²` of the piece for
+    // an integrand `g`. Seen: small grains `1e-7 W` from the left wall at 50:50, whose upper
+    // fan ends 2e-7 from C, 1.9e-11 low with an estimate of 4.5e-12 over one rule.
+    let g_mid = parts(0.5 * (lo + hi)).0;
+    let near_midline = |x: f64| {
+        let g = parts(x).0;
+        if g.is_finite() && g > 0.0 && g_mid.is_finite() {
+            (g_mid / g).powi(2).min(1.0)
+        } else {
+            0.0
+        }
+    };
     let scales = (
-        cell.wall_distance(lo) / (hi - lo),
-        cell.wall_distance(hi) / (hi - lo),
+        (cell.wall_distance(lo) / (hi - lo)).min(near_midline(lo)),
+        (cell.wall_distance(hi) / (hi - lo)).min(near_midline(hi)),
     );
     let (time, time_error) = quad_split(|x| parts(x).0, (lo, hi), scales);
     let (x, _) = quad_split(|x| parts(x).1, (lo, hi), scales);
