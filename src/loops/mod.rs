@@ -202,38 +202,13 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     let reason = e.as_ref().err().map(|e| e.to_string());
     let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
-        // The quadrature's own estimate over the pieces, what rounding of their crossings may
-        // put on them, the rounding of the period itself, and next to a fan centre what the
-        // rounding of the start does ([`start_rounding`]).
-        let start = if bars::next_to_fan_centre(tracer, y0) {
-            match start_rounding(tracer, y0, e.period) {
-                Ok(b) => b,
-                Err(why) => {
-                    return LoopResult::new(tracer, y0, Status::OutOfReach, Stats::default())
-                        .because(Some(why));
-                }
+        let bar = match bars::exact_bar(tracer, y0, &e) {
+            Ok(b) => b,
+            Err(why) => {
+                return LoopResult::new(tracer, y0, Status::OutOfReach, Stats::default())
+                    .because(Some(why));
             }
-        } else {
-            0.0
         };
-        // A crossing is where two curves of `(ξ, ψ)` meet: `ξ = ξ_X + (ψ - ψ_X)/slope`, with
-        // slopes that differ by about Λ (the lead characteristics (6.22), (6.28) against a
-        // streamline). Its rounding is then `ε|ψ|/Λ` as well as `ε|ξ|`, so each piece's
-        // rounding (counted from `ε|ξ|`, [`crate::reference::Piece::time_bar`]) is taken
-        // `1 + |ψ|/(Λ|ξ|)` times. Seen: small grains 1e-10 of the cell from A at Λ = 0.05,
-        // 90:10 (A 1.5e-3 W from the wall), 2.7 times outside the bar counted from `ε|ξ|`.
-        let lambda = tracer.wave().map_or(f64::INFINITY, |w| w.lambda);
-        let bar = e
-            .pieces
-            .iter()
-            .map(|p| {
-                let psi = p.psi_start.abs().max(p.psi_end.abs());
-                let xi = p.xi_start.abs().max(p.xi_end.abs()).max(f64::MIN_POSITIVE);
-                p.time_error + p.rounding * (1.0 + psi / (lambda * xi))
-            })
-            .sum::<f64>()
-            + bars::CHECK_ULPS * f64::EPSILON * e.period
-            + start;
         if !bar.is_finite() {
             let why = format!("its error bar {} is not a finite number", shown(bar));
             return LoopResult::new(tracer, y0, Status::OutOfReach, Stats::default())
@@ -256,51 +231,6 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     }
     r
 }
-
-/// How far the closed-form period from `y0` may be moved by the rounding of its start: the
-/// loop is the streamline `ψ_m(y0) = -sin(πy0/W)/4` (6.7), which double arithmetic holds only to
-/// a few ulps, and next to a fan centre the period hangs on the start's last bits (its loop
-/// through the fans changes on the scale of the distance to A or C). Measured as the change of
-/// the period over [`START_ULPS`] ulps of `y0` (inwards, or outwards where inwards is out of
-/// reach), per ulp, times the ulps of `y0` that `4ε|ψ_m|` amounts to (at least 2, at most 64).
-/// Seen (an adversarial round against `tests/tools/mp_small_loop.py`): small grains `1e-11`
-/// from A at Λ = 0.05, 90:10, 1.06e-10 off with a bar of 1.07e-11, and 24 more such starts at
-/// Λ = 0.05 and 0.3 up to 5.6 times outside; one ulp of `y0` moved such a period by up to 8
-/// times its bar.
-fn start_rounding(tracer: &Tracer, y0: f64, period: f64) -> Result<f64, String> {
-    let cell = tracer.cell();
-    let step = START_ULPS * y0.abs().max(f64::MIN_POSITIVE) * f64::EPSILON;
-    let (lo, hi) = tracer.domain();
-    let inwards = if y0 - lo < hi - y0 { step } else { -step };
-    let other = [y0 + inwards, y0 - inwards]
-        .into_iter()
-        .filter(|&y| y > lo && y < hi)
-        .find_map(|y| {
-            crate::reference::exact_loop(tracer, y)
-                .ok()
-                .map(|e| e.period)
-        })
-        .ok_or_else(|| {
-            format!(
-                "the rounding of the start cannot be measured: the closed form does not reach \
-                 the starts {} ulps either side of it",
-                START_ULPS
-            )
-        })?;
-    let per_ulp = (other - period).abs() / START_ULPS;
-    let psi = cell.psi_mid(y0).abs();
-    let slope = cell.dpsi_mid(y0).abs() * y0.abs() * f64::EPSILON;
-    let ulps = if slope > 0.0 {
-        (4.0 * f64::EPSILON * psi / slope).clamp(2.0, 64.0)
-    } else {
-        64.0
-    };
-    Ok(per_ulp * ulps)
-}
-
-/// The ulps of `y0` over which [`start_rounding`] measures the period's change: enough that the
-/// change is the period's slope and not the two loops' own rounding.
-const START_ULPS: f64 = 16.0;
 
 /// [`exact`], with a loop longer than `t_max` reported as `no-return`, as an integrator
 /// stopped at `t_max` would report it.
