@@ -322,7 +322,9 @@ fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
     assert_eq!(r.status, Status::OutOfReach);
     let why = r.reason.unwrap();
     assert!(
-        why.contains(piece) && why.contains("1e-12") && why.contains("a tenth of what rounding"),
+        why.contains(piece)
+            && why.contains("1e-12")
+            && why.contains(&format!("a tenth of the {rounding:e} that rounding")),
         "{why}"
     );
 }

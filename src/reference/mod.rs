@@ -125,8 +125,8 @@ pub enum ReferenceError {
     #[error(
         "y0 = {y0}: outside the reach of the closed-form paths: the quadrature of the time along \
          the path did not converge: its error estimate {estimate:e} is over both {share:e} of the \
-         period it gives, {period}, and a tenth of what rounding of its crossings may put on \
-         it, {rounding:e} (the largest part, {largest:e}, in its {piece} piece)"
+         period it gives, {period}, and a tenth of the {rounding:e} that rounding of its \
+         crossings may put on it (the largest part, {largest:e}, in its {piece} piece)"
     )]
     Unconverged {
         y0: f64,
