@@ -85,9 +85,8 @@ pub const CHECK_RTOL_FLOOR: f64 = 1e-14;
 /// unevenly across the wave's shocks (the plain methods, seen up to 4.7 times beyond a single
 /// change). An `ok` loop whose bar exceeds [`ERROR_BAR_MULTIPLE`] `× rtol` of its period, or
 /// whose check did not close, is `uncertain`, and keeps its period and bar; a check may take at
-/// most a hundred times the run's steps (`rerun_budget`). The closed form carries its
-/// quadrature's estimate and what rounding of its crossings may put on it
-/// ([`crate::reference::Piece::time_bar`]).
+/// most a hundred times the run's steps (`rerun_budget`). The closed form carries its own
+/// bar (`exact_bar`, as [`super::exact`] gives it).
 pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure) -> LoopResult {
     let Solver::Integrate(settings) = solver else {
         return measure_with(tracer, y0, solver, what);
@@ -267,21 +266,9 @@ pub(super) fn exact_bar(
     } else {
         0.0
     };
-    // A crossing is where two curves of `(ξ, ψ)` meet: `ξ = ξ_X + (ψ - ψ_X)/slope`, with
-    // slopes that differ by about Λ (the lead characteristics (6.22), (6.28) against a
-    // streamline). Its rounding is then `ε|ψ|/Λ` as well as `ε|ξ|`, so each piece's
-    // rounding (counted from `ε|ξ|`, [`crate::reference::Piece::time_bar`]) is taken
-    // `1 + |ψ|/(Λ|ξ|)` times. Seen: small grains 1e-10 of the cell from A at Λ = 0.05,
-    // 90:10 (A 1.5e-3 W from the wall), 2.7 times outside the bar counted from `ε|ξ|`.
+    // Bulk loops meet no wave, and their pieces have no crossings to round.
     let lambda = tracer.wave().map_or(f64::INFINITY, |w| w.lambda);
-    Ok(e.pieces
-        .iter()
-        .map(|p| {
-            let psi = p.psi_start.abs().max(p.psi_end.abs());
-            let xi = p.xi_start.abs().max(p.xi_end.abs()).max(f64::MIN_POSITIVE);
-            p.time_error + p.rounding * (1.0 + psi / (lambda * xi))
-        })
-        .sum::<f64>()
+    Ok(e.pieces.iter().map(|p| p.time_bar_at(lambda)).sum::<f64>()
         + CHECK_ULPS * f64::EPSILON * e.period
         + start)
 }

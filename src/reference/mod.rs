@@ -82,6 +82,22 @@ impl Piece {
     pub fn time_bar(&self) -> f64 {
         self.time_error + self.rounding
     }
+
+    /// [`Piece::time_bar`] with the rounding of its crossings at small Λ: a crossing is where
+    /// two curves of `(ξ, ψ)` meet, `ξ = ξ_X + (ψ - ψ_X)/slope`, with slopes that differ by
+    /// about Λ (the lead characteristics (6.22), (6.28) against a streamline), so it is rounded
+    /// by `ε|ψ|/Λ` as well as the `ε|ξ|` that `rounding` counts, which is taken
+    /// `1 + |ψ|/(Λ|ξ|)` times. Seen: small grains 1e-10 of the cell from A at Λ = 0.05, 90:10
+    /// (A 1.5e-3 W from the wall), 2.7 times outside the bar counted from `ε|ξ|`.
+    pub fn time_bar_at(&self, lambda: f64) -> f64 {
+        let psi = self.psi_start.abs().max(self.psi_end.abs());
+        let xi = self
+            .xi_start
+            .abs()
+            .max(self.xi_end.abs())
+            .max(f64::MIN_POSITIVE);
+        self.time_error + self.rounding * (1.0 + psi / (lambda * xi))
+    }
 }
 
 fn piece(
