@@ -169,12 +169,19 @@ fn lengths(
             let f = if yb > ya { (y - ya) / (yb - ya) } else { 0.0 };
             [0, 1, 2].map(|k| pa[k] + f * (pb[k] - pa[k]))
         };
-        let mut cuts: Vec<f64> = cores
-            .iter()
-            .flatten()
-            .copied()
-            .filter(|&c| c > ya && c < yb)
-            .collect();
+        let cut = |c: &f64| *c > ya && *c < yb;
+        // Almost no segment crosses a core's edge: those that do not build no cut list (one
+        // allocation per segment, per time, four times over).
+        if !cores.iter().flatten().any(cut) {
+            let l = d(pa, pb);
+            if inside(0.5 * (ya + yb)) {
+                core += l;
+            } else {
+                out += l;
+            }
+            continue;
+        }
+        let mut cuts: Vec<f64> = cores.iter().flatten().copied().filter(cut).collect();
         cuts.sort_by(f64::total_cmp);
         let mut from = (ya, *pa);
         for y in cuts.into_iter().chain(std::iter::once(yb)) {

@@ -8,7 +8,7 @@ mod common;
 use common::{adaptive, breakpoints, bulk_period, stripes, text};
 use stripes::flow::{Flow, bagnold};
 use stripes::loops::Solver;
-use stripes::mixing::residence::loop_residence;
+use stripes::mixing::residence::{StartBar, loop_residence};
 use stripes::mixing::{FlowMixing, Params, RegionKey, analyse};
 use stripes::tracer::{Species, Tracer};
 use stripes::wave::{Region, Wave};
@@ -365,7 +365,7 @@ fn each_loop_s_residence_adds_up_to_its_period() {
     for sp in Species::ALL {
         let tracer = Tracer::new(sp, Some(wave), wave.cell);
         for y0 in tracer.even_starts(37) {
-            let Ok(r) = loop_residence(&tracer, Some(&wave), y0, 1e-10) else {
+            let Ok(r) = loop_residence(&tracer, Some(&wave), y0, 1e-10, StartBar::Required) else {
                 continue;
             };
             let regions: f64 = RegionKey::REGIONS.iter().map(|&k| r.time.get(k)).sum();
@@ -390,6 +390,82 @@ fn each_loop_s_residence_adds_up_to_its_period() {
             }
         }
     }
+}
+
+/// A single loop's residence carries the closed form's whole bar, as `stripes period --method
+/// exact` gives it, so that its `period ± time_error` holds where the pieces' own bars did not:
+/// next to a fan centre (the start's rounding) and at small Λ (the crossings'). References:
+/// 40-digit quadratures of the same paths (`tests/tools/mp_small_loop.py`, as in
+/// `tests/reference.rs`).
+#[test]
+fn a_loop_s_residence_carries_the_closed_form_s_bar_next_to_fan_centres_and_at_small_lambda() {
+    let mut outside_pieces_bars = 0;
+    for (lambda, f, species, y0, reference) in [
+        (
+            1.5,
+            0.5,
+            Species::Large,
+            1.2179343432964291,
+            0.001843036817972155,
+        ),
+        (
+            1.5,
+            0.7,
+            Species::Large,
+            1.5030509912798233,
+            9.589247738588999e-5,
+        ),
+        (
+            1.5,
+            0.5,
+            Species::Small,
+            0.632065719909151,
+            7.330872250997328e-6,
+        ),
+        (1.5, 0.7, Species::Small, 0.8525032397435, 5.247500639554085),
+        (
+            0.05,
+            0.1,
+            Species::Small,
+            0.002741003638091414,
+            12.9743117947034,
+        ),
+        (
+            0.05,
+            0.7,
+            Species::Large,
+            1.8295028565420837,
+            10.568426726820265,
+        ),
+    ] {
+        let wave = Wave::solve(lambda, 1.85, f).unwrap();
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        let r = loop_residence(&tracer, Some(&wave), y0, 1e-10, StartBar::Required).unwrap();
+        let off = (r.period - reference).abs();
+        let at = format!("{lambda} {f} {species:?} {y0}");
+        assert!(
+            off <= r.time_error,
+            "{at}: off by {off:e}, bar {:e}",
+            r.time_error
+        );
+        let e = stripes::loops::exact(&tracer, y0, stripes::loops::Measure::Period);
+        let (t, bar) = (e.period.unwrap(), e.period_error.unwrap());
+        assert!(
+            (r.period - t).abs() <= 1e-14 * t,
+            "{at}: {} vs {t}",
+            r.period
+        );
+        assert!(
+            (r.time_error - bar).abs() <= 1e-6 * bar,
+            "{at}: {:e} vs {bar:e}",
+            r.time_error
+        );
+        let pieces = stripes::reference::exact_loop(&tracer, y0).unwrap().pieces;
+        let pieces_bar: f64 = pieces.iter().map(|p| p.time_bar()).sum();
+        outside_pieces_bars += usize::from(off > pieces_bar);
+    }
+    // The pieces' own bars, which the residence summed before, leave some of these out.
+    assert!(outside_pieces_bars > 0);
 }
 
 #[test]

@@ -254,15 +254,18 @@ fn earn(settings: &Settings, mut r: LoopResult, bar: f64, period: f64) -> LoopRe
 
 /// The closed form's error bar for the loop `e` from `y0`: the quadrature's own estimate over
 /// the pieces, what rounding of their crossings may put on them, the rounding of the period
-/// itself, and next to a fan centre what the rounding of the start does ([`start_rounding`]);
-/// `Err` with the reason where that cannot be measured.
-pub(super) fn exact_bar(
+/// itself, and next to a fan centre what the rounding of the start does ([`start_rounding`],
+/// from neighbouring loops accepted at the quadrature `share` that `e` was, as
+/// [`crate::reference::exact_loop_within`] takes it); `Err` with the reason where that cannot
+/// be measured. The mixing analysis's residence of single loops carries the same bar.
+pub fn exact_bar(
     tracer: &Tracer,
     y0: f64,
     e: &crate::reference::ExactLoop,
+    share: f64,
 ) -> Result<f64, String> {
     let start = if next_to_fan_centre(tracer, y0) {
-        start_rounding(tracer, y0, e.period)?
+        start_rounding(tracer, y0, e.period, share)?
     } else {
         0.0
     };
@@ -283,7 +286,7 @@ pub(super) fn exact_bar(
 /// from A at Λ = 0.05, 90:10, 1.06e-10 off with a bar of 1.07e-11, and 24 more such starts at
 /// Λ = 0.05 and 0.3 up to 5.6 times outside; one ulp of `y0` moved such a period by up to 8
 /// times its bar.
-fn start_rounding(tracer: &Tracer, y0: f64, period: f64) -> Result<f64, String> {
+fn start_rounding(tracer: &Tracer, y0: f64, period: f64, share: f64) -> Result<f64, String> {
     let cell = tracer.cell();
     let step = START_ULPS * y0.abs().max(f64::MIN_POSITIVE) * f64::EPSILON;
     let (lo, hi) = tracer.domain();
@@ -292,7 +295,7 @@ fn start_rounding(tracer: &Tracer, y0: f64, period: f64) -> Result<f64, String> 
         .into_iter()
         .filter(|&y| y > lo && y < hi)
         .find_map(|y| {
-            crate::reference::exact_loop(tracer, y)
+            crate::reference::exact_loop_within(tracer, y, share)
                 .ok()
                 .map(|e| e.period)
         })

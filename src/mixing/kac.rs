@@ -10,7 +10,7 @@
 //! integrated by tanh-sinh, which expects singular ends; one loop is computed per node and
 //! shared by every integrand.
 
-use super::residence::{LoopResidence, loop_residence};
+use super::residence::{LoopResidence, StartBar, loop_residence};
 use super::{RegionKey, Regional};
 use crate::loops::{Measure, Solver};
 use crate::mixing::field::{midline_cuts, midline_state};
@@ -113,7 +113,9 @@ pub fn stretches_cuts(tracer: &Tracer, wave: Option<&Wave>) -> Vec<f64> {
 /// as the error (unchecked: an integrator gives no error bar of its own).
 fn node(tracer: &Tracer, wave: Option<&Wave>, solver: &Solver, y0: f64) -> Option<LoopResidence> {
     match solver {
-        Solver::Exact { .. } => loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE).ok(),
+        Solver::Exact { .. } => {
+            loop_residence(tracer, wave, y0, NODE_QUADRATURE_SHARE, StartBar::OrPeriod).ok()
+        }
         Solver::Integrate(settings) => {
             let r = crate::loops::measure_with(tracer, y0, solver, Measure::PeriodAndDrift);
             let (period, drift) = (r.period?, r.drift?);

@@ -396,7 +396,16 @@ impl Plan {
                 let loops = {
                     use rayon::prelude::*;
                     y0.par_iter()
-                        .map(|&y| residence::loop_residence(&tracer, Some(&wave), y, 1e-10).ok())
+                        .map(|&y| {
+                            residence::loop_residence(
+                                &tracer,
+                                Some(&wave),
+                                y,
+                                1e-10,
+                                residence::StartBar::Required,
+                            )
+                            .ok()
+                        })
                         .collect()
                 };
                 SpeciesResidence {

@@ -284,7 +284,7 @@ pub fn unconverged<'a>(
 }
 
 /// The largest quadrature error estimate accepted, relative to the period.
-const QUADRATURE_SHARE: f64 = 1e-12;
+pub const QUADRATURE_SHARE: f64 = 1e-12;
 
 fn finish(
     species: Species,
