@@ -269,3 +269,49 @@ fn starts_next_to_walls_and_fan_centres_are_right_or_flagged() {
         }
     }
 }
+
+/// A fan segment that enters next to a fan centre and runs away from it takes its step cap
+/// again as it goes (`integrate::watch::FanCap`): at Λ = 1e4 (30:70), where the fans are a
+/// few thousandths of the cell across and every loop passes their centres at about that
+/// distance, the cap kept from the entry made a loop cost 30-70 times one at the paper's flow.
+/// Each is still right to the closed form, at a tenth of that work or less. Starts whose loops pass
+/// a centre far closer than that (next to A, C and the starts that graze them) keep the entry's
+/// cap (`integrate::trace::regrows`): grown there, large grains 1e-7 beyond the start grazing A
+/// came out 4.3e-6 of the period long.
+#[test]
+fn a_fan_segment_leaving_a_centre_takes_its_step_cap_again() {
+    let work = |sp: Species, lambda: f64| {
+        let t = tracer(sp, lambda, 1.85, 0.7);
+        let mut rhs = 0;
+        for y0 in t.even_starts(24) {
+            let r = measure(&t, y0, &Settings::default());
+            assert_eq!(r.status, Status::Ok, "Λ = {lambda}, {y0}: {:?}", r.reason);
+            if let Some(truth) = exact(&t, y0, Measure::Period).period {
+                let p = r.period.unwrap();
+                assert!(
+                    rel(p, truth) < 1e-9,
+                    "{sp:?} Λ = {lambda}, {y0}: {p} against {truth}"
+                );
+            }
+            rhs += r.rhs_evals;
+        }
+        rhs as f64
+    };
+    for sp in [Species::Small, Species::Large] {
+        let ratio = work(sp, 1e4) / work(sp, 1.5);
+        // Measured: 3.5 (small) and 7.7 (large).
+        assert!(
+            ratio < 10.0,
+            "{sp:?}: Λ = 1e4 costs {ratio} times the paper's flow"
+        );
+    }
+    let large = tracer(Species::Large, 1.5, 1.85, 0.7);
+    // The large grains' wave is the half-turned one, whose `ξ_A` is the start grazing A.
+    let w = large.wave().unwrap();
+    for d in [1e-7, 1e-8] {
+        let y0 = w.xi_a + d;
+        let truth = exact(&large, y0, Measure::Period).period.unwrap();
+        let r = measure(&large, y0, &Settings::default());
+        assert!(rel(r.period.unwrap(), truth) < 1e-8, "{d}: {r:?}");
+    }
+}
