@@ -395,49 +395,12 @@ fn each_loop_s_residence_adds_up_to_its_period() {
 /// A single loop's residence carries the closed form's whole bar, as `stripes period --method
 /// exact` gives it, so that its `period ± time_error` holds where the pieces' own bars did not:
 /// next to a fan centre (the start's rounding) and at small Λ (the crossings'). References:
-/// 40-digit quadratures of the same paths (`tests/tools/mp_small_loop.py`, as in
-/// `tests/reference.rs`).
+/// 40-digit quadratures of the same paths (`common::MP_REFERENCES`, as `tests/reference.rs`
+/// holds the closed form to them).
 #[test]
 fn a_loop_s_residence_carries_the_closed_form_s_bar_next_to_fan_centres_and_at_small_lambda() {
     let mut outside_pieces_bars = 0;
-    for (lambda, f, species, y0, reference) in [
-        (
-            1.5,
-            0.5,
-            Species::Large,
-            1.2179343432964291,
-            0.001843036817972155,
-        ),
-        (
-            1.5,
-            0.7,
-            Species::Large,
-            1.5030509912798233,
-            9.589247738588999e-5,
-        ),
-        (
-            1.5,
-            0.5,
-            Species::Small,
-            0.632065719909151,
-            7.330872250997328e-6,
-        ),
-        (1.5, 0.7, Species::Small, 0.8525032397435, 5.247500639554085),
-        (
-            0.05,
-            0.1,
-            Species::Small,
-            0.002741003638091414,
-            12.9743117947034,
-        ),
-        (
-            0.05,
-            0.7,
-            Species::Large,
-            1.8295028565420837,
-            10.568426726820265,
-        ),
-    ] {
+    for &(lambda, f, species, y0, reference) in &common::MP_REFERENCES {
         let wave = Wave::solve(lambda, 1.85, f).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         let r = loop_residence(&tracer, Some(&wave), y0, 1e-10, StartBar::Required).unwrap();

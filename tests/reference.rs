@@ -241,35 +241,10 @@ fn exact_loops_report_no_work_and_mirror_for_50_50() {
 #[test]
 fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
     let mut ratios = Vec::new();
-    for (small_fraction, species, y0, reference) in [
-        (
-            0.5,
-            Species::Large,
-            1.2179343432964291,
-            0.001843036817972155,
-        ),
-        (
-            0.5,
-            Species::Small,
-            0.632065656703571,
-            0.0018430369700500068,
-        ),
-        (
-            0.7,
-            Species::Large,
-            1.5030509912798233,
-            9.589247738588999e-5,
-        ),
-        (0.5, Species::Small, 0.632065719909151, 7.330872250997328e-6),
-        (
-            0.5,
-            Species::Large,
-            1.2179342800998596,
-            2.318215476074447e-5,
-        ),
-        (0.7, Species::Small, 0.8525032397435, 5.247500639554085),
-    ] {
-        let wave = Wave::solve(1.5, 1.85, small_fraction).unwrap();
+    for &(lambda, small_fraction, species, y0, reference) in
+        &common::MP_REFERENCES[..common::MP_FAN_CENTRE_REFERENCES]
+    {
+        let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         let r = exact(&tracer, y0, Measure::Period);
         assert_eq!(r.status, Status::Ok, "{species:?} {y0}: {:?}", r.reason);
@@ -370,30 +345,9 @@ fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
 /// at small Λ). Each is now `ok` and inside its bar.
 #[test]
 fn the_closed_form_s_bar_covers_ends_by_the_midline_the_start_s_rounding_and_small_lambda() {
-    for (lambda, small_fraction, species, y0, reference) in [
-        (
-            0.3,
-            0.5,
-            Species::Small,
-            0.24677908578171076,
-            6.593865207118227,
-        ),
-        (1.5, 0.5, Species::Small, 1.85e-7, 21.14289099109784),
-        (
-            0.05,
-            0.7,
-            Species::Large,
-            1.8295028565420837,
-            10.568426726820265,
-        ),
-        (
-            0.05,
-            0.1,
-            Species::Small,
-            0.002741003638091414,
-            12.9743117947034,
-        ),
-    ] {
+    for &(lambda, small_fraction, species, y0, reference) in
+        &common::MP_REFERENCES[common::MP_FAN_CENTRE_REFERENCES..]
+    {
         let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         let r = exact(&tracer, y0, Measure::Period);

@@ -1,4 +1,5 @@
-//! Helpers shared by the integration tests: an independent quadrature and a small RNG.
+//! Helpers shared by the integration tests: an independent quadrature, a small RNG and
+//! 40-digit reference periods.
 #![allow(dead_code)]
 
 /// 8-point Gauss-Legendre nodes and weights on [-1, 1].
@@ -137,3 +138,26 @@ pub fn release(tracers: usize, t_end: f64, dt: f64) -> stripes::paths::Release {
         resolution: stripes::paths::MESH_GAP,
     }
 }
+
+/// 40-digit reference periods of closed-form loops (`tests/tools/mp_small_loop.py`, `--large`
+/// for large grains) where the closed form's bar is hardest to earn: `(Λ, small fraction,
+/// species, y0, period)`. Next to the fan centres at Λ = 1.5 (the start's rounding), then ends by
+/// the midline, a wall, and small Λ (the crossings' rounding), from the adversarial rounds.
+pub const MP_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64); 10] = {
+    use stripes::tracer::Species::{Large, Small};
+    [
+        (1.5, 0.5, Large, 1.2179343432964291, 0.001843036817972155),
+        (1.5, 0.5, Small, 0.632065656703571, 0.0018430369700500068),
+        (1.5, 0.7, Large, 1.5030509912798233, 9.589247738588999e-5),
+        (1.5, 0.5, Small, 0.632065719909151, 7.330872250997328e-6),
+        (1.5, 0.5, Large, 1.2179342800998596, 2.318215476074447e-5),
+        (1.5, 0.7, Small, 0.8525032397435, 5.247500639554085),
+        (0.3, 0.5, Small, 0.24677908578171076, 6.593865207118227),
+        (1.5, 0.5, Small, 1.85e-7, 21.14289099109784),
+        (0.05, 0.7, Large, 1.8295028565420837, 10.568426726820265),
+        (0.05, 0.1, Small, 0.002741003638091414, 12.9743117947034),
+    ]
+};
+
+/// How many of [`MP_REFERENCES`] lie next to a fan centre (the first ones).
+pub const MP_FAN_CENTRE_REFERENCES: usize = 6;
