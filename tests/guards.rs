@@ -420,26 +420,25 @@ fn every_scene_line_shows_its_estimate() {
     assert!(text(&o).contains("(estimated 0.0 s)"), "{}", text(&o));
 }
 
-/// A unit of tracer time costs what the flow makes it cost: at Λ = 1e4 (30:70) a pilot measured
-/// 28 and 126 times the right-hand sides of the paper's flow for small and large grains, and a
+/// A unit of tracer time costs what the flow makes it cost: at Λ = 1e4 (30:70) a pilot measures
+/// 28 and 126 times the right-hand sides of the paper's flow for small and large grains. A
 /// release of 100 of each to `t̃ = 20` (4,000 units against a budget of 1e6) refined its surface
 /// for 127 s where its count promised about 1 s. The budget now counts each species' tracer
-/// time at that cost, before any work, and the refinement gets what that leaves. Since fan
-/// segments take their step cap again as they leave a fan centre, Λ = 1e4 costs 3 and 13 times
-/// the paper's flow; large grains at Λ = 1e6, 1:99, still cost about 300 times.
+/// time at that cost, before any work, and the refinement gets what that leaves.
 #[test]
 fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     use stripes::tracer::Species;
     let scene = |paths: &str| {
         let s = stripes::scenario::Scene::from_json(&format!(
-            r#"{{"name":"p","flow":{{"lambda":1e6,"width":1.85,"mix":"1:99"}},"paths":{paths}}}"#
+            r#"{{"name":"p","flow":{{"lambda":1e4,"width":1.85,"mix":"30:70"}},"paths":{paths}}}"#
         ))
         .unwrap();
         s.validate().unwrap();
         s
     };
-    // Within the budget by its count (2e4 units against 1e6), over it at this flow.
-    let over = scene(r#"{"species":["large"],"tracers":1000,"figures":false,"formats":[]}"#);
+    // Within the budget by its count (4e4 units against 1e6), over it at this flow.
+    let over =
+        scene(r#"{"species":["small","large"],"tracers":1000,"figures":false,"formats":[]}"#);
     let e = stripes::run::preflight(&over, 1 << 34, None)
         .unwrap_err()
         .to_string();
@@ -448,7 +447,7 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
         "{e}"
     );
     let raised = scene(
-        r#"{"species":["large"],"tracers":1000,"max_tracer_time":1e8,"figures":false,"formats":[]}"#,
+        r#"{"species":["small","large"],"tracers":1000,"max_tracer_time":1e8,"figures":false,"formats":[]}"#,
     );
     stripes::run::preflight(&raised, 1 << 34, None).unwrap();
     // The paper's flow, the same release: within its budget as before.
@@ -461,14 +460,16 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     // within the budget.
     let budget = 1e5;
     let small = scene(&format!(
-        r#"{{"species":["large"],"tracers":20,"t_end":10,"dt":1,"max_tracer_time":{budget},"figures":false,"formats":[]}}"#
+        r#"{{"species":["small","large"],"tracers":20,"t_end":10,"dt":1,"max_tracer_time":{budget},"figures":false,"formats":[]}}"#
     ));
     let spec = small.paths.as_ref().unwrap();
     let release = spec.release();
     let flow = small.flow.resolve().unwrap();
     let pilot = release.pilot(&flow).unwrap();
-    let f = pilot.of(Species::Large).unwrap();
-    assert!(f > 10.0, "{f}");
+    for sp in [Species::Small, Species::Large] {
+        let f = pilot.of(sp).unwrap();
+        assert!(f > 10.0, "{sp:?}: {f}");
+    }
     let dir = tempfile::tempdir().unwrap();
     let out = stripes::run::run_scene(&small, 1 << 34, None, &stripes::observe::Silent, dir.path())
         .unwrap();
@@ -480,7 +481,7 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     let summary: serde_json::Value = serde_json::from_slice(&summary.bytes).unwrap();
     let mut weighted = 0.0;
     let mut added = 0;
-    for (sp, s) in [Species::Large]
+    for (sp, s) in [Species::Small, Species::Large]
         .into_iter()
         .zip(summary["species"].as_array().unwrap())
     {
@@ -492,23 +493,20 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     assert!(weighted <= budget, "{weighted} > {budget}: {summary}");
 }
 
-/// A sweep's estimate follows its flow, which the fixed cost of a loop does not know: at Λ = 1e6,
-/// 1:99, large grains' loops (in a domain 0.02 wide by the right wall) end `event-failed` or
-/// `step-underflow` after up to 2.4 million right-hand sides, 80 times on average what a loop
-/// takes at the paper's flow. (Λ = 1e4, 30:70, took 30-70 times until fan segments took their
-/// step cap again; now 2-4, and no flow that ends `ok` is ten times the fixed cost.) A pilot of
-/// 8 of the sweep's own starts a species counts them within a factor of two.
+/// A sweep's estimate follows its flow: at Λ = 1e4 (30:70) a checked loop takes 30-70 times the
+/// right-hand sides it takes at the paper's flow, which the fixed cost of a loop does not know.
+/// A pilot of 8 of the sweep's own starts a species counts them within a factor of two.
 #[test]
 fn a_sweep_is_costed_at_its_own_flow() {
     use stripes::loops::{Solver, Starts, Sweep};
     use stripes::tracer::Species;
     let flow = stripes::flow::Flow {
-        lambda: 1e6,
+        lambda: 1e4,
         width: 1.85,
-        small_fraction: 0.99,
+        small_fraction: 0.7,
     };
     let sweep = Sweep {
-        species: vec![Species::Large],
+        species: vec![Species::Small, Species::Large],
         starts: Starts::Even(48),
         solver: Solver::Integrate(stripes::integrate::Settings::default()),
         drift: false,
@@ -537,10 +535,9 @@ fn a_sweep_is_costed_at_its_own_flow() {
 /// A study is costed with its approach study, which does not grow with its starts (a 10-start
 /// study of large grains took 6.8 s of CPU where a cost per configuration and start said 0.2 s),
 /// and at its own flow, from a pilot of its own kinds of starts against the same at the paper's
-/// flow: there the pilot's factors are exactly one, and at Λ = 1e6 (10:90) its sweep factor for
-/// large grains follows the right-hand sides the study's own loops take there against the
-/// paper's flow (measured 15.0, the pilot 14.5). Not everywhere within the factor of two: at
-/// 30:70 5.2 against 13.6, at 1:99 68 against 19.
+/// flow: there the pilot's factors are exactly one, and at Λ = 1e4 its sweep factor follows the
+/// right-hand sides the study's own loops take there against the paper's flow (measured 4.75,
+/// the pilot 3.34).
 #[test]
 fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
     use stripes::cost::study_pilot;
@@ -565,8 +562,7 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
         small_fraction: 0.7,
     };
     let high = stripes::flow::Flow {
-        lambda: 1e6,
-        small_fraction: 0.9,
+        lambda: 1e4,
         ..paper
     };
     let tracer = |flow: &stripes::flow::Flow, sp: Species| {
@@ -589,11 +585,11 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
             "{sp:?}: {with} s against {without} s"
         );
     }
-    // The sweep's right-hand sides at Λ = 1e6 against the paper's flow, as the study runs them
+    // The sweep's right-hand sides at Λ = 1e4 against the paper's flow, as the study runs them
     // (every configuration), and the pilot's factor for them.
     let work = |flow: &stripes::flow::Flow| {
         let data = stripes::study::run(
-            &plan(Species::Large, false),
+            &plan(Species::Small, false),
             flow,
             &stripes::observe::Silent,
         )
@@ -604,12 +600,12 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
             .sum::<f64>()
     };
     let measured = work(&high) / work(&paper);
-    let f = study_pilot(&[tracer(&high, Species::Large)], false)
-        .of(Species::Large)
+    let f = study_pilot(&[tracer(&high, Species::Small)], false)
+        .of(Species::Small)
         .unwrap();
     assert!(
         measured > 3.0,
-        "Λ = 1e6 should cost more than the paper's flow: {measured}"
+        "Λ = 1e4 should cost more than the paper's flow: {measured}"
     );
     assert!(
         f.sweep > measured / 2.0 && f.sweep < measured * 2.0,

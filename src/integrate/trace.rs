@@ -11,7 +11,7 @@ use super::rhs::Rhs;
 use super::sampler::Marks;
 use super::settings::Settings;
 use super::stepper::{Driven, Span, drive, drive_dense_watched};
-use super::watch::{FanCap, GROWN_SHARE, Segment, Stop, Watch};
+use super::watch::{Segment, Stop, Watch};
 use super::{Goal, Piece, Run, State, Traced};
 use crate::tracer::Tracer;
 use crate::wave::Region;
@@ -30,10 +30,8 @@ fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
     }
 }
 
-/// The longest step a segment frozen in a fan may take: `share` of the time the tracer needs,
-/// at its present speed, to reach the fan's centre (A for (6.21), C for (6.27)): [`FAN_SHARE`]
-/// where the segment enters the fan, [`GROWN_SHARE`] where its cap is taken again
-/// ([`FanCap`]). There the continued
+/// The longest step a segment frozen in a fan may take: half the time the tracer needs, at its
+/// present speed, to reach the fan's centre (A for (6.21), C for (6.27)). There the continued
 /// fan formula is singular; a step whose stages reach past it sees a formula that flips and is
 /// clamped, which the embedded error estimate of dop853 was seen to pass with errors 10⁴ times
 /// its tolerance (loops that start or pass within 1e-7 of A or C).
@@ -42,57 +40,23 @@ fn fan_cap<const N: usize>(
     frozen: Option<Region>,
     frame: &Frame,
     state: &State<N>,
-    share: f64,
 ) -> f64 {
-    let (Some(w), Some(centre)) = (tracer.wave(), fan_centre(tracer, frozen)) else {
+    let (Some(w), Some(region)) = (tracer.wave(), frozen) else {
         return f64::INFINITY;
+    };
+    let centre = match region {
+        Region::UpperFan => w.xi_a,
+        Region::LowerFan => w.xi_c,
+        _ => return f64::INFINITY,
     };
     let p = frame.point(&tracer.cell(), state[0], state[1]);
     let (vy, vz) = tracer.velocity_at(frozen, &p);
     let distance = (p.eta - (centre - 0.5 * w.width)).hypot(p.zeta);
     let speed = vy.hypot(vz);
     if speed > 0.0 {
-        share * distance / speed
+        0.5 * distance / speed
     } else {
         f64::INFINITY
-    }
-}
-
-/// See [`fan_cap`].
-const FAN_SHARE: f64 = 0.5;
-
-/// Whether a run from `y0` may take its fan segments' caps again ([`FanCap`]): not from within
-/// [`KEEP_CAP_NEIGHBOURHOOD`] of a fan centre (A, C) or of the start whose loop grazes one
-/// (`W - ξ_A`, `W - ξ_C`). Those loops pass a centre far closer than the fan's own size, and
-/// their periods hang on how they thread past it (seen, with caps taken again at the share of
-/// [`GROWN_SHARE`] or twice it: large grains 1e-7 beyond the start grazing A, 4.3e-6 of the
-/// period long at twice the share of the entry's; small grains 1e-8 below C at Λ = 10,
-/// W = 0.5, 70:30, 3.3e-6 off unchecked; a fan centre inside the wall band at Λ = 0.05, 99:1,
-/// `uncertain`). They keep the cap of the entry, and their cost, as before. Elsewhere a loop
-/// passes the centres at about the fans' own size, and taking the cap again changed no period
-/// of the figure-15 sweeps, and none at Λ = 10 to 1e5 (three mixes, 40 starts a species)
-/// beyond the runs' own errors against the closed form, at up to a hundredth of the work.
-fn regrows(tracer: &Tracer, y0: f64) -> bool {
-    let Some(w) = tracer.wave() else {
-        return false;
-    };
-    let width = tracer.cell().width;
-    ![w.xi_a, w.xi_c, width - w.xi_a, width - w.xi_c]
-        .iter()
-        .any(|c| (y0 - c).abs() < KEEP_CAP_NEIGHBOURHOOD * width)
-}
-
-/// See [`regrows`]: the fan-centre neighbourhood that the error bars check with the sibling
-/// scheme too (`loops::FAN_NEIGHBOURHOOD`).
-const KEEP_CAP_NEIGHBOURHOOD: f64 = 1e-3;
-
-/// The `ỹ` of the centre of the fan a segment is frozen in: A for (6.21), C for (6.27).
-fn fan_centre(tracer: &Tracer, frozen: Option<Region>) -> Option<f64> {
-    let w = tracer.wave()?;
-    match frozen? {
-        Region::UpperFan => Some(w.xi_a),
-        Region::LowerFan => Some(w.xi_c),
-        _ => None,
     }
 }
 
@@ -122,12 +86,6 @@ struct Tracing<'a, const N: usize, const M: usize> {
     /// The first step the next segment tries.
     h: f64,
     retries: u32,
-    /// Whether a fan segment's cap may be taken again as it leaves the centre ([`FanCap`]):
-    /// not for a start that [`regrows`] keeps to the entry's cap.
-    regrow: bool,
-    /// Whether the present fan segment's cap was taken again: then at [`GROWN_SHARE`] of the
-    /// time to the centre, else at [`FAN_SHARE`].
-    recapped: bool,
     /// Whether the next segment starts a new piece (at the start or after a boundary).
     new_piece: bool,
     t: f64,
@@ -185,8 +143,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
             h_cap: h_limit,
             h: 0.0,
             retries: 0,
-            regrow: settings.method.info().adaptive() && regrows(tracer, y0),
-            recapped: false,
             new_piece: true,
             t: 0.0,
             state,
@@ -215,7 +171,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 },
                 marks: marks.map(|every| Marks::new(every, start)),
                 h_before: 0.0,
-                fan: None,
             },
             one_pass: None,
         }
@@ -266,12 +221,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         let (tracer, settings, frame) = (self.tracer, self.settings, self.frame);
         let (t, state) = (self.t, self.state);
         let frozen = self.regions.then_some(self.watch.place.region);
-        let share = if self.recapped {
-            GROWN_SHARE
-        } else {
-            FAN_SHARE
-        };
-        let cap = fan_cap(tracer, frozen, &frame, &state, share);
+        let cap = fan_cap(tracer, frozen, &frame, &state);
         if self.new_piece {
             self.close_piece(t);
             self.piece_start = (t, frozen);
@@ -296,12 +246,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         watch.last_t = t;
         watch.last = state;
         watch.stop = None;
-        watch.fan = fan_centre(tracer, frozen)
-            .filter(|_| self.regrow && cap.is_finite())
-            .map(|centre| FanCap {
-                centre_eta: centre - 0.5 * tracer.cell().width,
-                cap,
-            });
         watch.exit = if self.regions {
             let p0 = frame.point(&tracer.cell(), state[0], state[1]);
             events::pure_exit(tracer, watch.place.region, p0.flow.psi)
@@ -421,7 +365,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     self.h = last_step;
                     self.h_cap = self.h_limit;
                     self.retries = 0;
-                    self.recapped = false;
                     self.new_piece = true;
                 }
                 Some(Stop::Reframe(next)) => {
@@ -430,14 +373,6 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     self.state = frame.rebase(tracer.cell().width, &next, &last.1);
                     self.frame = next;
                     self.h = last_step;
-                    self.new_piece = true;
-                }
-                Some(Stop::Recap) => {
-                    // The formula, the place, the frame and the step size go on; a new piece,
-                    // so that its samples, made again, take its cap.
-                    (self.t, self.state) = last;
-                    self.h = last_step;
-                    self.recapped = true;
                     self.new_piece = true;
                 }
                 Some(Stop::LeftCell) => break 'settle self.stop_at(Status::LeftCell, last),
@@ -640,7 +575,6 @@ mod tests {
                 span: (0.0, 0.0),
                 marks: None,
                 h_before: 0.0,
-                fan: None,
             };
             for frozen in [None, Some(Region::UpperFan)] {
                 let rhs = Rhs {

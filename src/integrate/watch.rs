@@ -23,55 +23,6 @@ pub(super) enum Stop {
     Reframe(Frame),
     /// Out of the cell by more than a thousand times the tolerance on the coordinate.
     LeftCell,
-    /// In a fan, the step cap the drive was given no longer fits where the tracer is
-    /// ([`FanCap`]): go on with it taken again.
-    Recap,
-}
-
-/// The fan centre a segment frozen in a fan is watched against, and the step cap its drive was
-/// given ([`super::trace`]'s `fan_cap`). A segment's cap is taken where it enters the fan; one
-/// that enters next to the centre and runs away from it keeps a cap fit for where it entered,
-/// and its steps grow no more than that: a loop `d` from a side wall, whose lower fan's segment
-/// starts `0.75 d` from C, cost 2.4e5 right-hand sides at `d = 1e-10 W`, and a loop at Λ = 1e4
-/// (30:70) 30-70 times one at the paper's flow. A drive whose cap binds stops (`Stop::Recap`)
-/// once the cap where the tracer now is, at [`GROWN_SHARE`], is [`RECAP_GROWTH`] times the
-/// drive's.
-#[derive(Debug, Clone, Copy, PartialEq)]
-pub(super) struct FanCap {
-    /// The centre's `η` (from the cell's middle) and `ζ = 0` (it lies on the midline).
-    pub(super) centre_eta: f64,
-    /// The cap the drive was given.
-    pub(super) cap: f64,
-}
-
-/// How much more than the drive's the cap where the tracer is must be for the drive to stop
-/// and take it again: a factor of 4, a few restarts per decade of distance from the centre.
-const RECAP_GROWTH: f64 = 4.0;
-
-/// The share of the time to the centre, at the present speed, that a cap taken again leaves a
-/// step: a tenth of the share at a segment's entry ([`super::trace`]'s `FAN_SHARE`). At the
-/// entry's share, steps grown so after a pass next to A each kept their tolerance while the
-/// loop did not: large grains 1e-7 of the cell from the start whose loop grazes A (30:70, rtol
-/// 1e-10), whose time in the pure region that follows hangs on where the fan is left, came out
-/// 4.3e-6 of the period long; at a fifth of it 1.0e-7, at this share 2.5e-9 with 4,600
-/// right-hand sides (1.8e-9 with the entry's cap kept, at 48,000). Such starts now keep the
-/// entry's cap (`regrows` in [`super::trace`]); this share is the margin for the others.
-pub(super) const GROWN_SHARE: f64 = 0.05;
-
-impl FanCap {
-    /// Whether a drive with this cap should stop to take it again after a step of `h` that
-    /// ended at `(eta, zeta)` with speed `speed`: the cap binds (the step is at least half of
-    /// it) and the cap there, at [`GROWN_SHARE`], is [`RECAP_GROWTH`] times more. A drive
-    /// whose cap does not bind goes on untouched, so that loops away from the fan centres keep
-    /// their steps.
-    pub(super) fn stale(&self, h: f64, (eta, zeta): (f64, f64), speed: f64) -> bool {
-        let here = if speed > 0.0 {
-            GROWN_SHARE * (eta - self.centre_eta).hypot(zeta) / speed
-        } else {
-            f64::INFINITY
-        };
-        h >= 0.5 * self.cap && here > RECAP_GROWTH * self.cap
-    }
 }
 
 /// What a segment's observer keeps between accepted steps.
@@ -101,8 +52,6 @@ pub(super) struct Watch<const N: usize> {
     pub(super) marks: Option<Marks<N>>,
     /// The length of the step before the last, for a drive cut at a sample time.
     pub(super) h_before: f64,
-    /// In a fan, by an adaptive method: the cap to watch ([`FanCap`]).
-    pub(super) fan: Option<FanCap>,
 }
 
 impl<const N: usize> Watch<N> {
@@ -124,7 +73,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         self.rhs.eval(s, d);
     }
 
-    fn solout(&mut self, t: f64, s: &State<N>, d: &State<N>) -> bool {
+    fn solout(&mut self, t: f64, s: &State<N>, _d: &State<N>) -> bool {
         let w = &mut *self.watch;
         w.h_before = w.last_t - w.prev_t;
         w.prev_t = w.last_t;
@@ -142,8 +91,7 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         let ends = w.side == -w.direction && side == w.direction;
         let frame = self.rhs.frame;
         let cell = self.rhs.tracer.cell();
-        let at = frame.point(&cell, s[0], s[1]);
-        let place = self.rhs.tracer.place_at(&at);
+        let place = self.rhs.tracer.place_at(&frame.point(&cell, s[0], s[1]));
         w.met_wave |= !place.region.is_pure();
         let y = frame.y_from_home(cell.width, s[0]);
         w.span = (w.span.0.min(y), w.span.1.max(y));
@@ -210,15 +158,6 @@ impl<const N: usize> System<f64, State<N>> for Segment<'_, N> {
         if let Some(next) = frame.next(cell.width, s) {
             w.stop = Some(Stop::Reframe(next));
             return true;
-        }
-        if let Some(fan) = w.fan {
-            // `d` is the right-hand side at the step's end, in the frame's units.
-            let (uy, uz) = frame.units();
-            let speed = (d[0] * uy).hypot(d[1] * uz);
-            if fan.stale(t - w.prev_t, (at.eta, at.zeta), speed) {
-                w.stop = Some(Stop::Recap);
-                return true;
-            }
         }
         false
     }
