@@ -254,7 +254,7 @@ fn earn(settings: &Settings, mut r: LoopResult, bar: f64, period: f64) -> LoopRe
 
 /// The closed form's error bar for the loop `e` from `y0`: the quadrature's own estimate over
 /// the pieces, what rounding of their crossings may put on them, the rounding of the period
-/// itself, and next to a fan centre what the rounding of the start does ([`start_rounding`],
+/// itself, and next to a fan centre what the rounding of the start does (`start_rounding`,
 /// from neighbouring loops accepted at the quadrature `share` that `e` was, as
 /// [`crate::reference::exact_loop_within`] takes it); `Err` with the reason where that cannot
 /// be measured. The mixing analysis's residence of single loops carries the same bar.
