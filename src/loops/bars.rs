@@ -256,16 +256,22 @@ fn earn(settings: &Settings, mut r: LoopResult, bar: f64, period: f64) -> LoopRe
 /// the pieces, what rounding of their crossings may put on them, the rounding of the period
 /// itself, and next to a fan centre what the rounding of the start does (`start_rounding`,
 /// from neighbouring loops accepted at the quadrature `share` that `e` was, as
-/// [`crate::reference::exact_loop_within`] takes it); `Err` with the reason where that cannot
-/// be measured. The mixing analysis's residence of single loops carries the same bar.
+/// [`crate::reference::exact_loop_within`] takes it). Where that cannot be measured,
+/// `unmeasured` stands in for it, or without one the bar is `Err` with the reason
+/// ([`START_UNMEASURED`]). The mixing analysis's residence of loops carries the same bar.
 pub fn exact_bar(
     tracer: &Tracer,
     y0: f64,
     e: &crate::reference::ExactLoop,
     share: f64,
+    unmeasured: Option<f64>,
 ) -> Result<f64, String> {
     let start = if next_to_fan_centre(tracer, y0) {
-        start_rounding(tracer, y0, e.period, share)?
+        match (start_rounding(tracer, y0, e.period, share), unmeasured) {
+            (Ok(b), _) => b,
+            (Err(_), Some(b)) => b,
+            (Err(why), None) => return Err(why),
+        }
     } else {
         0.0
     };
@@ -299,13 +305,7 @@ fn start_rounding(tracer: &Tracer, y0: f64, period: f64, share: f64) -> Result<f
                 .ok()
                 .map(|e| e.period)
         })
-        .ok_or_else(|| {
-            format!(
-                "the rounding of the start cannot be measured: the closed form does not reach \
-                 the starts {} ulps either side of it",
-                START_ULPS
-            )
-        })?;
+        .ok_or_else(|| START_UNMEASURED.to_string())?;
     let per_ulp = (other - period).abs() / START_ULPS;
     let psi = cell.psi_mid(y0).abs();
     let slope = cell.dpsi_mid(y0).abs() * y0.abs() * f64::EPSILON;
@@ -320,6 +320,10 @@ fn start_rounding(tracer: &Tracer, y0: f64, period: f64, share: f64) -> Result<f
 /// The ulps of `y0` over which [`start_rounding`] measures the period's change: enough that the
 /// change is the period's slope and not the two loops' own rounding.
 const START_ULPS: f64 = 16.0;
+
+/// Why the rounding of a start cannot be measured (`START_ULPS` is the 16).
+pub const START_UNMEASURED: &str = "the rounding of the start cannot be measured: the closed \
+     form does not reach the starts 16 ulps either side of it";
 
 /// [`super::sweep`] with every loop's error bar ([`measure_checked`]).
 pub fn sweep_checked(

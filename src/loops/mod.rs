@@ -13,7 +13,7 @@ mod status;
 mod sweep;
 pub use bars::{
     CHECK_RTOL_FLOOR, CHECK_TOLERANCE_SHARE, ERROR_BAR_MULTIPLE, FAN_NEIGHBOURHOOD, LOOSE_RTOL,
-    RK4_CHECK_RTOL, check_settings, exact_bar, measure_checked, sweep_checked,
+    RK4_CHECK_RTOL, START_UNMEASURED, check_settings, exact_bar, measure_checked, sweep_checked,
 };
 use status::{CONDITIONING_SHARE, along_the_fans, earned, skipped, skipped_reason};
 pub use status::{closure_bound, conditioning};
@@ -202,7 +202,7 @@ pub fn exact(tracer: &Tracer, y0: f64, what: Measure) -> LoopResult {
     let reason = e.as_ref().err().map(|e| e.to_string());
     let mut r = LoopResult::new(tracer, y0, status, Stats::default()).because(reason);
     if let Ok(e) = e {
-        let bar = match bars::exact_bar(tracer, y0, &e, crate::reference::QUADRATURE_SHARE) {
+        let bar = match bars::exact_bar(tracer, y0, &e, crate::reference::QUADRATURE_SHARE, None) {
             Ok(b) => b,
             Err(why) => {
                 return LoopResult::new(tracer, y0, Status::OutOfReach, Stats::default())

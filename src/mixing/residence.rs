@@ -66,18 +66,13 @@ pub fn loop_residence(
     // --method exact`'s: the pieces' bars alone left out the start's rounding next to a fan
     // centre and the crossings' at small Λ, which `tests/reference.rs` holds against a
     // 40-digit quadrature.
-    let time_error = match (&exact, start_bar) {
-        (Some(e), StartBar::Required) => {
-            crate::loops::exact_bar(tracer, y0, e, quadrature_share)
-                .map_err(|_| ReferenceError::OutOfReach(y0, START_UNMEASURED))?
+    let time_error = match &exact {
+        Some(e) => {
+            let stand_in = (start_bar == StartBar::OrPeriod).then_some(period.abs());
+            crate::loops::exact_bar(tracer, y0, e, quadrature_share, stand_in)
+                .map_err(|_| ReferenceError::OutOfReach(y0, crate::loops::START_UNMEASURED))?
         }
-        (Some(e), StartBar::OrPeriod) => {
-            let lambda = tracer.wave().map_or(f64::INFINITY, |w| w.lambda);
-            crate::loops::exact_bar(tracer, y0, e, quadrature_share).unwrap_or_else(|_| {
-                e.pieces.iter().map(|p| p.time_bar_at(lambda)).sum::<f64>() + period.abs()
-            })
-        }
-        (None, _) => pieces.iter().map(|(_, p)| p.time_bar()).sum(),
+        None => pieces.iter().map(|(_, p)| p.time_bar()).sum(),
     };
     Ok(LoopResidence {
         period,
@@ -86,8 +81,3 @@ pub fn loop_residence(
         time_error,
     })
 }
-
-/// Why a loop next to a fan centre has no residence: the error bar of its closed form needs the
-/// loops a few ulps either side ([`crate::loops::exact_bar`]).
-const START_UNMEASURED: &str = "the rounding of the start cannot be measured: the closed form does not reach the starts \
-     16 ulps either side of it";
