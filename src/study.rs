@@ -448,6 +448,18 @@ pub fn run(plan: &Plan, flow: &Flow, observer: &dyn Observer) -> Result<StudyDat
     })
 }
 
+/// The most steps an approach run may take before it counts as `max-steps`: a twentieth of a
+/// loop's default. Since the closed form reaches loops through the wave from `1e-12` of the
+/// cell off a wall, and from as close to C (small grains) and A (large), the study runs them
+/// too; at loose tolerances the region methods' runs there cross and recross a boundary until
+/// they stop on the default two million steps (`max-steps` at rtol 1e-3, small grains `1e-9`
+/// off the wall, 30:70: 571,000 crossings, 62 million right-hand sides, 9-19 s), which made
+/// each accuracy study take 400 s; with this budget, 30 s. The loops that do close there take
+/// up to about 200,000 steps (dop853-regions, `1e-12 W`, rtol 1e-12) and count as `max-steps`
+/// here: dop853-regions' flagged share over every tolerance at 30:70 is 11.3 % with the budget
+/// against 9.9 % without.
+const APPROACH_MAX_STEPS: u64 = 100_000;
+
 /// Every configuration at every approach start of `tracer` that the exact reference answers.
 fn run_approach(tracer: &Tracer, configs: &[Settings], rows: &[Row]) -> Vec<ApproachPoint> {
     let sp = tracer.species();
@@ -466,6 +478,10 @@ fn run_approach(tracer: &Tracer, configs: &[Settings], rows: &[Row]) -> Vec<Appr
             .iter()
             .find(|r| r.species == sp && r.method == settings.method && r.tolerance == tolerance)
             .map_or(f64::INFINITY, |r| r.failure_threshold);
+        let settings = &Settings {
+            max_steps: settings.max_steps.min(APPROACH_MAX_STEPS),
+            ..*settings
+        };
         out.par_extend(starts.par_iter().map(|(a, reference)| {
             let r = measure(tracer, a.y0, settings);
             let rel_error = r.period.map(|p| (p - reference).abs() / reference);

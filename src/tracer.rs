@@ -190,6 +190,41 @@ impl Tracer {
         }
     }
 
+    /// The stream function of the tracer's species flux in `region` at `(ξ, ψ)`, continued
+    /// smoothly beyond it: `ψ^c` with `∂ψ^c/∂z = c v`, `-∂ψ^c/∂y = c w_c` for the species'
+    /// concentration `c` (`φ` small, `1 - φ` large) and vertical velocity `w_c` (7.2), zero on
+    /// the cell's boundary. The species' paths are its level sets (NOTES §8), so a path keeps
+    /// the value it starts with. For small grains it is `ψ` in the pure small region, so a path
+    /// from there keeps its streamline `ψ_0`: solving (A7), the chord (6.33) with (A8)-(A9) and
+    /// (A19) for `ψ_0` gives it in the upper fan, the eye and the lower fan; the pure large
+    /// region carries no small grains and has 0. Large grains follow by the mapping (6.37)
+    /// (appendix B). Within the wave `∂ψ^c/∂ψ = c` and `∂ψ^c/∂ξ = ±Λφ(1 - φ)`. Bulk tracers
+    /// have `ψ` itself (A3).
+    pub fn stream_in(&self, region: Region, xi: f64, psi: f64) -> f64 {
+        let Tracer::Species(sp, w) = self else {
+            return psi;
+        };
+        let l = w.lambda;
+        let (pa, pc, e) = (w.psi_a, w.psi_c, w.phi_eye);
+        // From A and C, along the midline.
+        let (x, c) = (xi - w.xi_a, w.xi_c - xi);
+        let small = *sp == Species::Small;
+        match (region, small) {
+            (Region::PureSmall, true) | (Region::PureLarge, false) => psi,
+            (Region::PureSmall, false) | (Region::PureLarge, true) => 0.0,
+            // (A7) solved for ψ_0.
+            (Region::UpperFan, true) => pa + (psi - pa + l * x).powi(2) / (4.0 * l * x),
+            // (A8)-(A9): ψ = ψ_A - Λ(1 - φ_eye)(ξ - ξ_A) + (ψ_0 - ψ_A)/φ_eye.
+            (Region::UpperEye | Region::LowerEye, true) => pa + e * (psi - pa + l * (1.0 - e) * x),
+            // (A19) solved for ψ_0.
+            (Region::LowerFan, true) => -(pc - psi + l * c).powi(2) / (4.0 * l * c),
+            // The same by (6.37): ξ ↦ -ξ, φ ↦ 1 - φ, A ↦ C, C ↦ A.
+            (Region::LowerFan, false) => pc + (psi - pc + l * c).powi(2) / (4.0 * l * c),
+            (Region::UpperEye | Region::LowerEye, false) => pc + (1.0 - e) * (psi - pc + l * e * c),
+            (Region::UpperFan, false) => -(pa - psi + l * x).powi(2) / (4.0 * l * x),
+        }
+    }
+
     /// Whether the loop from `(y0, 1/2)` passes through the wave (§7, appendices A and B): a
     /// start in the eye always does; a small-grain start left of A does when its streamline
     /// (6.5) lies outside A's, `ψ_m(y0) > ψ_A`, and a large-grain start right of C when

@@ -262,14 +262,15 @@ fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_referenc
 
 /// A loop out of the quadrature's reach says how far: the summed estimate against the share
 /// allowed and against a tenth of the crossings' rounding, and the piece that carries the most
-/// (small grains 1e-9 from the left wall, 30:70, whose pure piece along the base the quadrature
-/// does not resolve to that). The numbers are those of the same loop with any estimate accepted.
+/// (small grains 1e-15 from the left wall, 30:70, whose upper fan ends about that close to C,
+/// where `1/|v|` grows like the inverse square root of the distance). The numbers are those of
+/// the same loop with any estimate accepted.
 #[test]
 fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
     use stripes::reference::{ReferenceError, exact_loop_within};
     let wave = Wave::solve(1.5, 1.85, 0.7).unwrap();
     let small = Tracer::new(Species::Small, Some(wave), wave.cell);
-    let y0 = 1e-9;
+    let y0 = 1e-15;
     let Err(ReferenceError::Unconverged {
         estimate,
         share,
@@ -280,7 +281,7 @@ fn a_loop_out_of_the_quadratures_reach_names_its_estimate_and_piece() {
         ..
     }) = exact_loop(&small, y0)
     else {
-        panic!("the closed form now reaches 1e-9 from the wall: pick another case");
+        panic!("the closed form now reaches 1e-15 from the wall: pick another case");
     };
     let all = exact_loop_within(&small, y0, 1.0).unwrap();
     let sum: f64 = all.pieces.iter().map(|p| p.time_error).sum();
@@ -335,6 +336,40 @@ fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
             "{what}"
         );
     }
+}
+
+/// The closed form reaches loops through the wave from `1e-3` to `1e-12 W` off a wall, within
+/// its bar of 40-digit references (`common::MP_WALL_REFERENCES`). A pure piece from a turning
+/// point `δ` off the left wall to its far end was taken from the streamline's right turning
+/// point `W - δ`, formed and so rounded to `ulp(W)`: that held the loop's distance from the
+/// right wall, and with it `ψ` and `s` in the integrand, to `ulp(W)/δ` of itself (noise of
+/// 1e-7 in the integrand at 1e-10 W), and refused every such start closer than `1e-6 W`. The
+/// stretch past the middle is now the mirror image of one from the left turning point, and the
+/// integrand there is taken in `τ` of `ξ - δ = δ sinh²τ`, smooth from the turning point out.
+/// At Λ = 100 the fans' pieces next to C are not resolved below `1e-7 W` (out of reach).
+#[test]
+fn next_to_a_wall_the_closed_form_reaches_1e_12_of_the_cell_within_its_bar() {
+    let mut ratios = Vec::new();
+    for &(lambda, small_fraction, species, y0, reference) in &common::MP_WALL_REFERENCES {
+        let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        let r = exact(&tracer, y0, Measure::Period);
+        let what = format!("Λ = {lambda}, {species:?} from {y0}");
+        if lambda == 100.0 && y0 < 1e-8 {
+            // Not yet: at Λ = 100 the lower fan ends about `1e-9 W` from C, where `ξ` of order
+            // 1 rounds the quadrature's nodes to `ulp(ξ)/d` of their distance from it.
+            assert_eq!(r.status, Status::OutOfReach, "{what}: reached; move it up");
+            continue;
+        }
+        assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
+        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+        let off = (t - reference).abs();
+        assert!(off <= bar, "{what}: {t} ± {bar:e}, reference {reference}");
+        ratios.push(bar / off.max(100.0 * f64::EPSILON * t));
+    }
+    // Honest but not useless: the median bar within 100 times the error (or 100 ulp).
+    ratios.sort_by(f64::total_cmp);
+    assert!(ratios[ratios.len() / 2] <= 100.0, "bar / error {ratios:?}");
 }
 
 /// Cases an adversarial round found outside the closed form's bar against the 40-digit tool

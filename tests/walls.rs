@@ -2,6 +2,8 @@
 //! (README, "Loops by the walls"), against the closed-form bulk period, which is checked
 //! first against two independent forms of it.
 
+mod common;
+
 use stripes::flow::Cell;
 use stripes::integrate::{Method, Settings, Status};
 use stripes::loops::{Measure, Solver, exact, measure_checked};
@@ -100,12 +102,15 @@ fn bulk_loops_next_to_either_wall_are_ok_and_right_to_the_tolerance() {
 }
 
 /// Small grains next to the left wall and large grains next to the right one pass through the
-/// wave. Where the closed form reaches (down to 1e-5 W here) they are `ok` and inside their
-/// bar at the defaults. Closer, whatever is `ok` must agree with a run of the other scheme at
-/// rtol 1e-13 to within its bar. Within 1e-6 W they run along the fans' edges at about their
-/// own distance (README, "Loops by the walls"), and are `ill-conditioned` before any work: no
-/// start ends on what the integrator met (`stiffness`, `max-steps` and `step-underflow` did,
-/// at 1e-7 to 1e-12 W, when the `y` next to A and C was measured from the vortex centre).
+/// wave, along the fans' edges at about their own distance (README, "Loops by the walls"). A
+/// region method keeps its species' flux stream function at every crossing it locates, so from
+/// `1e-2` to `1e-12 W`, at the defaults and at rtol 1e-12, the default method is `ok`, inside its
+/// bar against the closed form (which now reaches every one of them) and within `10 rtol` of it
+/// beyond the closed form's own bar (they were `ill-conditioned` within `1e-6 W`, whose error,
+/// unprojected, grew like `rtol W/d`). The sibling scheme is the same where it is `ok` and says
+/// why where not (`event-failed` for large grains at `1e-11 W` and closer at rtol 1e-10). A
+/// plain method, which keeps no region to project on, is flagged before any work within
+/// `1e-6 W`.
 #[test]
 fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
     for mix in [0.7, 0.5] {
@@ -116,53 +121,212 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
                 Species::Small => d * WIDTH,
                 _ => WIDTH - d * WIDTH,
             };
-            let settings = Settings::default();
             for &d in &DISTANCES {
                 let y0 = at(d);
+                let truth = exact(&tracer, y0, Measure::Period);
                 let what = format!("{sp:?} {mix}, {d} W from the wall");
-                let r = measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
-                let truth = exact(&tracer, y0, Measure::Period).period;
-                match (truth, r.status) {
-                    (Some(truth), Status::Ok) => {
-                        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
-                        assert!(
-                            (t - truth).abs() <= bar,
-                            "{what}: {t} ± {bar:e}, truth {truth}"
-                        );
+                assert_eq!(truth.status, Status::Ok, "{what}: {:?}", truth.reason);
+                let (truth, truth_bar) = (truth.period.unwrap(), truth.period_error.unwrap());
+                for (method, rtol) in [
+                    (Method::Dop853Regions, 1e-10),
+                    (Method::Dop853Regions, 1e-12),
+                    (Method::Dopri5Regions, 1e-10),
+                    (Method::Dopri5Regions, 1e-12),
+                ] {
+                    let settings = Settings {
+                        method,
+                        rtol,
+                        ..Settings::default()
+                    };
+                    let r =
+                        measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
+                    let what = format!("{what}, {method:?} at rtol {rtol:e}");
+                    if method == Method::Dop853Regions {
+                        assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
                     }
-                    (Some(_), s) => {
-                        assert!(d < 1e-5, "{what}: {s:?} where the closed form reaches");
-                    }
-                    (None, Status::Ok) => {
-                        let tight = Settings {
-                            method: Method::Dopri5Regions,
-                            rtol: 1e-13,
-                            atol: 1e-15,
-                            ..Settings::default()
-                        };
-                        let other = stripes::loops::measure(&tracer, y0, &tight);
-                        let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
-                        let o = other.period.expect("the tight run closes");
-                        assert!((t - o).abs() <= bar, "{what}: {t} ± {bar:e}, tight run {o}");
-                    }
-                    (None, s) => {
-                        assert_eq!(s, Status::IllConditioned, "{what}: {:?}", r.reason);
+                    if r.status != Status::Ok {
                         assert!(r.reason.is_some(), "{what}: no reason");
+                        continue;
+                    }
+                    let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+                    let off = (t - truth).abs();
+                    let say = format!("{what}: {t} ± {bar:e}, closed form {truth} ± {truth_bar:e}");
+                    assert!(off <= bar + truth_bar, "{say}");
+                    assert!(off <= 10.0 * rtol * truth + truth_bar, "{say}");
+                    // Measured from A or C while passing next to it, the run at 1e-6 W costs
+                    // 2,500-4,400 right-hand sides (7,700-8,300 measured from the vortex centre).
+                    if d == 1e-6 && rtol == 1e-10 && method == Method::Dop853Regions {
+                        assert!(r.rhs_evals < 5_000, "{what}: {} evaluations", r.rhs_evals);
                     }
                 }
-                if r.status != Status::Ok {
-                    assert!(d < 1e-6, "{what}: {:?} {:?}", r.status, r.reason);
+                let plain = Settings {
+                    method: Method::Dop853,
+                    ..Settings::default()
+                };
+                let r = measure_checked(&tracer, y0, &Solver::Integrate(plain), Measure::Period);
+                if d < 1e-6 {
+                    assert_eq!(r.status, Status::IllConditioned, "{what}: {:?}", r.reason);
                     assert_eq!(r.rhs_evals, 0, "{what}: flagged after the work");
-                }
-                // Measured from A or C while passing next to it, the run at 1e-6 W costs
-                // 2,500-4,400 right-hand sides (7,700-8,300 measured from the vortex centre).
-                if d == 1e-6 {
-                    assert!(r.rhs_evals < 5_000, "{what}: {} evaluations", r.rhs_evals);
-                }
-                if d >= 1e-5 {
-                    assert!(truth.is_some(), "{what}: the closed form no longer reaches");
+                    assert!(
+                        r.reason.unwrap().contains("a region method computes it"),
+                        "{what}"
+                    );
                 }
             }
+        }
+    }
+}
+
+/// The region methods by the walls against 40-digit references (`common::MP_WALL_REFERENCES`,
+/// those well within the walls' frames, `1e-2 W`), on flows where the far fan centre's formula loses
+/// more (Λ = 100 and 0.05 at 1:99) as well as at Λ = 1.5: every `ok` result at rtol 1e-10 and
+/// 1e-12 is inside its bar, and at rtol 1e-10 within `rtol` of the reference. At rtol 1e-12,
+/// Λ = 100, the lower fan's time keeps a floor that does not move with the tolerance
+/// (`6-110 ε √(W/d)` of the period, `loops::conditioning`), which the bar carries. (The
+/// reference at `1e-2 W` itself, outside the frames, is one of the README's "known to be
+/// wrong": 1.03 times outside its bar at rtol 1e-12.)
+#[test]
+fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
+    let mut ok = 0;
+    let by_walls = common::MP_WALL_REFERENCES
+        .iter()
+        .filter(|r| r.3.min(WIDTH - r.3) < 0.5 * stripes::integrate::WALL_FRAME_REACH * WIDTH);
+    let all = 4 * by_walls.clone().count();
+    for &(lambda, small_fraction, species, y0, reference) in by_walls {
+        let wave = Wave::solve(lambda, WIDTH, small_fraction).unwrap();
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        for method in [Method::Dop853Regions, Method::Dopri5Regions] {
+            for rtol in [1e-10, 1e-12] {
+                let settings = Settings {
+                    method,
+                    rtol,
+                    ..Settings::default()
+                };
+                let r = measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
+                let what = format!("Λ = {lambda}, {species:?} from {y0}, {method:?} at {rtol:e}");
+                if r.status != Status::Ok {
+                    assert!(
+                        r.reason.is_some(),
+                        "{what}: {:?} without a reason",
+                        r.status
+                    );
+                    continue;
+                }
+                ok += 1;
+                let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
+                let off = (t - reference).abs();
+                let say = format!("{what}: {t} ± {bar:e}, reference {reference}");
+                assert!(off <= bar, "{say}");
+                if rtol == 1e-10 {
+                    assert!(off <= rtol * reference, "{say}");
+                }
+            }
+        }
+    }
+    // Computed, not flagged: all but the checks that stop short (Λ = 0.05 at 1e-9 W, four
+    // `uncertain`) and dopri5-regions for large grains at 1e-12 W, rtol 1e-10 (`event-failed`).
+    assert!(ok + 5 >= all, "{ok} of {all} ok");
+}
+
+/// The stream function of each species' flux that the region methods keep by the walls
+/// (`Tracer::stream_in`): continuous across every boundary of the wave (with 0 in the other
+/// species' pure region), and with gradient `c(-w_c, v)`, so that its level sets are the
+/// species' paths (7.2), in every region of flows at Λ 0.05, 1.5 and 100.
+#[test]
+fn the_species_flux_stream_function_is_continuous_and_its_gradient_is_the_flux() {
+    use stripes::wave::{Boundary, Region};
+    for (lambda, small_fraction) in [
+        (1.5, 0.7),
+        (1.5, 0.5),
+        (0.05, 0.99),
+        (100.0, 0.99),
+        (2.0, 0.1),
+    ] {
+        let wave = Wave::solve(lambda, WIDTH, small_fraction).unwrap();
+        let cell = wave.cell;
+        for sp in [Species::Small, Species::Large] {
+            let tracer = Tracer::new(sp, Some(wave), cell);
+            let flow = format!("Λ = {lambda}, {small_fraction}, {sp:?}");
+            // Each boundary between the regions either side of it, over the ξ it spans.
+            for (b, (r1, r2), (lo, hi)) in [
+                (
+                    Boundary::LeadAb,
+                    (Region::PureSmall, Region::UpperFan),
+                    (wave.xi_a, wave.xi_b),
+                ),
+                (
+                    Boundary::ShockBc,
+                    (Region::UpperFan, Region::PureLarge),
+                    (wave.xi_b, wave.xi_c),
+                ),
+                (
+                    Boundary::EyeUpper,
+                    (Region::UpperFan, Region::UpperEye),
+                    (wave.xi_a, wave.xi_c),
+                ),
+                (
+                    Boundary::EyeLower,
+                    (Region::LowerFan, Region::LowerEye),
+                    (wave.xi_a, wave.xi_c),
+                ),
+                (
+                    Boundary::LeadCd,
+                    (Region::LowerFan, Region::PureLarge),
+                    (wave.xi_d, wave.xi_c),
+                ),
+                (
+                    Boundary::ShockDa,
+                    (Region::LowerFan, Region::PureSmall),
+                    (wave.xi_a, wave.xi_d),
+                ),
+            ] {
+                for k in 1..20 {
+                    let xi = lo + (hi - lo) * k as f64 / 20.0;
+                    let psi = wave.boundary_psi(b, xi);
+                    let (a, c) = (tracer.stream_in(r1, xi, psi), tracer.stream_in(r2, xi, psi));
+                    assert!(
+                        (a - c).abs() <= 1e-13 * (1.0 + wave.psi_a.abs()),
+                        "{flow}: {b:?} at ξ = {xi}: {a:e} against {c:e}"
+                    );
+                }
+            }
+            // The gradient, by central differences extrapolated to `h → 0` (Richardson), against
+            // the species' flux.
+            let h = 1e-5 * (wave.xi_c - wave.xi_a).min(1.0);
+            let mut seen = std::collections::HashSet::new();
+            // Across the cell, and across the wave alone (`ξ_A … ξ_C`), which is narrow at
+            // large Λ.
+            let across = (1..60).map(|i| WIDTH * i as f64 / 60.0);
+            let wave_ys = (1..60).map(|i| wave.xi_a + (wave.xi_c - wave.xi_a) * i as f64 / 60.0);
+            for y in across.chain(wave_ys) {
+                for j in 1..40 {
+                    let z = j as f64 / 40.0;
+                    // Differences do not resolve the fan formulas next to their centres.
+                    if (y - wave.xi_a).abs().min((y - wave.xi_c).abs()) < 100.0 * h {
+                        continue;
+                    }
+                    let p = cell.point_centred(y - 0.5 * WIDTH, z - 0.5);
+                    let region = tracer.place_at(&p).region;
+                    let f = |y: f64, z: f64| tracer.stream_in(region, y, cell.psi(y, z));
+                    let d = |g: &dyn Fn(f64) -> f64| {
+                        let c = |h: f64| (g(h) - g(-h)) / (2.0 * h);
+                        (4.0 * c(0.5 * h) - c(h)) / 3.0
+                    };
+                    let (dy, dz) = (d(&|e| f(y + e, z)), d(&|e| f(y, z + e)));
+                    let phi = wave.phi_in(region, y, cell.psi(y, z));
+                    let c = if sp == Species::Small { phi } else { 1.0 - phi };
+                    let (v, wc) = tracer.velocity_at(Some(region), &p);
+                    let scale = 1.0 + (c * wc).abs() + (c * v).abs();
+                    assert!(
+                        (dz - c * v).abs() <= 1e-6 * scale && (dy + c * wc).abs() <= 1e-6 * scale,
+                        "{flow}, {region:?} at ({y}, {z}): ∇ = ({dy:e}, {dz:e}), c(-w_c, v) = ({:e}, {:e})",
+                        -c * wc,
+                        c * v
+                    );
+                    seen.insert(region);
+                }
+            }
+            assert!(seen.len() >= 5, "{flow}: only {seen:?} sampled");
         }
     }
 }

@@ -30,7 +30,7 @@ pub use settings::{Settings, SettingsError};
 
 use crate::tracer::Tracer;
 use crate::wave::Region;
-pub use frame::power_of_two_at_most;
+pub use frame::{WALL_FRAME_REACH, power_of_two_at_most};
 use ode_solvers::SVector;
 pub use sampler::{Sampler, last_sample};
 pub use trace::{trace, trace_sampled};

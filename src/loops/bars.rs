@@ -183,7 +183,7 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
         // rtol 1e-8 with atol 1e-12, 6.9e-11 off where the check was 6.2e-11 off the same way
         // (the runs' errors do not fall between rtol 1e-8 and 1e-10 there), a bar 3 times too
         // small.
-        let rounding = (conditioning(tracer, y0, extent)
+        let rounding = (conditioning(tracer, y0, extent, settings.method)
             + settings.atol * unit / extent.max(f64::MIN_POSITIVE)
             + c.rtol
             + CHECK_ULPS * f64::EPSILON)
@@ -229,7 +229,7 @@ fn bulk_checked(
 ) -> LoopResult {
     let exact = crate::reference::bulk_period(&tracer.cell(), y0);
     let bar = (period - exact).abs()
-        + (conditioning(tracer, y0, f64::INFINITY)
+        + (conditioning(tracer, y0, f64::INFINITY, settings.method)
             + (crate::reference::BULK_PERIOD_ULPS + CHECK_ULPS) * f64::EPSILON)
             * exact.abs();
     r.period_error = Some(bar);

@@ -286,7 +286,8 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
     // A loop of order 1 gains nothing from a unit of its own order (an `atol` set far above
     // `rtol` made every loop "small" and doubled the work of all of them).
     let small = extent > 0.0 && settings.atol > settings.rtol * extent && unit <= SMALL_UNIT;
-    let reachable = conditioning(tracer, y0, extent) <= CONDITIONING_SHARE * settings.rtol;
+    let reachable =
+        conditioning(tracer, y0, extent, settings.method) <= CONDITIONING_SHARE * settings.rtol;
     if first.status != Status::Ok || !settings.method.info().adaptive() || !small || !reachable {
         return first;
     }

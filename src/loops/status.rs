@@ -2,7 +2,7 @@
 //! exactly when its closed form does, whose start rounding alone cannot move past its
 //! tolerance; and the loops flagged before any work.
 
-use crate::integrate::{Settings, Status};
+use crate::integrate::{Method, Settings, Status, WALL_FRAME_REACH};
 use crate::number::shown;
 use crate::reference::regions_crossed;
 use crate::tracer::Tracer;
@@ -78,7 +78,7 @@ pub(super) fn earned(
     }
     if settings.method.info().adaptive() {
         let allowed = CONDITIONING_SHARE * settings.rtol;
-        let rounding = conditioning(tracer, y0, extent);
+        let rounding = conditioning(tracer, y0, extent, settings.method);
         if rounding > allowed {
             let why = format!(
                 "rounding alone may put {} on its period, more than the {} allowed",
@@ -141,26 +141,36 @@ pub(super) const CONDITIONING_SHARE: f64 = 1e4;
 /// grains by the left wall from the foot of the upper fan at the surface down to C and on to
 /// the foot of the lower fan at the base (crossing the midline about `0.75 d` left of C), large
 /// grains by the right wall the same way through A. Those edges lie in the cell's interior,
-/// where no frame measures a distance from them: the tolerances act on coordinates of order 1,
-/// so the period's error grows like `rtol W/d`. Measured (dop853-regions at rtol 1e-10 against
-/// rtol 1e-13): 3e-4 of `rtol W/d` at `1e-5` and `1e-6 W` for small grains at 30:70, the
-/// error made half in each fan; 2e-3 for dopri5-regions, small grains `5.4e-8 W` from the wall
-/// at 90:10, Λ = 2 (found by `tests/trust.rs`). With [`WALL_SHARE`] of it allowed, the loops
-/// within `WALL_SHARE / CONDITIONING_SHARE = 1e-6 W` of their wall are flagged before any work
-/// (they cost up to 15 million right-hand sides at `1e-12 W`).
+/// where no frame measures a distance from them: the tolerances act on coordinates of order 1.
+/// A plain method's run, which steps blindly across the wave, keeps no region to project on,
+/// so its period's error grows like `rtol W/d`. Measured (dop853-regions at rtol 1e-10 against
+/// rtol 1e-13, before the region methods projected their crossings): 3e-4 of `rtol W/d` at
+/// `1e-5` and `1e-6 W` for small grains at 30:70, the error made half in each fan; 2e-3 for
+/// dopri5-regions, small grains `5.4e-8 W` from the wall at 90:10, Λ = 2 (found by
+/// `tests/trust.rs`). With [`WALL_SHARE`] of it allowed, a plain method's loops within
+/// `WALL_SHARE / CONDITIONING_SHARE = 1e-6 W` of their wall are flagged before any work.
+///
+/// A region method's run by a wall keeps its species' flux stream function at every crossing
+/// it locates (`integrate`'s trace, `project`), so it comes back to its pure region on the
+/// streamline it left, and its error stays at its tolerance (small grains at `1e-8 … 1e-12 W`,
+/// Λ = 1.5, 30:70: within `0.1 rtol` at rtol 1e-10, against a 40-digit quadrature of the
+/// closed-form path); it is never flagged. Its cost still grows like `1/d` (the step cap of a
+/// fan segment is set where it enters, next to the far fan centre): 2.4 million right-hand
+/// sides at `1e-12 W`.
 pub(super) fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> Option<String> {
     let allowed = CONDITIONING_SHARE * settings.rtol;
     let width = tracer.cell().width;
     let wall = tracer.cell().wall_distance(y0);
     let flagged = settings.method.info().adaptive()
+        && !settings.method.uses_regions()
         && tracer.wave().is_some()
         && tracer.loop_meets_wave(y0)
         && WALL_SHARE * settings.rtol * width / wall > allowed;
     flagged.then(|| {
         format!(
             "a loop through the wave starting {} from a wall runs along the fans' edges at \
-             about that distance, where its tolerance acts on distances of order 1: it may put \
-             more than the {} allowed on its period",
+             about that distance, where a plain method's tolerance acts on distances of order \
+             1: it may put more than the {} allowed on its period (a region method computes it)",
             shown(wall),
             shown(allowed)
         )
@@ -172,18 +182,26 @@ pub(super) fn along_the_fans(tracer: &Tracer, y0: f64, settings: &Settings) -> O
 const WALL_SHARE: f64 = 1e-2;
 
 /// The relative error that rounding alone may put on the period of a loop from `y0` reaching
-/// `extent` across the cell. A loop that shrinks onto a fan centre (figure 15) is computed from
-/// differences of positions and of `ψ` that lose digits in proportion (the fan formulas (6.21),
-/// (6.27) divide by the distance to A or C): about `1000 ulp(y)/extent`, measured against the
-/// exact reference (errors came out below it at every tolerance of every method). Next to a
-/// wall the start loses nothing: the run measures from the wall ([`crate::integrate`]'s frames),
-/// where the start is exact, and `sin(πy/W)` is evaluated from the distance itself. But a loop
-/// through the wave from `d` off a wall runs along the fans' edges at about that distance, in
-/// formulas of the cell's own coordinates: against a 40-digit quadrature of the closed-form
-/// path (`tests/tools/mp_small_loop.py`; small grains, Λ = 0.05, 1:99) dop853-regions at rtol
-/// 1e-12 and 1e-13 came out `1e-2 ε W/d` off at `d = 1e-6, 1e-5, 1e-4 W` (2e-12 of the period
-/// at 1e-6 W, the same at both tolerances and 3.9-5.5 times its bar). `WALL_ROUNDING` times
-/// `ε W/d` is added.
+/// `extent` across the cell, for a run by `method`. A loop that shrinks onto a fan centre
+/// (figure 15) is computed from differences of positions and of `ψ` that lose digits in
+/// proportion (the fan formulas (6.21), (6.27) divide by the distance to A or C): about
+/// `1000 ulp(y)/extent`, measured against the exact reference (errors came out below it at
+/// every tolerance of every method). Next to a wall the start loses nothing: the run measures
+/// from the wall ([`crate::integrate`]'s frames), where the start is exact, and `sin(πy/W)` is
+/// evaluated from the distance itself. But a loop through the wave from `d` off a wall runs
+/// along the fans' edges at about that distance, in formulas of the cell's own coordinates:
+/// - A plain method's run carries the rounding there back to its pure region: against a
+///   40-digit quadrature of the closed-form path (`tests/tools/mp_small_loop.py`; small grains,
+///   Λ = 0.05, 1:99) dop853-regions, before it projected its crossings, came out `1e-2 ε W/d` off
+///   at `d = 1e-6, 1e-5, 1e-4 W` (2e-12 of the period at 1e-6 W, the same at rtol 1e-12 and
+///   1e-13). `WALL_ROUNDING` times `ε W/d` is added.
+/// - A region method's run by a wall comes back on the streamline it left (see
+///   `along_the_fans`), and what rounding leaves is in the wave's own times, most where the
+///   loop passes the far fan centre within `~d` of the midline (`|v| ~ √d`): against the same
+///   references, at rtol 1e-12 and 1e-13 alike, `0.03-0.06 ε √(W/d)` of the period (Λ = 1.5,
+///   30:70, `1e-8 … 1e-12 W`, small and large grains), `1.6` (Λ = 0.05, 1:99, `1e-6 W`) and
+///   `6-110` (Λ = 100, 1:99, `1e-9 … 1e-3 W`, all of it in the lower fan). `WALL_SQRT_ROUNDING`
+///   `max(1, Λ) ε √(W/d)` is added.
 ///
 /// A loop that never meets the wave (every bulk loop) moves with the bulk (4.16)-(4.17) and
 /// meets no fan formula: around the vortex centre, an elliptic point, its period depends on its
@@ -192,16 +210,27 @@ const WALL_SHARE: f64 = 1e-2;
 /// is an ulp. Flagged by the fan-centre rule, bulk loops `1e-6 … 1e-10` from the vortex centre
 /// were `ill-conditioned`; computed, they came out within 8e-12 of the closed form, inside their
 /// bars (`tests/loops.rs`).
-pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64) -> f64 {
+pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64, method: Method) -> f64 {
     if !tracer.loop_meets_wave(y0) {
         return f64::EPSILON;
     }
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
     let wall = tracer.cell().wall_distance(y0).max(f64::MIN_POSITIVE);
-    1e3 * ulp / extent.max(f64::MIN_POSITIVE) + WALL_ROUNDING * f64::EPSILON * width / wall
+    let along = if method.uses_regions() && wall < WALL_FRAME_REACH * width {
+        let lambda = tracer.wave().map_or(1.0, |w| w.lambda);
+        WALL_SQRT_ROUNDING * lambda.max(1.0) * f64::EPSILON * (width / wall).sqrt()
+    } else {
+        WALL_ROUNDING * f64::EPSILON * width / wall
+    };
+    1e3 * ulp / extent.max(f64::MIN_POSITIVE) + along
 }
 
-/// The share of `ε W/d` that rounding puts on a loop through the wave from `d` off a wall (see
-/// [`conditioning`]): five times the `1e-2` measured.
+/// The share of `ε W/d` that rounding puts on a plain method's loop through the wave from `d`
+/// off a wall (see [`conditioning`]): five times the `1e-2` measured.
 const WALL_ROUNDING: f64 = 5e-2;
+
+/// The share of `max(1, Λ) ε √(W/d)` that rounding puts on a region method's loop through the
+/// wave from `d` off a wall (see [`conditioning`]): 2.5 times the most measured (1.6 at Λ =
+/// 0.05, 1.1 at Λ = 100).
+const WALL_SQRT_ROUNDING: f64 = 4.0;

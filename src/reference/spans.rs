@@ -35,6 +35,11 @@ pub(super) fn end_rounding(xi: f64, rate: f64, fallback: f64) -> f64 {
 /// See [`end_rounding`].
 const CROSSING_EPSILONS: f64 = 2.0;
 
+/// A turning-point piece whose turning point lies closer to its wall than this share of the
+/// piece's length, squared (`√(δ/D)` below it), is integrated in `τ` of `u = √(δ/D) sinh τ`
+/// ([`turning_span`]).
+const SINH_BELOW: f64 = 0.125;
+
 /// The share of its time a turning-point piece ([`turning_span`]) may be off by beyond its
 /// quadrature's estimate: against a 40-digit quadrature of the same path
 /// (`tests/tools/mp_small_loop.py`) such pieces came out low by 3-7e-14 of themselves (Λ 1.5,
@@ -164,6 +169,24 @@ pub(super) fn turning_span(
     sigma: f64,
     d_total: f64,
 ) -> Span {
+    turning_span_to(
+        cell,
+        frame,
+        sheet,
+        (xi_t, m, sigma, d_total),
+        xi_t + sigma * d_total,
+    )
+}
+
+/// [`turning_span`] whose far end is rounded as the cell coordinate `far` is: for a stretch
+/// mirrored about `W/2` ([`pure_span`]), the rounded crossing is the unmirrored end.
+fn turning_span_to(
+    cell: &Cell,
+    frame: Frame,
+    sheet: Sheet,
+    (xi_t, m, sigma, d_total): (f64, f64, f64, f64),
+    far: f64,
+) -> Span {
     if d_total <= 0.0 {
         return Span::default();
     }
@@ -194,17 +217,48 @@ pub(super) fn turning_span(
     } else {
         (1.0, 1.0)
     };
-    let scales = (
-        (cell.wall_distance(xi_t) / d_total).sqrt().min(tangent_a),
-        (cell.wall_distance(xi_t + sigma * d_total) / (2.0 * d_total)).min(tangent_b),
-    );
-    let (time, time_error) = quad_split(|u| parts(u).0, (0.0, 1.0), scales);
-    let (x, _) = quad_split(|u| parts(u).1, (0.0, 1.0), scales);
+    let delta = cell.wall_distance(xi_t);
+    let wall_scale = (delta / d_total).sqrt();
+    let far_scale = (cell.wall_distance(xi_t + sigma * d_total) / (2.0 * d_total)).min(tangent_b);
+    let away_from_wall = (xi_t <= 0.5 * cell.width) == (sigma > 0.0);
+    let ((time, time_error), (x, _)) = if away_from_wall && wall_scale < SINH_BELOW.min(tangent_a) {
+        // A turning point `δ` from its wall, the piece running away from it: there `s` grows
+        // like `δ + d`, and with `d = D u²` the integrand goes like `1/√(δ/D + u²)`, whose
+        // change at `u ~ √(δ/D)` a geometric split resolved only to `1e-11` of the piece
+        // (small grains `1e-11 W` from the wall, 50:50; the crate's rule takes at most 350
+        // nodes). With `u = √(δ/D) sinh τ` (`ξ - ξ_t = δ sinh²τ`) it is smooth in `τ`, about
+        // `2/k` from the turning point out to where `s` is of order 1.
+        let r = wall_scale;
+        let tau_max = (1.0 / r).asinh();
+        let at = |tau: f64| {
+            let u = (r * tau.sinh()).min(1.0);
+            let (dt, dx) = parts(u);
+            let du = r * tau.cosh();
+            (dt * du, dx * du)
+        };
+        // Near `u = 1`, `dτ = du/u`: a feature on the scale `far_scale` of `u` keeps its size.
+        let tangent = if tangent_a < 1.0 {
+            (tangent_a / r).asinh() / tau_max
+        } else {
+            1.0
+        };
+        let scales = (tangent, far_scale / tau_max);
+        (
+            quad_split(|t| at(t).0, (0.0, tau_max), scales),
+            quad_split(|t| at(t).1, (0.0, tau_max), scales),
+        )
+    } else {
+        let scales = (wall_scale.min(tangent_a), far_scale);
+        (
+            quad_split(|u| parts(u).0, (0.0, 1.0), scales),
+            quad_split(|u| parts(u).1, (0.0, 1.0), scales),
+        )
+    };
     // The time goes like `√D` from the turning point, and like `1/|v|` (`dt/du / 2D` at
     // `u = 1`) at the far end.
     let mean = time / d_total;
     let rounding = end_rounding(xi_t, 0.5 * mean, mean)
-        + end_rounding(xi_t + sigma * d_total, parts(1.0).0 / (2.0 * d_total), mean)
+        + end_rounding(far, parts(1.0).0 / (2.0 * d_total), mean)
         + TURNING_BIAS * time.abs();
     Span {
         time,
@@ -230,31 +284,40 @@ pub(super) fn turning_pair(
 }
 
 /// Along the streamline through the midline point `left <= W/2` on `sheet`, from `left` to
-/// `end`. Past the streamline's middle the time is taken from its right turning point
-/// `W - left` instead, less the stretch beyond `end`, so that an end next to that turning point
-/// (a loop that only grazes the wave) is integrated with its square-root end taken away.
+/// `end`. Past the streamline's middle the time is the whole half streamline less the stretch
+/// beyond `end`, so that an end next to the right turning point (a loop that only grazes the
+/// wave) is integrated with its square-root end taken away.
+///
+/// The streamline is symmetric about `W/2` (`ψ` of (6.5) depends on `y` through `sin(πy/W)`
+/// alone), so the stretch from `end` to the right turning point `W - left` is taken as its
+/// mirror from `left` to `W - end`, and the half streamline as twice its left half: the right
+/// turning point, rounded to `ulp(W)`, is never formed. Formed, it held a loop's distance from
+/// the right wall to only `ulp(W)/d` of itself, and with it the streamline's `ψ` and the `s`
+/// of the integrand: small grains `1e-10 W` from the left wall (Λ = 1.5, 30:70) had pure
+/// pieces whose quadrature estimates reached `6e-9` over noise of `1e-7` in the integrand, and
+/// `--method exact` refused every such start closer than `1e-6 W`.
 pub(super) fn pure_span(cell: &Cell, frame: Frame, sheet: Sheet, left: f64, end: f64) -> Span {
-    let right = cell.width - left;
-    let mid = 0.5 * (left + right);
+    let mid = 0.5 * cell.width;
     if end <= mid {
         return turning_span(cell, frame, sheet, left, 0.0, 1.0, end - left);
     }
-    turning_pair(
+    let half = turning_span(cell, frame, sheet, left, 0.0, 1.0, mid - left);
+    // `W - end` is exact for `end >= W/2` (Sterbenz); its rounding is that of `end` itself. An
+    // end at the right turning point as a caller forms it, `W - left` rounded, is that turning
+    // point: the time next to a turning point goes like the square root of the distance, and
+    // the rounding of `W - left` (9e-17 for `left = 0.1`) left a whole bulk streamline 6.9e-8
+    // short (`tests/walls.rs`).
+    let beyond = if end == cell.width - left {
+        0.0
+    } else {
+        (cell.width - end) - left
+    };
+    (half + half).less(turning_span_to(
         cell,
         frame,
         sheet,
-        0.0,
-        (left, mid - left),
-        (right, right - mid),
-    )
-    .less(turning_span(
-        cell,
-        frame,
-        sheet,
-        right,
-        0.0,
-        -1.0,
-        right - end,
+        (left, 0.0, 1.0, beyond),
+        end,
     ))
 }
 

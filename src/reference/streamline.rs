@@ -1,6 +1,6 @@
 //! Bulk loops: the streamlines (A3), whole or cut at the boundaries of the wave's regions.
 
-use super::spans::{Frame, Span, pure_span, turning_pair};
+use super::spans::{Frame, Span, pure_span, turning_span};
 use super::{ExactLoop, Piece, ReferenceError, piece};
 use crate::flow::{Cell, Sheet};
 use crate::tracer::Species;
@@ -15,11 +15,13 @@ pub(super) fn bulk_loop(cell: &Cell, species: Species, y0: f64) -> ExactLoop {
         (w - y0, y0)
     };
     let psi0 = cell.psi_mid(y0);
-    // Each sheet's half of the streamline is two turning-point pieces meeting at the centre.
-    // The time on each is half the closed-form period (the streamline is symmetric about the
+    // Each sheet's half of the streamline is two turning-point pieces meeting at the centre,
+    // mirror images about `W/2` ([`pure_span`]), so the left one is taken twice. The time on
+    // each sheet is half the closed-form period (the streamline is symmetric about the
     // midline); the quadrature gives the downslope advance.
     let half_span = |sheet| {
-        let span = turning_pair(cell, Frame::Cell, sheet, 0.0, (left, half), (right, half));
+        let quarter = turning_span(cell, Frame::Cell, sheet, left, 0.0, 1.0, half);
+        let span = quarter + quarter;
         let period = bulk_period(cell, y0);
         Span {
             time: 0.5 * period,

@@ -159,5 +159,27 @@ pub const MP_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64); 10] = 
     ]
 };
 
+/// 40-digit reference periods of loops through the wave from next to a wall
+/// (`tests/tools/mp_small_loop.py`, `--large` for large grains; 2026-12-17): `(Λ, small
+/// fraction, species, y0, period)`, small grains by the left wall and large by the right one,
+/// `1e-3 … 1e-12 W` off it, where a loop runs along the fans' edges at about its own distance.
+pub const MP_WALL_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64); 12] = {
+    use stripes::tracer::Species::{Large, Small};
+    [
+        (1.5, 0.7, Small, 1.85e-8, 24.62596961046829),
+        (1.5, 0.7, Small, 1.85e-10, 30.049282834666496),
+        (1.5, 0.7, Small, 1.85e-12, 35.47295328110279),
+        (1.5, 0.7, Large, 1.84999999815, 25.87562930743977),
+        (1.5, 0.7, Large, 1.84999999999815, 34.01098866861329),
+        (1.5, 0.5, Small, 1.85e-11, 31.98918215360186),
+        (0.05, 0.99, Small, 1.85e-9, 39.375195242631875),
+        (100.0, 0.99, Small, 0.0185, 12.83663041658691),
+        (100.0, 0.99, Small, 1.85e-3, 14.207025983142383),
+        (100.0, 0.99, Small, 1.85e-5, 19.57082718578254),
+        (100.0, 0.99, Small, 1.85e-7, 24.99357109098862),
+        (100.0, 0.99, Small, 1.85e-9, 30.417215090240553),
+    ]
+};
+
 /// How many of [`MP_REFERENCES`] lie next to a fan centre (the first ones).
 pub const MP_FAN_CENTRE_REFERENCES: usize = 6;
