@@ -1,6 +1,7 @@
 //! Tracers: bulk, small and large grains with their velocities (7.1)-(7.2), bulk `(v, w)`,
-//! small `(v, w - Λ(1-φ^s))`, large `(v, w + Λφ^s)`, and where on the midline each may start
-//! (figure 15). `dx/dt = u(z)` (7.4) is [`crate::flow::bagnold`].
+//! small `(v, w - Λ(1-φ^s))`, large `(v, w + Λφ^s)`, the stream function of each species' flux
+//! (whose level sets are its paths), and where on the midline each may start (figure 15).
+//! `dx/dt = u(z)` (7.4) is [`crate::flow::bagnold`].
 //!
 //! A bulk tracer carries just the cell and never builds the wave.
 
