@@ -453,10 +453,12 @@ fn a_loop_that_skips_a_fan_next_to_its_centre_is_flagged() {
 }
 
 /// A loop through the wave from `d` off a wall runs along the fans' edges at about that
-/// distance, where rounding puts about `1e-2 ε W/d` on its period whatever the tolerance: small
+/// distance, where rounding put about `1e-2 ε W/d` on its period whatever the tolerance: small
 /// grains 1e-6 W off the wall (Λ = 0.05, 1:99) came out 2e-12 of the period off at rtol 1e-12 and
 /// 1e-13, 3.9 and 5.5 times outside their bars, against a 40-digit quadrature of the closed-form
-/// path (`tests/tools/mp_small_loop.py`). The bar now carries it.
+/// path (`tests/tools/mp_small_loop.py`). Since the region methods project such a run's
+/// crossings onto its stream function it is 3.5e-13 off, and its bar carries
+/// `4 max(1, Λ) ε √(W/d)` (`loops::conditioning`).
 #[test]
 fn next_to_a_wall_the_bar_carries_the_rounding_along_the_fans() {
     let reference = 31.25502145943552;
