@@ -78,6 +78,13 @@ fn fan_reach(width: f64, f: f64) -> f64 {
     (f - 0.5 * width).abs().min(4.0 * f.min(width - f))
 }
 
+/// Whether a run from `y0` is measured from the walls near them: its start lies within
+/// [`WALL_FRAME_REACH`] of a side wall.
+pub fn in_wall_band(cell: &Cell, y0: f64) -> bool {
+    let d = cell.wall_distance(y0);
+    d > 0.0 && d < WALL_FRAME_REACH * cell.width
+}
+
 /// The largest power of two not above `d > 0` (its exponent bits alone), so that dividing by
 /// it is exact; for a subnormal `d`, the least normal power, by which division is exact too.
 pub fn power_of_two_at_most(d: f64) -> f64 {
@@ -159,7 +166,7 @@ impl Frame {
     ) -> Frame {
         let w = cell.width;
         let d = cell.wall_distance(y0);
-        let walls = d > 0.0 && d < WALL_FRAME_REACH * w;
+        let walls = in_wall_band(cell, y0);
         let scale = if walls { power_of_two_at_most(d) } else { 1.0 };
         let home = Axis::Centre { at, off, unit };
         // A fan centre inside the wall band is left to the wall's frame, which holds both the

@@ -9,13 +9,15 @@
 //!
 //! The pieces: [`method`] (the method table), [`settings`], [`outcome`] (status and work),
 //! [`stepper`] (one driver for fixed and adaptive schemes), [`events`], `sampler`, `trace`
-//! (the run's state, stepped segment by segment), and here what a run hands back.
+//! (the run's state, stepped segment by segment), [`projection`] (a wall run kept on its
+//! species' flux stream function), and here what a run hands back.
 
 pub mod events;
 mod frame;
 pub mod method;
 pub mod outcome;
 mod pass;
+pub mod projection;
 mod rhs;
 mod sampler;
 pub mod settings;

@@ -7,13 +7,14 @@ use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
 use super::pass::OnePass;
+use super::projection;
 use super::rhs::Rhs;
 use super::sampler::Marks;
 use super::settings::Settings;
 use super::stepper::{Driven, Span, drive, drive_dense_watched};
 use super::watch::{Segment, Stop, Watch};
 use super::{Goal, Piece, Run, State, Traced};
-use crate::tracer::{Species, Tracer};
+use crate::tracer::Tracer;
 use crate::wave::Region;
 
 /// Where a run's state is measured from: the cell `y` of the origin and its `η`. The vortex
@@ -103,7 +104,7 @@ struct Tracing<'a, const N: usize, const M: usize> {
     watch: Watch<N>,
     /// The samples the run makes itself, when asked ([`trace_sampled`], [`OnePass`]).
     one_pass: Option<OnePass<N>>,
-    /// The level of the species' flux stream function the run keeps ([`Tracing::project`]).
+    /// The level of the species' flux stream function the run keeps ([`projection`]).
     stream: Option<f64>,
 }
 
@@ -175,78 +176,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                 h_before: 0.0,
             },
             one_pass: None,
-            stream: Self::start_stream(tracer, settings, &frame, &state),
-        }
-    }
-
-    /// The value of the species' flux stream function the run starts on, which it keeps
-    /// ([`Tracing::project`]): for a species run by a wall by a region method, else `None`.
-    fn start_stream(
-        tracer: &Tracer,
-        settings: &Settings,
-        frame: &Frame,
-        state: &State<N>,
-    ) -> Option<f64> {
-        let species = tracer.species() != Species::Bulk;
-        if !(species && frame.walls && settings.method.uses_regions() && tracer.wave().is_some()) {
-            return None;
-        }
-        let p = frame.point(&tracer.cell(), state[0], state[1]);
-        let region = tracer.place_at(&p).region;
-        // Only from the species' own pure region, where the value is `ψ` itself, held relative
-        // to the start's distance: a loop that starts in the wave by a wall circles a fan
-        // centre inside the wall band, and the fan formulas' values, good to `ε|ψ_A|`, are
-        // coarser than such a loop (large grains `1e-12` beyond `ξ_A = 3.2e-5`, Λ = 0.05,
-        // 99:1, stopped on `event-failed` when projected onto them).
-        let own = match tracer.species() {
-            Species::Small => Region::PureSmall,
-            _ => Region::PureLarge,
-        };
-        (region == own).then(|| tracer.stream_in(region, p.y, p.flow.psi))
-    }
-
-    /// Moves a located crossing into `region` onto the level of the species' flux stream
-    /// function the run started on ([`Tracer::stream_in`]), by one Newton step along `y` or
-    /// `z`, whichever the path crosses more steeply (`∇ψ^c = c(-w_c, v)`).
-    ///
-    /// Why: the species' paths are the level sets of that function in the steady wave, so a
-    /// path comes back to its pure region on the streamline it left it on ((A20): the small
-    /// path exits the wave on `ψ_0`; appendix B for large). A loop that starts `d` from a wall
-    /// runs through the fans at about `d` from their edges, and past the far fan centre (C for
-    /// small grains) within `~d` of the midline, where `|v| ~ √d`, while the tolerances act on
-    /// coordinates of order 1. Unprojected, the streamline it came back on was off by about
-    /// `rtol` itself, `rtol W/d` of its own `ψ`, and the time along the walls,
-    /// `(4W/π) ln(1/d)`, with it: small grains `1e-8 W` from the wall (Λ = 1.5, 30:70,
-    /// dop853-regions at rtol 1e-10) came out 3.8e-5 long, all of it in the pure piece after
-    /// the wave, against appendix A's path at 40 digits (`tests/tools/mp_small_loop.py`). This
-    /// is a projection onto a first integral of the frozen system (Hairer, Lubich and Wanner,
-    /// *Geometric Numerical Integration*, IV.4), made once per region entered. In the pure
-    /// region the function is `ψ` itself, held relative to the start's own distance in the
-    /// walls' frames; in the wave it is a difference of terms of order 1, good to about
-    /// `ε|ψ_A|`. Runs from farther out than the walls' frames reach are not projected
-    /// (`rtol W/d` is below `100 rtol` there).
-    fn project(&self, region: Region, state: &mut State<N>) {
-        let (Some(target), Some(wave)) = (self.stream, self.tracer.wave()) else {
-            return;
-        };
-        let cell = self.tracer.cell();
-        let p = self.frame.point(&cell, state[0], state[1]);
-        let off = self.tracer.stream_in(region, p.y, p.flow.psi) - target;
-        let phi = wave.phi_in(region, p.y, p.flow.psi).clamp(0.0, 1.0);
-        let c = match self.tracer.species() {
-            Species::Small => phi,
-            _ => 1.0 - phi,
-        };
-        let (vy, vz) = self.tracer.velocity_at(Some(region), &p);
-        let (uy, uz) = self.frame.units();
-        let (k, slope) = if vz.abs() > vy.abs() {
-            (0, -c * vz * uy)
-        } else {
-            (1, c * vy * uz)
-        };
-        let moved = state[k] - off / slope;
-        if slope != 0.0 && moved.is_finite() {
-            state[k] = moved;
+            stream: projection::start_level(tracer, settings.method, y0, (&frame, &state)),
         }
     }
 
@@ -436,7 +366,9 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                     watch.place = to;
                     crossed = Some((prev, located.t));
                     let mut state = located.state;
-                    self.project(to.region, &mut state);
+                    if let Some(level) = self.stream {
+                        projection::project(tracer, &frame, level, to.region, &mut state);
+                    }
                     (self.t, self.state) = (located.t, state);
                     self.h = last_step;
                     self.h_cap = self.h_limit;

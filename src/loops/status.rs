@@ -2,7 +2,7 @@
 //! exactly when its closed form does, whose start rounding alone cannot move past its
 //! tolerance; and the loops flagged before any work.
 
-use crate::integrate::{Method, Settings, Status, WALL_FRAME_REACH};
+use crate::integrate::{Method, Settings, Status};
 use crate::number::shown;
 use crate::reference::regions_crossed;
 use crate::tracer::Tracer;
@@ -151,7 +151,7 @@ pub(super) const CONDITIONING_SHARE: f64 = 1e4;
 /// `WALL_SHARE / CONDITIONING_SHARE = 1e-6 W` of their wall are flagged before any work.
 ///
 /// A region method's run by a wall keeps its species' flux stream function at every crossing
-/// it locates (`integrate`'s trace, `project`), so it comes back to its pure region on the
+/// it locates ([`crate::integrate::projection`]), so it comes back to its pure region on the
 /// streamline it left, and its error stays at its tolerance (small grains at `1e-8 … 1e-12 W`,
 /// Λ = 1.5, 30:70: within `0.1 rtol` at rtol 1e-10, against a 40-digit quadrature of the
 /// closed-form path); it is never flagged. Its cost still grows like `1/d` (the step cap of a
@@ -195,8 +195,8 @@ const WALL_SHARE: f64 = 1e-2;
 ///   Λ = 0.05, 1:99) dop853-regions, before it projected its crossings, came out `1e-2 ε W/d` off
 ///   at `d = 1e-6, 1e-5, 1e-4 W` (2e-12 of the period at 1e-6 W, the same at rtol 1e-12 and
 ///   1e-13). `WALL_ROUNDING` times `ε W/d` is added.
-/// - A region method's run by a wall comes back on the streamline it left (see
-///   `along_the_fans`), and what rounding leaves is in the wave's own times, most where the
+/// - A region method's run by a wall from the species' own pure region comes back on the
+///   streamline it left ([`crate::integrate::projection`]), and what rounding leaves is in the wave's own times, most where the
 ///   loop passes the far fan centre within `~d` of the midline (`|v| ~ √d`): against the same
 ///   references, at rtol 1e-12 and 1e-13 alike, `0.03-0.06 ε √(W/d)` of the period (Λ = 1.5,
 ///   30:70, `1e-8 … 1e-12 W`, small and large grains), `1.6` (Λ = 0.05, 1:99, `1e-6 W`) and
@@ -217,7 +217,7 @@ pub fn conditioning(tracer: &Tracer, y0: f64, extent: f64, method: Method) -> f6
     let width = tracer.cell().width;
     let ulp = y0.abs().max(width) * f64::EPSILON;
     let wall = tracer.cell().wall_distance(y0).max(f64::MIN_POSITIVE);
-    let along = if method.uses_regions() && wall < WALL_FRAME_REACH * width {
+    let along = if crate::integrate::projection::projects(tracer, method, y0) {
         let lambda = tracer.wave().map_or(1.0, |w| w.lambda);
         WALL_SQRT_ROUNDING * lambda.max(1.0) * f64::EPSILON * (width / wall).sqrt()
     } else {
