@@ -292,10 +292,15 @@ fn next_to_a_fan_centre_the_error_stalls_and_the_bar_still_covers_it() {
     );
 }
 
-/// A check gets at most a hundred times the run's steps (at least 100,000): next to C at
-/// Λ = 100 (30:70), a check of a 68-step run that never converged went on to the full two million
-/// steps (15.8 million right-hand sides) to end `uncertain` anyway. A check that needed 17,000
-/// steps after a run of 80 (`atol` 1e-20) still finishes, and its loop stays `ok`.
+/// A check gets at most a hundred times the run's steps (at least 100,000), within the run's own
+/// `max_steps`, and one that takes them all leaves its loop `uncertain`, saying after how many.
+/// Next to C at Λ = 100 (30:70), a check of a 68-step run that never converged had gone on to
+/// the full two million steps (15.8 million right-hand sides); since grazing crossings are
+/// bisected, that start's second run in its own units finishes, and it is flagged before any
+/// check (rounding alone moves its loop, `1e-14` across, by a third of its period). Here a
+/// check at a hundredth of the tolerance, which needs more steps than its run, is held to
+/// `max_steps` a third above the run's own. A check that needed 17,000 steps after a run of
+/// 80 (`atol` 1e-20) still finishes, and its loop stays `ok`.
 #[test]
 fn a_check_that_does_not_converge_stops_at_its_budget() {
     let wave = Wave::solve(100.0, 1.85, 0.7).unwrap();
@@ -306,17 +311,31 @@ fn a_check_that_does_not_converge_stops_at_its_budget() {
         &Solver::Integrate(Settings::default()),
         Measure::Period,
     );
+    assert_eq!(r.status, Status::IllConditioned, "{:?}", r.reason);
+    assert_eq!(r.check_rhs_evals, 0);
+    assert!(r.rhs_evals < 2_000_000, "{} evaluations", r.rhs_evals);
+    let mild = Wave::solve(1.5, 1.85, 0.7).unwrap();
+    let small = Tracer::new(Species::Small, Some(mild), mild.cell);
+    let free = measure_checked(
+        &small,
+        0.5,
+        &Solver::Integrate(Settings::default()),
+        Measure::Period,
+    );
+    assert_eq!(free.status, Status::Ok, "{:?}", free.reason);
+    let held = Settings {
+        max_steps: free.steps + free.steps / 3,
+        ..Settings::default()
+    };
+    let r = measure_checked(&small, 0.5, &Solver::Integrate(held), Measure::Period);
     assert_eq!(r.status, Status::Uncertain, "{:?}", r.reason);
+    let said = format!("after {} steps", held.max_steps);
     assert!(
-        r.reason.as_deref().unwrap().contains("after"),
+        r.reason.as_deref().unwrap().contains(&said),
         "{:?}",
         r.reason
     );
-    assert!(
-        r.check_rhs_evals < 2_000_000,
-        "{} evaluations",
-        r.check_rhs_evals
-    );
+    assert_eq!(r.period, free.period);
     let loose = Settings {
         rtol: 1e-8,
         atol: 1e-20,
@@ -332,16 +351,24 @@ fn a_check_that_does_not_converge_stops_at_its_budget() {
 }
 
 /// `max-steps` means the run took its `max_steps`. A crossing whose location fails (the
-/// integration in the event function stops on its own cap) is `event-failed`: small grains
-/// 1e-12 left of C at Λ = 0.2, 99:1, were `max-steps` after 418,595 of 2,000,000 steps.
+/// integration in the event function stops on its own cap, and bisecting the step in time finds
+/// no change of side) is `event-failed`: small grains 1e-12 left of C at Λ = 0.2, 99:1, were
+/// `max-steps` after 418,595 of 2,000,000 steps (since grazing crossings are bisected, that
+/// loop's crossings are all found, and it runs to its `max_steps`). Large grains `5e-15` beyond
+/// C at Λ = 1000, 30:70, stop on `event-failed` after 44 steps.
 #[test]
 fn a_crossing_that_cannot_be_located_is_event_failed_not_max_steps() {
-    let wave = Wave::solve(0.2, 1.85, 0.01).unwrap();
-    let small = Tracer::new(Species::Small, Some(wave), wave.cell);
     let settings = Settings::default();
-    let r = stripes::loops::measure(&small, wave.xi_c - 1e-12, &settings);
+    let steep = Wave::solve(1000.0, 1.85, 0.7).unwrap();
+    let large = Tracer::new(Species::Large, Some(steep), steep.cell);
+    let y0 = 1.2954043818104175;
+    assert!((y0 - steep.xi_c - 5e-15).abs() < 1e-15);
+    let r = stripes::loops::measure(&large, y0, &settings);
     assert_eq!(r.status, Status::EventFailed, "{:?}", r.reason);
+    assert!(r.steps < 1_000, "{} steps", r.steps);
+    let wave = Wave::solve(0.2, 1.85, 0.01).unwrap();
     for (sp, y0) in [
+        (Species::Small, wave.xi_c - 1e-12),
         (Species::Small, wave.xi_c - 1e-9),
         (Species::Large, wave.xi_a + 1e-12),
         (Species::Large, wave.xi_c + 1e-12),

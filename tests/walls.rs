@@ -107,9 +107,10 @@ fn bulk_loops_next_to_either_wall_are_ok_and_right_to_the_tolerance() {
 /// `1e-2` to `1e-12 W`, at the defaults and at rtol 1e-12, the default method is `ok`, inside its
 /// bar against the closed form (which now reaches every one of them) and within `10 rtol` of it
 /// beyond the closed form's own bar (they were `ill-conditioned` within `1e-6 W`, whose error,
-/// unprojected, grew like `rtol W/d`). The sibling scheme is the same where it is `ok` and says
-/// why where not (`event-failed` for large grains at `1e-11 W` and closer at rtol 1e-10). A
-/// plain method, which keeps no region to project on, is flagged before any work within
+/// unprojected, grew like `rtol W/d`). So is the sibling scheme, which stopped on `event-failed`
+/// for large grains at `1e-11 W` and closer at rtol 1e-10 while their crossings of the shock DA,
+/// which the path grazes, were located by the Hénon trick alone (`integrate::events::bisect`).
+/// A plain method, which keeps no region to project on, is flagged before any work within
 /// `1e-6 W`.
 #[test]
 fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
@@ -141,13 +142,7 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
                     let r =
                         measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
                     let what = format!("{what}, {method:?} at rtol {rtol:e}");
-                    if method == Method::Dop853Regions {
-                        assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
-                    }
-                    if r.status != Status::Ok {
-                        assert!(r.reason.is_some(), "{what}: no reason");
-                        continue;
-                    }
+                    assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
                     let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
                     let off = (t - truth).abs();
                     let say = format!("{what}: {t} ± {bar:e}, closed form {truth} ± {truth_bar:e}");
@@ -223,9 +218,10 @@ fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
             }
         }
     }
-    // Computed, not flagged: all but the checks that stop short (Λ = 0.05 at 1e-9 W, four
-    // `uncertain`) and dopri5-regions for large grains at 1e-12 W, rtol 1e-10 (`event-failed`).
-    assert!(ok + 5 >= all, "{ok} of {all} ok");
+    // Computed, not flagged: every one. Five were not while a grazing crossing could be located
+    // by the Hénon trick alone: the checks at Λ = 0.05, 1e-9 W (four `uncertain`) and
+    // dopri5-regions for large grains at 1e-12 W, rtol 1e-10 (`event-failed`).
+    assert_eq!(ok, all, "{ok} of {all} ok");
 }
 
 /// The stream function of each species' flux that the region methods keep by the walls

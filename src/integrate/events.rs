@@ -173,22 +173,35 @@ pub(super) struct Located<const N: usize> {
     pub state: SVector<f64, N>,
 }
 
+/// A step that carried a run across a boundary: the formula it was taken in, where its state is
+/// measured from, what it crossed, and its two ends `(t, state)`.
+pub(super) struct Step<'a, const N: usize> {
+    pub tracer: &'a Tracer,
+    pub frozen: Option<Region>,
+    pub frame: Frame,
+    pub crossing: Crossing,
+    pub before: (f64, &'a SVector<f64, N>),
+    pub after: (f64, &'a SVector<f64, N>),
+}
+
 /// Integrates from the last state before the crossing, or back from the first after it (see
 /// [`locate_plan`]), to the zero of the crossing's event function, with `g` as the independent
 /// variable, by the same method at the same tolerance: one step of the remaining distance at
 /// most (a fixed-step method takes exactly that one step).
-#[allow(clippy::too_many_arguments)]
 pub(super) fn locate<const N: usize, const M: usize>(
-    tracer: &Tracer,
-    frozen: Option<Region>,
-    frame: Frame,
-    crossing: Crossing,
-    before: (f64, &SVector<f64, N>),
-    after: (f64, &SVector<f64, N>),
+    step: &Step<N>,
     settings: &Settings,
     stats: &mut Stats,
 ) -> Result<Located<N>, Status> {
     debug_assert_eq!(M, N + 1);
+    let &Step {
+        tracer,
+        frozen,
+        frame,
+        crossing,
+        before,
+        after,
+    } = step;
     let width = tracer.cell().width;
     let (end, form) = locate_plan(
         tracer,
@@ -235,23 +248,135 @@ pub(super) fn locate<const N: usize, const M: usize>(
         // integration in `g` stopping on its own step cap was reported as `max-steps` of a
         // run far below its `max_steps`, and its work went uncounted.
         match d.result {
-            Ok(s) => *stats += s,
+            Ok(s) => {
+                *stats += s;
+                d.last.filter(|(_, e)| e.iter().all(|v| v.is_finite()))
+            }
             Err(_) => {
                 stats.rhs_evals += d.evals;
-                return Err(Status::EventFailed);
+                None
             }
         }
-        d.last
     };
-    let (_, e) = end.ok_or(Status::EventFailed)?;
-    if !e.iter().all(|v| v.is_finite()) {
-        return Err(Status::EventFailed);
-    }
+    let Some((_, e)) = end else {
+        return bisect(step, settings, stats).ok_or(Status::EventFailed);
+    };
     let mut state = SVector::<f64, N>::zeros();
     for i in 0..N {
         state[i] = e[i + 1];
     }
     Ok(Located { t: e[0], state })
+}
+
+/// A crossing whose integration in `g` failed, found instead by bisecting the step in time:
+/// the frozen formula integrated from the state before it, by the same method at the same
+/// tolerance, over part of the step, and the side of the boundary read at its end. Each trial
+/// is shorter than the accepted step, so it is as accurate as that step. This is the crossing
+/// of the run's own path, which is what a region method stops at; the Hénon integration fails
+/// only where `ġ` vanishes with `g`, at a grazing crossing, where any point of the path within
+/// its tolerance of the boundary is as good:
+/// - a large grain by the right wall runs along the shock DA, which bounds its domain (its
+///   concentration is 0 beyond it, so is its flux across it), within `1e-13` of it at
+///   `1e-11 W` (Λ = 1.5, 30:70), and a step's error of `rtol` carried it across: the pure
+///   region's formula carries it straight back;
+/// - a small grain by the left wall at Λ = 100 (1:99) grazes the eye's tip next to C within
+///   `4e-8` of the midline, where the stream form's rate `∝ v` vanishes.
+///
+/// Both stopped on `event-failed` (the second now fails later, passing C within `1e-13`).
+/// `None` where the step's ends lie on one side (a step through a sliver of the wave and out)
+/// or a trial fails: a crossing that cannot be found stays a failure.
+fn bisect<const N: usize>(
+    step: &Step<N>,
+    settings: &Settings,
+    stats: &mut Stats,
+) -> Option<Located<N>> {
+    let &Step {
+        tracer,
+        frozen,
+        frame,
+        crossing,
+        before,
+        after,
+    } = step;
+    // Which side of the boundary a state lies on, by the same test that placed the step's end
+    // ([`crate::wave::Wave::region_at`]: on a boundary is on the side nearer the eye). A
+    // grazing path can lie within the rounding of `ψ` of a boundary (`1e-17` from the eye's
+    // tip, above), where an event function evaluated otherwise disagrees with it.
+    let cell = tracer.cell();
+    let side = |s: &SVector<f64, N>| -> Option<bool> {
+        let p = frame.point(&cell, s[0], s[1]);
+        let g = match crossing {
+            Crossing::Midline => return Some(p.zeta >= 0.0),
+            Crossing::Wave(b) => p.flow.psi - tracer.wave()?.boundary_psi(b, p.y),
+        };
+        g.is_finite().then_some(g <= 0.0)
+    };
+    let (t0, s0) = (before.0, *before.1);
+    let start = side(&s0)?;
+    if side(after.1)? == start {
+        // Out of the eye through its tip, both ends in it by `ψ` and past the exit by the eye's
+        // closed form ([`eye_exit`]), where the path runs within the rounding of `ψ` along the
+        // chord (Λ = 100, above). The eye's boundary is a contact (`φ = φ_eye` on both sides),
+        // so the formula may change at the step's end as well as anywhere on it.
+        let Crossing::Wave(b @ (Boundary::EyeUpper | Boundary::EyeLower)) = crossing else {
+            return None;
+        };
+        // Only a path within its tolerance of the chord: a step that left the eye and came
+        // back into it farther in would run in the fan's formula continued into it.
+        let s1 = after.1;
+        let p = frame.point(&cell, s1[0], s1[1]);
+        let chord = tracer.wave()?.boundary_psi(b, p.y);
+        let (_, (gy, gz)) = event_in(tracer, crossing, EventForm::Stream, &frame, (s1[0], s1[1]));
+        let (uy, uz) = frame.units();
+        let tol = |v: f64, unit: f64| (settings.atol + settings.rtol * v.abs()) * unit;
+        let reach = 16.0 * f64::EPSILON * chord.abs()
+            + gy.abs() * tol(s1[0], uy)
+            + gz.abs() * tol(s1[1], uz);
+        return ((p.flow.psi - chord).abs() <= reach).then_some(Located {
+            t: after.0,
+            state: *s1,
+        });
+    }
+    let rhs = super::rhs::Rhs {
+        tracer,
+        frozen,
+        frame,
+    };
+    let scheme = settings.method.info().scheme;
+    let mut trial = |tau: f64| -> Option<SVector<f64, N>> {
+        let span = Span {
+            from: t0,
+            to: t0 + tau,
+            first: tau,
+            max: tau,
+        };
+        let d = drive(scheme, rhs, span, s0, settings, 100, false);
+        stats.rhs_evals += d.evals;
+        d.result.ok()?;
+        d.last
+            .map(|(_, s)| s)
+            .filter(|s| s.iter().all(|v| v.is_finite()))
+    };
+    let (mut lo, mut hi) = (0.0, after.0 - t0);
+    let mut end = (hi, *after.1);
+    // Until the two ends are a few ulps of the time apart.
+    while hi - lo > 4.0 * f64::EPSILON * (t0.abs() + hi) {
+        let mid = 0.5 * (lo + hi);
+        if mid <= lo || mid >= hi {
+            break;
+        }
+        let s = trial(mid)?;
+        if side(&s)? == start {
+            lo = mid;
+        } else {
+            hi = mid;
+            end = (mid, s);
+        }
+    }
+    Some(Located {
+        t: t0 + end.0,
+        state: end.1,
+    })
 }
 
 /// Where a tracer in its own pure region (small grains in pure small, large in pure large)

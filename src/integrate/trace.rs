@@ -2,7 +2,7 @@
 //! after every accepted step for the loop's end and for boundaries, which are located and
 //! restarted at ([`trace`]).
 
-use super::events::{self, Crossing, locate};
+use super::events::{self, Crossing, Step, locate};
 use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
@@ -334,16 +334,15 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
                         _ => (Crossing::Midline, None),
                     };
                     self.stats.events += 1;
-                    let located = match locate::<N, M>(
+                    let step = Step {
                         tracer,
                         frozen,
                         frame,
                         crossing,
-                        (prev.0, &prev.1),
-                        (last.0, &last.1),
-                        settings,
-                        &mut self.stats,
-                    ) {
+                        before: (prev.0, &prev.1),
+                        after: (last.0, &last.1),
+                    };
+                    let located = match locate::<N, M>(&step, settings, &mut self.stats) {
                         Ok(l) => l,
                         Err(s) => break 'settle self.stop_at(s, prev),
                     };

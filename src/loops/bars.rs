@@ -6,7 +6,7 @@ use super::{
     Loop, LoopResult, Measure, Observer, Solver, Tracer, conditioning, each_start, integrate_loop,
     integrated, measure_with, rerun_budget, status,
 };
-use crate::integrate::{Settings, Status};
+use crate::integrate::{Settings, Status, projection};
 use crate::number::shown;
 
 /// An `ok` loop's error bar may be at most this multiple of `rtol` of its period (as the
@@ -119,12 +119,20 @@ pub fn measure_checked(tracer: &Tracer, y0: f64, solver: &Solver, what: Measure)
     // (6.21)/(6.27) divide by the distance to A or C. Seen: an ulp of `sin(πy/W)` moved the
     // closed-form period 1e-9 right of A (30:70) by 8e-12 of itself, four times the checks'
     // change. The sibling check starts [`FAN_START_ULPS`] ulps away, so that its change
-    // carries what rounding of the start does.
+    // carries what rounding of the start does. Not for a run kept on its species' flux stream
+    // function by a wall ([`projection::projects`]): its start's distance from the wall is
+    // held exactly by the walls' frames, and what rounding leaves on its loop is the
+    // conditioning term below (measured, `loops::conditioning`); 16 ulps of `y0` there are
+    // `16 ulp(W)/d` of that distance, another loop. Seen at Λ = 0.05, 1:99, where C lies
+    // `3.2e-5` from the right wall: large grains from `1e-10` to `1e-12 W` (at rtol 1e-12 from
+    // `1e-8 W`) all `uncertain`, with bars growing like `1/d` to 2.3e-4 of the period; from the
+    // start itself their bars are a thousandth as wide, and cover the closed form's periods.
+    let moved = fan && !projection::projects(tracer, settings.method, y0);
     let starts: Vec<f64> = checks
         .iter()
         .enumerate()
         .map(|(i, _)| {
-            if fan && i > 0 {
+            if moved && i > 0 {
                 y0 + FAN_START_ULPS * y0.abs() * f64::EPSILON
             } else {
                 y0
