@@ -244,38 +244,15 @@ fn the_species_flux_stream_function_is_continuous_and_its_gradient_is_the_flux()
             let tracer = Tracer::new(sp, Some(wave), cell);
             let flow = format!("Λ = {lambda}, {small_fraction}, {sp:?}");
             // Each boundary between the regions either side of it, over the ξ it spans.
-            for (b, (r1, r2), (lo, hi)) in [
-                (
-                    Boundary::LeadAb,
-                    (Region::PureSmall, Region::UpperFan),
-                    (wave.xi_a, wave.xi_b),
-                ),
-                (
-                    Boundary::ShockBc,
-                    (Region::UpperFan, Region::PureLarge),
-                    (wave.xi_b, wave.xi_c),
-                ),
-                (
-                    Boundary::EyeUpper,
-                    (Region::UpperFan, Region::UpperEye),
-                    (wave.xi_a, wave.xi_c),
-                ),
-                (
-                    Boundary::EyeLower,
-                    (Region::LowerFan, Region::LowerEye),
-                    (wave.xi_a, wave.xi_c),
-                ),
-                (
-                    Boundary::LeadCd,
-                    (Region::LowerFan, Region::PureLarge),
-                    (wave.xi_d, wave.xi_c),
-                ),
-                (
-                    Boundary::ShockDa,
-                    (Region::LowerFan, Region::PureSmall),
-                    (wave.xi_a, wave.xi_d),
-                ),
+            for (b, (r1, r2)) in [
+                (Boundary::LeadAb, (Region::PureSmall, Region::UpperFan)),
+                (Boundary::ShockBc, (Region::UpperFan, Region::PureLarge)),
+                (Boundary::EyeUpper, (Region::UpperFan, Region::UpperEye)),
+                (Boundary::EyeLower, (Region::LowerFan, Region::LowerEye)),
+                (Boundary::LeadCd, (Region::LowerFan, Region::PureLarge)),
+                (Boundary::ShockDa, (Region::LowerFan, Region::PureSmall)),
             ] {
+                let (lo, hi) = wave.boundary_span(b);
                 for k in 1..20 {
                     let xi = lo + (hi - lo) * k as f64 / 20.0;
                     let psi = wave.boundary_psi(b, xi);

@@ -290,26 +290,28 @@ fn bisect<const N: usize>(
     settings: &Settings,
     stats: &mut Stats,
 ) -> Option<Located<N>> {
-    let &Step {
-        tracer,
-        frozen,
-        frame,
-        crossing,
-        before,
-        after,
-    } = step;
+    let (tracer, frame, crossing, before, after) = (
+        step.tracer,
+        step.frame,
+        step.crossing,
+        step.before,
+        step.after,
+    );
     // Which side of the boundary a state lies on, by the same test that placed the step's end
-    // ([`crate::wave::Wave::region_at`]: on a boundary is on the side nearer the eye). A
+    // ([`crate::wave::Wave::eye_side`]: on a boundary is on the side nearer the eye). A
     // grazing path can lie within the rounding of `ψ` of a boundary (`1e-17` from the eye's
     // tip, above), where an event function evaluated otherwise disagrees with it.
     let cell = tracer.cell();
     let side = |s: &SVector<f64, N>| -> Option<bool> {
         let p = frame.point(&cell, s[0], s[1]);
-        let g = match crossing {
-            Crossing::Midline => return Some(p.zeta >= 0.0),
-            Crossing::Wave(b) => p.flow.psi - tracer.wave()?.boundary_psi(b, p.y),
-        };
-        g.is_finite().then_some(g <= 0.0)
+        match crossing {
+            Crossing::Midline => Some(p.zeta >= 0.0),
+            Crossing::Wave(b) => {
+                let w = tracer.wave()?;
+                let g = p.flow.psi - w.boundary_psi(b, p.y);
+                g.is_finite().then(|| w.eye_side(b, p.y, p.flow.psi))
+            }
+        }
     };
     let (t0, s0) = (before.0, *before.1);
     let start = side(&s0)?;
@@ -339,7 +341,7 @@ fn bisect<const N: usize>(
     }
     let rhs = super::rhs::Rhs {
         tracer,
-        frozen,
+        frozen: step.frozen,
         frame,
     };
     let scheme = settings.method.info().scheme;

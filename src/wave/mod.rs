@@ -407,6 +407,12 @@ impl Wave {
         self.region_at(y, self.cell.psi(y, z), Sheet::of(z))
     }
 
+    /// Whether `(ξ, ψ)` lies on the side of boundary `b` nearer the eye, or on it: the one test
+    /// [`Wave::region_at`] places points by.
+    pub fn eye_side(&self, b: Boundary, xi: f64, psi: f64) -> bool {
+        psi <= self.boundary_psi(b, xi)
+    }
+
     /// The region holding `(ξ, ψ)` on a sheet.
     pub fn region_at(&self, xi: f64, psi: f64, sheet: Sheet) -> Region {
         if xi <= self.xi_a {
@@ -415,33 +421,32 @@ impl Wave {
         if xi >= self.xi_c {
             return Region::PureLarge;
         }
-        let chord = self.boundary_psi(Boundary::EyeUpper, xi);
         match sheet {
             Sheet::Upper => {
-                if psi <= chord {
+                if self.eye_side(Boundary::EyeUpper, xi, psi) {
                     Region::UpperEye
                 } else if xi < self.xi_b {
-                    if psi <= self.boundary_psi(Boundary::LeadAb, xi) {
+                    if self.eye_side(Boundary::LeadAb, xi, psi) {
                         Region::UpperFan
                     } else {
                         Region::PureSmall
                     }
-                } else if psi <= self.boundary_psi(Boundary::ShockBc, xi) {
+                } else if self.eye_side(Boundary::ShockBc, xi, psi) {
                     Region::UpperFan
                 } else {
                     Region::PureLarge
                 }
             }
             Sheet::Lower => {
-                if psi <= chord {
+                if self.eye_side(Boundary::EyeLower, xi, psi) {
                     Region::LowerEye
                 } else if xi > self.xi_d {
-                    if psi <= self.boundary_psi(Boundary::LeadCd, xi) {
+                    if self.eye_side(Boundary::LeadCd, xi, psi) {
                         Region::LowerFan
                     } else {
                         Region::PureLarge
                     }
-                } else if psi <= self.boundary_psi(Boundary::ShockDa, xi) {
+                } else if self.eye_side(Boundary::ShockDa, xi, psi) {
                     Region::LowerFan
                 } else {
                     Region::PureSmall
