@@ -399,7 +399,6 @@ fn each_loop_s_residence_adds_up_to_its_period() {
 /// holds the closed form to them).
 #[test]
 fn a_loop_s_residence_carries_the_closed_form_s_bar_next_to_fan_centres_and_at_small_lambda() {
-    let mut outside_pieces_bars = 0;
     for &(lambda, f, species, y0, reference) in &common::MP_REFERENCES {
         let wave = Wave::solve(lambda, 1.85, f).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
@@ -425,10 +424,15 @@ fn a_loop_s_residence_carries_the_closed_form_s_bar_next_to_fan_centres_and_at_s
         );
         let pieces = stripes::reference::exact_loop(&tracer, y0).unwrap().pieces;
         let pieces_bar: f64 = pieces.iter().map(|p| p.time_bar()).sum();
-        outside_pieces_bars += usize::from(off > pieces_bar);
+        assert!(
+            r.time_error >= pieces_bar,
+            "{at}: {:e} < {pieces_bar:e}",
+            r.time_error
+        );
     }
-    // The pieces' own bars, which the residence summed before, leave some of these out.
-    assert!(outside_pieces_bars > 0);
+    // The pieces' own bars, which the residence summed before, left some of these out against
+    // the references with the lower fan from ξ_2 (`common::MP_REFERENCES` before 2026-12-17);
+    // the whole bar is never the narrower one.
 }
 
 #[test]

@@ -137,6 +137,15 @@ fn crossing_points_satisfy_their_defining_equations() {
                                     - 2.0 * (-c.psi0 * l * (w.xi_c - x)).sqrt()
                             };
                             near(a19(c.xi2), c.psi2, "(A19) through ξ2");
+                            // The lower fan leaves the eye where its path meets the chord
+                            // (6.33), within rounding of ξ2 on the wave's doubles.
+                            let chord = p(Boundary::EyeLower, c.xi2_lower);
+                            assert!(
+                                (a19(c.xi2_lower) - chord).abs() <= 1e-15 * l.max(1.0),
+                                "{sp:?} Λ={l} f={frac} y0={y0}: (A19) at ξ2_lower {:e} off the chord",
+                                a19(c.xi2_lower) - chord
+                            );
+                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-12, "ξ2_lower {c:?}");
                             near(a19(c.xi5), c.psi0, "(A19) at ξ5");
                             assert!(
                                 w.xi_a < c.xi1 && c.xi1 < c.xi2 && c.xi2 < c.xi3 && c.xi5 < c.xi2
@@ -166,6 +175,15 @@ fn crossing_points_satisfy_their_defining_equations() {
                                     - 2.0 * (-c.psi0 * l * (x - w.xi_a)).sqrt()
                             };
                             near(b6(c.xi2), c.psi2, "(B6) through ξ2");
+                            // The chord of the half-turned wave the large loop is traced in,
+                            // drawn from its A, which is C here.
+                            let chord = w.psi_c + (2.0 * e - 1.0) * l * (c.xi2_lower - w.xi_c);
+                            assert!(
+                                (b6(c.xi2_lower) - chord).abs() <= 1e-15 * l.max(1.0),
+                                "{sp:?} Λ={l} f={frac} y0={y0}: (B6) at ξ2_lower {:e} off the chord",
+                                b6(c.xi2_lower) - chord
+                            );
+                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-12, "ξ2_lower {c:?}");
                             near(b6(c.xi5), c.psi0, "(B6) at ξ5");
                             assert!(
                                 c.xi1 < w.xi_c && c.xi2 < c.xi1 && c.xi3 < c.xi2 && c.xi5 > c.xi2
@@ -260,6 +278,56 @@ fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_referenc
     assert!(ratios[ratios.len() / 2] <= 100.0, "bar / error {ratios:?}");
 }
 
+/// (A13) glues the lower fan to the eye at ξ_2, where the upper fan meets the chord (6.33). On
+/// the wave's doubles the chord, drawn from A, misses C by about 1e-16, and a loop that passes
+/// C within `~d` of the midline (from `d` off a wall) leaves the eye there with its path nearly
+/// vertical: glued at ξ_2, 4e-16 from where (A19) meets the chord, the lower fan climbed back
+/// through the eye's tip, and the closed form and the 40-digit tool alike came out 1.1e-8 long
+/// (3.9e-10 of the period) at `1e-8 W`, `W = 3`, Λ = 20, 1:99, against every integrator, which
+/// sat 1.2-1.6 times outside their bars. References from `tests/tools/mp_small_loop.py` (the
+/// lower fan from where its path meets the chord), `WIDTH = 3` passed to `stripes wave`.
+#[test]
+fn the_lower_fan_leaves_the_eye_where_its_path_meets_the_chord() {
+    use stripes::integrate::Method;
+    use stripes::loops::{Solver, measure_checked};
+    let wave = Wave::solve(20.0, 3.0, 0.99).unwrap();
+    for (species, y0, reference) in [
+        (Species::Large, 2.99999997, 29.123476117543988),
+        (Species::Small, 3e-8, 44.98756186221918),
+    ] {
+        let tracer = Tracer::new(species, Some(wave), wave.cell);
+        let r = exact(&tracer, y0, Measure::Period);
+        assert_eq!(r.status, Status::Ok, "{species:?}: {:?}", r.reason);
+        let off = (r.period.unwrap() - reference).abs();
+        assert!(
+            off <= r.period_error.unwrap(),
+            "{species:?}: exact off by {off:e}, bar {:e}",
+            r.period_error.unwrap()
+        );
+        for method in [Method::Dop853Regions, Method::Dopri5Regions] {
+            let settings = Settings {
+                method,
+                rtol: 1e-12,
+                ..Settings::default()
+            };
+            let r = measure_checked(&tracer, y0, &Solver::Integrate(settings), Measure::Period);
+            assert_eq!(
+                r.status,
+                Status::Ok,
+                "{species:?} {method:?}: {:?}",
+                r.reason
+            );
+            let off = (r.period.unwrap() - reference).abs();
+            // Within the bar, and well within: 1.1e-8 had been 1.2-1.6 bars.
+            assert!(
+                off <= 0.1 * r.period_error.unwrap(),
+                "{species:?} {method:?}: off by {off:e}, bar {:e}",
+                r.period_error.unwrap()
+            );
+        }
+    }
+}
+
 /// A loop out of the quadrature's reach says how far: the summed estimate against the share
 /// allowed and against a tenth of the crossings' rounding, and the piece that carries the most
 /// (small grains 1e-15 from the left wall, 30:70, whose upper fan ends about that close to C,
@@ -346,7 +414,10 @@ fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
 /// 1e-7 in the integrand at 1e-10 W), and refused every such start closer than `1e-6 W`. The
 /// stretch past the middle is now the mirror image of one from the left turning point, and the
 /// integrand there is taken in `τ` of `ξ - δ = δ sinh²τ`, smooth from the turning point out.
-/// At Λ = 100 the fans' pieces next to C are not resolved below `1e-7 W` (out of reach).
+/// At Λ = 100 the lower fan's piece used to end inside the eye's tip, about `1e-9 W` from C,
+/// whose quadrature did not converge below `1e-7 W` (out of reach); it now ends where its path
+/// meets the chord (`Crossings::xi2_lower`), and `1.85e-9 W` is reached (`1.85e-10 W` is not:
+/// the eye path does not meet the midline before C on the doubles).
 #[test]
 fn next_to_a_wall_the_closed_form_reaches_1e_12_of_the_cell_within_its_bar() {
     let mut ratios = Vec::new();
@@ -355,12 +426,6 @@ fn next_to_a_wall_the_closed_form_reaches_1e_12_of_the_cell_within_its_bar() {
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         let r = exact(&tracer, y0, Measure::Period);
         let what = format!("Λ = {lambda}, {species:?} from {y0}");
-        if lambda == 100.0 && y0 < 1e-8 {
-            // Not yet: at Λ = 100 the lower fan ends about `1e-9 W` from C, where `ξ` of order
-            // 1 rounds the quadrature's nodes to `ulp(ξ)/d` of their distance from it.
-            assert_eq!(r.status, Status::OutOfReach, "{what}: reached; move it up");
-            continue;
-        }
         assert_eq!(r.status, Status::Ok, "{what}: {:?}", r.reason);
         let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
         let off = (t - reference).abs();

@@ -172,7 +172,9 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
     }
 }
 
-/// The region methods by the walls against 40-digit references (`common::MP_WALL_REFERENCES`,
+/// The region methods by the walls against 40-digit references (`common::MP_WALL_REFERENCES`
+/// to `common::MP_WALL_REFERENCES_FROM_XI2`, the two ends of where the wave's doubles let the
+/// path leave the eye,
 /// those well within the walls' frames, `1e-2 W`), on flows where the far fan centre's formula loses
 /// more (Λ = 100 and 0.05 at 1:99) as well as at Λ = 1.5: every `ok` result at rtol 1e-10 and
 /// 1e-12 is inside its bar, and at rtol 1e-10 within `rtol` of the reference. At rtol 1e-12,
@@ -185,9 +187,10 @@ fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
     let mut ok = 0;
     let by_walls = common::MP_WALL_REFERENCES
         .iter()
-        .filter(|r| r.3.min(WIDTH - r.3) < 0.5 * stripes::integrate::WALL_FRAME_REACH * WIDTH);
+        .zip(common::MP_WALL_REFERENCES_FROM_XI2)
+        .filter(|(r, _)| r.3.min(WIDTH - r.3) < 0.5 * stripes::integrate::WALL_FRAME_REACH * WIDTH);
     let all = 4 * by_walls.clone().count();
-    for &(lambda, small_fraction, species, y0, reference) in by_walls {
+    for (&(lambda, small_fraction, species, y0, reference), from_xi2) in by_walls {
         let wave = Wave::solve(lambda, WIDTH, small_fraction).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         for method in [Method::Dop853Regions, Method::Dopri5Regions] {
@@ -209,8 +212,8 @@ fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
                 }
                 ok += 1;
                 let (t, bar) = (r.period.unwrap(), r.period_error.unwrap());
-                let off = (t - reference).abs();
-                let say = format!("{what}: {t} ± {bar:e}, reference {reference}");
+                let off = common::off_between(t, reference, from_xi2);
+                let say = format!("{what}: {t} ± {bar:e}, reference {reference} … {from_xi2}");
                 assert!(off <= bar, "{say}");
                 if rtol == 1e-10 {
                     assert!(off <= rtol * reference, "{say}");

@@ -44,6 +44,7 @@ pub(super) fn large_loop(w: &Wave, y0: f64) -> Result<ExactLoop, ReferenceError>
             xi2: back(c.xi2),
             xi3: back(c.xi3),
             xi5: back(c.xi5),
+            xi2_lower: back(c.xi2_lower),
             ..c
         }),
         pieces,

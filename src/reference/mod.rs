@@ -53,13 +53,16 @@ pub struct Crossings {
     pub psi0: f64,
     /// Entry into the fan: (A5) or (B1).
     pub xi1: f64,
-    /// Fan meets the eye: (A8) or (B3); (A13)/(B5) put the exit at the same `(ξ, ψ)`.
+    /// Fan meets the eye: (A8) or (B3); (A13)/(B5) put the exit at the same `(ξ, ψ)` (but see `xi2_lower`).
     pub xi2: f64,
     pub psi2: f64,
     /// Eye path meets the midline: (A10) or its large-grain mirror.
     pub xi3: f64,
     /// Fan path meets the shock: (A20) or (B7), on `ψ = ψ_0`.
     pub xi5: f64,
+    /// The second fan's path (A19) or (B6) meets the eye's chord: at `ξ_2` by (A13)/(B5), and
+    /// within a few ulps of it on the wave's doubles, whose chord misses the far fan centre.
+    pub xi2_lower: f64,
 }
 
 /// An exact loop.
@@ -239,7 +242,7 @@ pub fn regions_crossed(tracer: &Tracer, y0: f64) -> Option<Vec<Region>> {
             if c.xi2 < c.xi3 {
                 r.extend([Region::UpperEye, Region::LowerEye]);
             }
-            if c.xi5 < c.xi2 {
+            if c.xi5 < c.xi2_lower {
                 r.push(Region::LowerFan);
             }
             r

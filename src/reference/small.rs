@@ -5,7 +5,7 @@ use super::streamline::bulk_loop;
 use super::{Crossings, ExactLoop, ReferenceError, finish, piece};
 use crate::flow::Sheet;
 use crate::tracer::Species;
-use crate::wave::Wave;
+use crate::wave::{Boundary, Wave};
 
 /// The shape of the small-grain loop of appendix A through `(y0, 1/2)`: which formulas it
 /// follows and where it crosses between them, before any quadrature.
@@ -130,6 +130,23 @@ pub(super) fn small_shape(w: &Wave, y0: f64) -> Result<Shape, ReferenceError> {
     ))?;
     // (A20)
     let xi5 = w.xi_c - ((-psi0).sqrt() + (-w.psi_c).sqrt()).powi(2) / l;
+    // (A13) puts the lower fan's meeting with the eye at ξ_2 too. But the chord (6.33) is drawn
+    // from A, and on the wave's doubles it misses C by `δ_C` (about 1e-16): (A19) meets it at
+    // the root of `2e u² - 2√(-ψ_0) u + δ_C = 0` in `u = √(Λ(ξ_C - ξ))` next to `√(-ψ_0)/e`,
+    // 4e-16 from ξ_2 where a loop passes C within 2e-9 (small grains 1e-8 W off the wall, W = 3,
+    // Λ = 20, 1:99). The path there is nearly vertical: taken from ξ_2, the lower fan climbed
+    // back through the eye's tip, and the period came out 1.1e-8 long, against every
+    // integrator and outside its bar.
+    let dc = w.psi_c - w.boundary_psi(Boundary::EyeLower, w.xi_c);
+    let discriminant = -psi0 - 2.0 * e * dc;
+    if discriminant.is_nan() || discriminant < 0.0 {
+        return Err(ReferenceError::OutOfReach(
+            y0,
+            "the lower fan's path (A19) does not meet the eye's chord (6.33) on the wave's doubles",
+        ));
+    }
+    let u = ((-psi0).sqrt() + discriminant.sqrt()) / (2.0 * e);
+    let xi2_lower = w.xi_c - u * u / l;
     // The pieces hold only in this order along the wave's boundaries (figure 12b).
     let ordered = pure < w.xi_a
         && w.xi_a <= xi1
@@ -139,7 +156,7 @@ pub(super) fn small_shape(w: &Wave, y0: f64) -> Result<Shape, ReferenceError> {
         && xi3 <= w.xi_c
         && w.xi_a <= xi5
         && xi5 <= w.xi_d
-        && xi5 <= xi2;
+        && xi5 <= xi2_lower;
     if !ordered {
         return Err(ReferenceError::OutOfReach(
             y0,
@@ -155,6 +172,7 @@ pub(super) fn small_shape(w: &Wave, y0: f64) -> Result<Shape, ReferenceError> {
             psi2,
             xi3,
             xi5,
+            xi2_lower,
         },
     })
 }
@@ -172,6 +190,7 @@ fn wave_loop(
     let eye_slope = -l * (1.0 - e);
     let c = crossings;
     let (psi0, xi1, xi2, psi2, xi3, xi5) = (c.psi0, c.xi1, c.xi2, c.psi2, c.xi3, c.xi5);
+    let xi2_lower = c.xi2_lower;
     let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
     // (A7), (A19)
     let upper_fan = move |x: f64| {
@@ -209,13 +228,24 @@ fn wave_loop(
             (eye(xi3), eye(xi2)),
             eye_span(Sheet::Lower),
         ),
-        piece(
-            "lower-fan",
-            Sheet::Lower,
-            (xi2, xi5),
-            (lower_fan(xi2), lower_fan(xi5)),
-            regular_span(&cell, frame, Sheet::Lower, lower_fan, xi5, xi2),
-        ),
+        {
+            let mut p = piece(
+                "lower-fan",
+                Sheet::Lower,
+                (xi2_lower, xi5),
+                (lower_fan(xi2_lower), lower_fan(xi5)),
+                regular_span(&cell, frame, Sheet::Lower, lower_fan, xi5, xi2_lower),
+            );
+            // Where between ξ_2 and ξ_2_lower the path leaves the eye is the wave's doubles'
+            // to say, not the closed form's: a region run projected across at the eye's exit
+            // lands between them (at Λ = 0.05, 1:99, 1e-9 W off the wall, 1.5e-9 of time from
+            // ξ_2_lower's; at W = 3, Λ = 20, 1:99, on it). The bar carries the stretch.
+            if xi2_lower != xi2 {
+                let gap = regular_span(&cell, frame, Sheet::Lower, lower_fan, xi2, xi2_lower);
+                p.rounding += gap.time.abs() + gap.time_error;
+            }
+            p
+        },
         piece(
             "pure-small-lower",
             Sheet::Lower,

@@ -79,6 +79,14 @@ def eye(x):  # (A9)/(A12)
 
 xi3 = mp.findroot(lambda x: -s(x) / 4 - eye(x), (xi2 + (xc - xi2) / 100, xc), solver="anderson")  # (A10)
 xi5 = xc - (mp.sqrt(-psi0) + mp.sqrt(-pc)) ** 2 / l  # (A20)
+# The lower fan meets the eye's lower chord (6.33) where (A19) equals it. The chord is drawn
+# from A; on the wave's doubles it misses C by dc (~1e-16), so the lower fan's path meets it
+# not at xi2 but at xi2l, the root of 2e u^2 - 2 sqrt(-psi0) u + dc = 0 in u = sqrt(l (xc - x))
+# next to sqrt(-psi0)/e. Next to C the path is nearly vertical, and the 4e-16 between the two
+# was 1.1e-8 of time there (large grains 1e-8 W off the wall, W = 3, Lambda = 20, 1:99): the
+# lower fan taken from xi2 ran through the eye's tip a second time.
+dc = pc - (pa + (2 * e - 1) * l * (xc - xa))
+xi2l = xc - ((mp.sqrt(-psi0) + mp.sqrt(-psi0 - 2 * e * dc)) / (2 * e)) ** 2 / l
 
 
 def upper_fan(x):  # (A7)
@@ -99,14 +107,18 @@ def piece(psi, a, b):
     return mp.re(mp.quad(f, sorted(pts)))
 
 
-assert y0 < xa <= xi1 <= xi2 <= xi3 <= xc and xa <= xi5 <= xi2, "not a loop through the wave"
+assert y0 < xa <= xi1 <= xi2 <= xi3 <= xc and xa <= xi5 <= xi2l, "not a loop through the wave"
 parts = [
     ("pure-small-upper", piece(lambda x: psi0, y0, xi1)),
     ("upper-fan", piece(upper_fan, xi1, xi2)),
     ("eye (both halves)", 2 * piece(eye, xi2, xi3)),
-    ("lower-fan", piece(lower_fan, xi5, xi2)),
+    ("lower-fan", piece(lower_fan, xi5, xi2l)),
     ("pure-small-lower", piece(lambda x: psi0, y0, xi5)),
 ]
 for name, t in parts:
     print(f"{name:18} {mp.nstr(t, 20)}")
 print(f"{'period':18} {mp.nstr(sum(t for _, t in parts), 20)}")
+# Where between xi2 and xi2l the path leaves the eye the wave's doubles leave open: the same
+# loop with the lower fan from xi2, the other end of what the reference can say.
+glued = sum(t for _, t in parts) - parts[3][1] + piece(lower_fan, xi5, xi2)
+print(f"{'period from xi2':18} {mp.nstr(glued, 20)}")
