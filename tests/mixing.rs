@@ -422,17 +422,11 @@ fn a_loop_s_residence_carries_the_closed_form_s_bar_next_to_fan_centres_and_at_s
             "{at}: {:e} vs {bar:e}",
             r.time_error
         );
-        let pieces = stripes::reference::exact_loop(&tracer, y0).unwrap().pieces;
-        let pieces_bar: f64 = pieces.iter().map(|p| p.time_bar()).sum();
-        assert!(
-            r.time_error >= pieces_bar,
-            "{at}: {:e} < {pieces_bar:e}",
-            r.time_error
-        );
     }
     // The pieces' own bars, which the residence summed before, left some of these out against
     // the references with the lower fan from ξ_2 (`common::MP_REFERENCES` before 2026-12-17);
-    // the whole bar is never the narrower one.
+    // against the corrected references they no longer do, so this test holds the residence to
+    // the closed form's whole bar and the references, not to that contrast.
 }
 
 #[test]

@@ -145,7 +145,7 @@ fn crossing_points_satisfy_their_defining_equations() {
                                 "{sp:?} Λ={l} f={frac} y0={y0}: (A19) at ξ2_lower {:e} off the chord",
                                 a19(c.xi2_lower) - chord
                             );
-                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-12, "ξ2_lower {c:?}");
+                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-14, "ξ2_lower {c:?}");
                             near(a19(c.xi5), c.psi0, "(A19) at ξ5");
                             assert!(
                                 w.xi_a < c.xi1 && c.xi1 < c.xi2 && c.xi2 < c.xi3 && c.xi5 < c.xi2
@@ -183,7 +183,7 @@ fn crossing_points_satisfy_their_defining_equations() {
                                 "{sp:?} Λ={l} f={frac} y0={y0}: (B6) at ξ2_lower {:e} off the chord",
                                 b6(c.xi2_lower) - chord
                             );
-                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-12, "ξ2_lower {c:?}");
+                            assert!((c.xi2_lower - c.xi2).abs() <= 1e-14, "ξ2_lower {c:?}");
                             near(b6(c.xi5), c.psi0, "(B6) at ξ5");
                             assert!(
                                 c.xi1 < w.xi_c && c.xi2 < c.xi1 && c.xi3 < c.xi2 && c.xi5 > c.xi2
@@ -285,7 +285,9 @@ fn next_to_a_fan_centre_the_closed_form_is_within_its_bar_of_a_40_digit_referenc
 /// through the eye's tip, and the closed form and the 40-digit tool alike came out 1.1e-8 long
 /// (3.9e-10 of the period) at `1e-8 W`, `W = 3`, Λ = 20, 1:99, against every integrator, which
 /// sat 1.2-1.6 times outside their bars. References from `tests/tools/mp_small_loop.py` (the
-/// lower fan from where its path meets the chord), `WIDTH = 3` passed to `stripes wave`.
+/// lower fan from where its path meets the chord) with `--width 3`. `exact`'s bar now carries
+/// the lower fan's time between the two ends (1.1e-8 here), so its half of the test cannot tell
+/// the two glues apart; the integrators' half (within a tenth of their bars) does.
 #[test]
 fn the_lower_fan_leaves_the_eye_where_its_path_meets_the_chord() {
     use stripes::integrate::Method;

@@ -172,16 +172,14 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
     }
 }
 
-/// The region methods by the walls against 40-digit references (`common::MP_WALL_REFERENCES`
-/// to `common::MP_WALL_REFERENCES_FROM_XI2`, the two ends of where the wave's doubles let the
-/// path leave the eye,
-/// those well within the walls' frames, `1e-2 W`), on flows where the far fan centre's formula loses
-/// more (Λ = 100 and 0.05 at 1:99) as well as at Λ = 1.5: every `ok` result at rtol 1e-10 and
-/// 1e-12 is inside its bar, and at rtol 1e-10 within `rtol` of the reference. At rtol 1e-12,
-/// Λ = 100, the lower fan's time keeps a floor that does not move with the tolerance
-/// (`6-110 ε √(W/d)` of the period, `loops::conditioning`), which the bar carries. (The
-/// reference at `1e-2 W` itself, outside the frames, is one of the README's "known to be
-/// wrong": 1.03 times outside its bar at rtol 1e-12.)
+/// The region methods by the walls against 40-digit references, those well within the walls'
+/// frames (`1e-2 W`), on flows where the far fan centre's formula loses more (Λ = 100 and 0.05
+/// at 1:99) as well as at Λ = 1.5: every `ok` result at rtol 1e-10 and 1e-12 is inside its bar
+/// of the interval between `common::MP_WALL_REFERENCES` and `common::MP_WALL_REFERENCES_FROM_XI2`
+/// (the two ends of where the wave's doubles let the path leave the eye, up to 1.7e-9 apart),
+/// and at rtol 1e-10 within `rtol` of it. What had looked like a floor of the Λ = 100 lower fan
+/// (`6-110 ε √(W/d)`) was the references' glue at `ξ_2`: against the chord's end the runs lie
+/// within 2e-13 … 5e-12 of the period.
 #[test]
 fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
     let mut ok = 0;

@@ -156,7 +156,8 @@ pub(super) fn small_shape(w: &Wave, y0: f64) -> Result<Shape, ReferenceError> {
         && xi3 <= w.xi_c
         && w.xi_a <= xi5
         && xi5 <= w.xi_d
-        && xi5 <= xi2_lower;
+        && xi5 <= xi2_lower
+        && xi2_lower <= xi3;
     if !ordered {
         return Err(ReferenceError::OutOfReach(
             y0,

@@ -3,7 +3,7 @@
 appendix A integrated with mpmath at 40 digits, on the same double-precision wave `stripes wave`
 prints (so it differs from `--method exact` only by the latter's double-precision quadrature).
 
-    python3 tests/tools/mp_small_loop.py LAMBDA MIX Y0 [DIGITS] [SPLITS] [--large]
+    python3 tests/tools/mp_small_loop.py LAMBDA MIX Y0 [DIGITS] [SPLITS] [--large] [--width W]
     e.g. python3 tests/tools/mp_small_loop.py 0.05 1:99 1.85e-06
     (`--large`: a large-grain loop from Y0, through the cell turned half round its axis)
 
@@ -34,13 +34,19 @@ import mpmath as mp
 # with the turned wave's doubles formed in double precision exactly as the binary forms them.
 large = "--large" in sys.argv
 sys.argv = [a for a in sys.argv if a != "--large"]
+# `--width W`: the cell's width, passed to `stripes wave` (default the paper's 1.85).
+width_args = []
+if "--width" in sys.argv:
+    i = sys.argv.index("--width")
+    width_args = ["--width", sys.argv[i + 1]]
+    del sys.argv[i : i + 2]
 lam, mix, y0s = sys.argv[1], sys.argv[2], sys.argv[3]
 mp.mp.dps = int(sys.argv[4]) if len(sys.argv) > 4 else 40
 SPLITS = int(sys.argv[5]) if len(sys.argv) > 5 else 60
 binary = os.environ.get("STRIPES", "target/release/stripes")
 w = json.loads(
     subprocess.run(
-        [binary, "wave", "--lambda", lam, "--mix", mix], capture_output=True, text=True, check=True
+        [binary, "wave", "--lambda", lam, "--mix", mix] + width_args, capture_output=True, text=True, check=True
     ).stdout
 )
 # Exactly the doubles the binary uses.
