@@ -177,7 +177,9 @@ fn crossing_points_satisfy_their_defining_equations() {
                             near(b6(c.xi2), c.psi2, "(B6) through ξ2");
                             // The chord of the half-turned wave the large loop is traced in,
                             // drawn from its A, which is C here.
-                            let chord = w.psi_c + (2.0 * e - 1.0) * l * (c.xi2_lower - w.xi_c);
+                            let chord = w
+                                .half_turned()
+                                .boundary_psi(Boundary::EyeLower, w.width - c.xi2_lower);
                             assert!(
                                 (b6(c.xi2_lower) - chord).abs() <= 1e-15 * l.max(1.0),
                                 "{sp:?} Λ={l} f={frac} y0={y0}: (B6) at ξ2_lower {:e} off the chord",
@@ -423,7 +425,7 @@ fn next_to_a_wall_the_closed_form_is_within_its_bar_of_a_40_digit_reference() {
 #[test]
 fn next_to_a_wall_the_closed_form_reaches_1e_12_of_the_cell_within_its_bar() {
     let mut ratios = Vec::new();
-    for &(lambda, small_fraction, species, y0, reference) in &common::MP_WALL_REFERENCES {
+    for &(lambda, small_fraction, species, y0, reference, _) in &common::MP_WALL_REFERENCES {
         let wave = Wave::solve(lambda, 1.85, small_fraction).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         let r = exact(&tracer, y0, Measure::Period);

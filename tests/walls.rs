@@ -175,8 +175,7 @@ fn species_loops_next_to_their_wall_are_right_or_say_why_not() {
 /// The region methods by the walls against 40-digit references, those well within the walls'
 /// frames (`1e-2 W`), on flows where the far fan centre's formula loses more (Λ = 100 and 0.05
 /// at 1:99) as well as at Λ = 1.5: every `ok` result at rtol 1e-10 and 1e-12 is inside its bar
-/// of the interval between `common::MP_WALL_REFERENCES` and `common::MP_WALL_REFERENCES_FROM_XI2`
-/// (the two ends of where the wave's doubles let the path leave the eye, up to 1.7e-9 apart),
+/// of the interval between the two periods of each `common::MP_WALL_REFERENCES` (the two ends of where the wave's doubles let the path leave the eye, up to 1.7e-9 apart),
 /// and at rtol 1e-10 within `rtol` of it. What had looked like a floor of the Λ = 100 lower fan
 /// (`6-110 ε √(W/d)`) was the references' glue at `ξ_2`: against the chord's end the runs lie
 /// within 2e-13 … 5e-12 of the period.
@@ -185,10 +184,9 @@ fn region_methods_by_the_walls_are_within_their_bars_of_40_digit_references() {
     let mut ok = 0;
     let by_walls = common::MP_WALL_REFERENCES
         .iter()
-        .zip(common::MP_WALL_REFERENCES_FROM_XI2)
-        .filter(|(r, _)| r.3.min(WIDTH - r.3) < 0.5 * stripes::integrate::WALL_FRAME_REACH * WIDTH);
+        .filter(|r| r.3.min(WIDTH - r.3) < 0.5 * stripes::integrate::WALL_FRAME_REACH * WIDTH);
     let all = 4 * by_walls.clone().count();
-    for (&(lambda, small_fraction, species, y0, reference), from_xi2) in by_walls {
+    for &(lambda, small_fraction, species, y0, reference, from_xi2) in by_walls {
         let wave = Wave::solve(lambda, WIDTH, small_fraction).unwrap();
         let tracer = Tracer::new(species, Some(wave), wave.cell);
         for method in [Method::Dop853Regions, Method::Dopri5Regions] {

@@ -190,8 +190,8 @@ fn wave_loop(
     let (l, e) = (w.lambda, w.phi_eye);
     let eye_slope = -l * (1.0 - e);
     let c = crossings;
-    let (psi0, xi1, xi2, psi2, xi3, xi5) = (c.psi0, c.xi1, c.xi2, c.psi2, c.xi3, c.xi5);
-    let xi2_lower = c.xi2_lower;
+    let (psi0, xi1, xi2, psi2, xi3, xi5, xi2_lower) =
+        (c.psi0, c.xi1, c.xi2, c.psi2, c.xi3, c.xi5, c.xi2_lower);
     let eye = move |x: f64| psi2 + eye_slope * (x - xi2);
     // (A7), (A19)
     let upper_fan = move |x: f64| {
@@ -200,6 +200,21 @@ fn wave_loop(
     let lower_fan =
         move |x: f64| w.psi_c + l * (w.xi_c - x) - 2.0 * (-psi0).sqrt() * (l * (w.xi_c - x)).sqrt();
     let eye_span = |sheet| turning_span(&cell, frame, sheet, xi3, eye_slope, -1.0, xi3 - xi2);
+    let mut lower = piece(
+        "lower-fan",
+        Sheet::Lower,
+        (xi2_lower, xi5),
+        (lower_fan(xi2_lower), lower_fan(xi5)),
+        regular_span(&cell, frame, Sheet::Lower, lower_fan, xi5, xi2_lower),
+    );
+    // Where between ξ_2 and ξ_2_lower the path leaves the eye is the wave's doubles' to say,
+    // not the closed form's: a region run projected across at the eye's exit lands between them
+    // (at Λ = 0.05, 1:99, 1e-9 W off the wall, 1.5e-9 of time from ξ_2_lower's; at W = 3,
+    // Λ = 20, 1:99, on it). The bar carries the stretch.
+    if xi2_lower != xi2 {
+        let gap = regular_span(&cell, frame, Sheet::Lower, lower_fan, xi2, xi2_lower);
+        lower.rounding += gap.time.abs() + gap.time_error;
+    }
     let pieces = vec![
         piece(
             "pure-small-upper",
@@ -229,24 +244,7 @@ fn wave_loop(
             (eye(xi3), eye(xi2)),
             eye_span(Sheet::Lower),
         ),
-        {
-            let mut p = piece(
-                "lower-fan",
-                Sheet::Lower,
-                (xi2_lower, xi5),
-                (lower_fan(xi2_lower), lower_fan(xi5)),
-                regular_span(&cell, frame, Sheet::Lower, lower_fan, xi5, xi2_lower),
-            );
-            // Where between ξ_2 and ξ_2_lower the path leaves the eye is the wave's doubles'
-            // to say, not the closed form's: a region run projected across at the eye's exit
-            // lands between them (at Λ = 0.05, 1:99, 1e-9 W off the wall, 1.5e-9 of time from
-            // ξ_2_lower's; at W = 3, Λ = 20, 1:99, on it). The bar carries the stretch.
-            if xi2_lower != xi2 {
-                let gap = regular_span(&cell, frame, Sheet::Lower, lower_fan, xi2, xi2_lower);
-                p.rounding += gap.time.abs() + gap.time_error;
-            }
-            p
-        },
+        lower,
         piece(
             "pure-small-lower",
             Sheet::Lower,

@@ -162,45 +162,31 @@ pub const MP_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64); 10] = 
 
 /// 40-digit reference periods of loops through the wave from next to a wall
 /// (`tests/tools/mp_small_loop.py`, `--large` for large grains; 2026-12-17, again with the lower
-/// fan from where its path meets the eye's chord): `(Λ, small
-/// fraction, species, y0, period)`, small grains by the left wall and large by the right one,
-/// `1e-3 … 1e-12 W` off it, where a loop runs along the fans' edges at about its own distance.
-pub const MP_WALL_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64); 12] = {
+/// fan from where its path meets the eye's chord): `(Λ, small fraction, species, y0, period,
+/// period from ξ_2)`, small grains by the left wall and large by the right one, `1e-3 … 1e-12 W`
+/// off it, where a loop runs along the fans' edges at about its own distance. The last is the
+/// same loop with the lower fan taken from `ξ_2` (the tool's `period from xi2`, and its only
+/// period before 2026-12-17): the other end of what the wave's doubles say. Where between `ξ_2`
+/// and `ξ_2_lower` (`Crossings::xi2_lower`) the path leaves the eye is open to about 1e-16 of
+/// `ξ`, and a region run projected across at the eye's exit lands between the two ends.
+#[rustfmt::skip]
+pub const MP_WALL_REFERENCES: [(f64, f64, stripes::tracer::Species, f64, f64, f64); 12] = {
     use stripes::tracer::Species::{Large, Small};
     [
-        (1.5, 0.7, Small, 1.85e-8, 24.625969610466164),
-        (1.5, 0.7, Small, 1.85e-10, 30.049282834645243),
-        (1.5, 0.7, Small, 1.85e-12, 35.472953280890195),
-        (1.5, 0.7, Large, 1.84999999815, 25.875629307433627),
-        (1.5, 0.7, Large, 1.84999999999815, 34.010988668418975),
-        (1.5, 0.5, Small, 1.85e-11, 31.989182153544366),
-        (0.05, 0.99, Small, 1.85e-9, 39.37519524097179),
-        (100.0, 0.99, Small, 0.0185, 12.836630416550326),
-        (100.0, 0.99, Small, 1.85e-3, 14.20702598313106),
-        (100.0, 0.99, Small, 1.85e-5, 19.570827185674847),
-        (100.0, 0.99, Small, 1.85e-7, 24.993571089858104),
-        (100.0, 0.99, Small, 1.85e-9, 30.417215089221106),
+        (1.5, 0.7, Small, 1.85e-8, 24.625969610466164, 24.62596961046829),
+        (1.5, 0.7, Small, 1.85e-10, 30.049282834645243, 30.049282834666496),
+        (1.5, 0.7, Small, 1.85e-12, 35.472953280890195, 35.47295328110279),
+        (1.5, 0.7, Large, 1.84999999815, 25.875629307433627, 25.87562930743977),
+        (1.5, 0.7, Large, 1.84999999999815, 34.010988668418975, 34.01098866861329),
+        (1.5, 0.5, Small, 1.85e-11, 31.989182153544366, 31.98918215360186),
+        (0.05, 0.99, Small, 1.85e-9, 39.37519524097179, 39.375195242631875),
+        (100.0, 0.99, Small, 0.0185, 12.836630416550326, 12.83663041658691),
+        (100.0, 0.99, Small, 1.85e-3, 14.20702598313106, 14.207025983142383),
+        (100.0, 0.99, Small, 1.85e-5, 19.570827185674847, 19.57082718578254),
+        (100.0, 0.99, Small, 1.85e-7, 24.993571089858104, 24.99357109098862),
+        (100.0, 0.99, Small, 1.85e-9, 30.417215089221106, 30.417215090240553),
     ]
 };
-
-/// The same loops as [`MP_WALL_REFERENCES`], with the lower fan taken from `ξ_2` (the tool
-/// before 2026-12-17): the other end of what the wave's doubles say. Where between `ξ_2` and
-/// `ξ_2_lower` (`Crossings::xi2_lower`) the path leaves the eye is open to about 1e-16 of `ξ`,
-/// and a region run projected across at the eye's exit lands between the two ends.
-pub const MP_WALL_REFERENCES_FROM_XI2: [f64; 12] = [
-    24.62596961046829,
-    30.049282834666496,
-    35.47295328110279,
-    25.87562930743977,
-    34.01098866861329,
-    31.98918215360186,
-    39.375195242631875,
-    12.83663041658691,
-    14.207025983142383,
-    19.57082718578254,
-    24.99357109098862,
-    30.417215090240553,
-];
 
 /// How far `t` lies outside the interval between two ends of a reference: 0 between them.
 pub fn off_between(t: f64, a: f64, b: f64) -> f64 {

@@ -126,5 +126,5 @@ for name, t in parts:
 print(f"{'period':18} {mp.nstr(sum(t for _, t in parts), 20)}")
 # Where between xi2 and xi2l the path leaves the eye the wave's doubles leave open: the same
 # loop with the lower fan from xi2, the other end of what the reference can say.
-glued = sum(t for _, t in parts) - parts[3][1] + piece(lower_fan, xi5, xi2)
+glued = sum(t for name, t in parts if name != "lower-fan") + piece(lower_fan, xi5, xi2)
 print(f"{'period from xi2':18} {mp.nstr(glued, 20)}")
