@@ -420,25 +420,27 @@ fn every_scene_line_shows_its_estimate() {
     assert!(text(&o).contains("(estimated 0.0 s)"), "{}", text(&o));
 }
 
-/// A unit of tracer time costs what the flow makes it cost: at Λ = 1e4 (30:70) a pilot measures
-/// 28 and 126 times the right-hand sides of the paper's flow for small and large grains. A
+/// A unit of tracer time costs what the flow makes it cost. At Λ = 1e4 (30:70) a pilot measured
+/// 28 and 126 times the right-hand sides of the paper's flow for small and large grains, and a
 /// release of 100 of each to `t̃ = 20` (4,000 units against a budget of 1e6) refined its surface
-/// for 127 s where its count promised about 1 s. The budget now counts each species' tracer
-/// time at that cost, before any work, and the refinement gets what that leaves.
+/// for 127 s where its count promised about 1 s. The budget counts each species' tracer time at
+/// that cost, before any work, and the refinement gets what that leaves. Since the fans' step
+/// cap follows the tracer (`integrate::trace::fan_cap`) that flow costs 1.7 and 6.7 times the
+/// paper's; at Λ = 1e6, 90:10, small grains cost 17.6 times (large 0.66).
 #[test]
 fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     use stripes::tracer::Species;
     let scene = |paths: &str| {
         let s = stripes::scenario::Scene::from_json(&format!(
-            r#"{{"name":"p","flow":{{"lambda":1e4,"width":1.85,"mix":"30:70"}},"paths":{paths}}}"#
+            r#"{{"name":"p","flow":{{"lambda":1e6,"width":1.85,"mix":"90:10"}},"paths":{paths}}}"#
         ))
         .unwrap();
         s.validate().unwrap();
         s
     };
-    // Within the budget by its count (4e4 units against 1e6), over it at this flow.
+    // Within the budget by its count (1.6e5 units against 1e6), over it at this flow.
     let over =
-        scene(r#"{"species":["small","large"],"tracers":1000,"figures":false,"formats":[]}"#);
+        scene(r#"{"species":["small","large"],"tracers":4000,"figures":false,"formats":[]}"#);
     let e = stripes::run::preflight(&over, 1 << 34, None)
         .unwrap_err()
         .to_string();
@@ -447,12 +449,12 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
         "{e}"
     );
     let raised = scene(
-        r#"{"species":["small","large"],"tracers":1000,"max_tracer_time":1e8,"figures":false,"formats":[]}"#,
+        r#"{"species":["small","large"],"tracers":4000,"max_tracer_time":1e8,"figures":false,"formats":[]}"#,
     );
     stripes::run::preflight(&raised, 1 << 34, None).unwrap();
     // The paper's flow, the same release: within its budget as before.
     let paper = stripes::scenario::Scene::from_json(&format!(
-        r#"{{"name":"p",{FLOW},"paths":{{"species":["small","large"],"tracers":1000,"figures":false,"formats":[]}}}}"#
+        r#"{{"name":"p",{FLOW},"paths":{{"species":["small","large"],"tracers":4000,"figures":false,"formats":[]}}}}"#
     ))
     .unwrap();
     stripes::run::preflight(&paper, 1 << 34, None).unwrap();
@@ -466,10 +468,8 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     let release = spec.release();
     let flow = small.flow.resolve().unwrap();
     let pilot = release.pilot(&flow).unwrap();
-    for sp in [Species::Small, Species::Large] {
-        let f = pilot.of(sp).unwrap();
-        assert!(f > 10.0, "{sp:?}: {f}");
-    }
+    let f = pilot.of(Species::Small).unwrap();
+    assert!(f > 10.0, "small grains: {f}");
     let dir = tempfile::tempdir().unwrap();
     let out = stripes::run::run_scene(&small, 1 << 34, None, &stripes::observe::Silent, dir.path())
         .unwrap();
@@ -493,17 +493,20 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
     assert!(weighted <= budget, "{weighted} > {budget}: {summary}");
 }
 
-/// A sweep's estimate follows its flow: at Λ = 1e4 (30:70) a checked loop takes 30-70 times the
-/// right-hand sides it takes at the paper's flow, which the fixed cost of a loop does not know.
-/// A pilot of 8 of the sweep's own starts a species counts them within a factor of two.
+/// A sweep's estimate follows its flow: at Λ = 1e6 (90:10) a checked loop takes about 3 times
+/// the right-hand sides it takes at the paper's flow (both species; small grains about 11
+/// times), which the fixed cost of a loop does not know. A pilot of 8 of the sweep's own starts a species
+/// counts them within a factor of two. (At Λ = 1e4, 30:70, checked loops took 30-70 times the
+/// paper's until the fans' step cap followed the tracer, `integrate::trace::fan_cap`; they
+/// take about the same now.)
 #[test]
 fn a_sweep_is_costed_at_its_own_flow() {
     use stripes::loops::{Solver, Starts, Sweep};
     use stripes::tracer::Species;
     let flow = stripes::flow::Flow {
-        lambda: 1e4,
+        lambda: 1e6,
         width: 1.85,
-        small_fraction: 0.7,
+        small_fraction: 0.1,
     };
     let sweep = Sweep {
         species: vec![Species::Small, Species::Large],
@@ -527,7 +530,7 @@ fn a_sweep_is_costed_at_its_own_flow() {
         "estimated {estimate:e} right-hand sides, took {work:e}"
     );
     assert!(
-        fixed < 0.1 * work,
+        fixed < 0.4 * work,
         "the fixed cost said {fixed:e}, it took {work:e}"
     );
 }
@@ -535,9 +538,14 @@ fn a_sweep_is_costed_at_its_own_flow() {
 /// A study is costed with its approach study, which does not grow with its starts (a 10-start
 /// study of large grains took 6.8 s of CPU where a cost per configuration and start said 0.2 s),
 /// and at its own flow, from a pilot of its own kinds of starts against the same at the paper's
-/// flow: there the pilot's factors are exactly one, and at Λ = 1e4 its sweep factor follows the
-/// right-hand sides the study's own loops take there against the paper's flow (measured 4.75,
-/// the pilot 3.34).
+/// flow: there the pilot's factors are exactly one, and at Λ = 1e4 (30:70) its sweep factor, as
+/// the cost applies it, follows the right-hand sides the study's own loops take there against
+/// the paper's flow (2.36). That was 4.75, with the pilot at 3.34, until the fans' step cap
+/// followed the tracer for dop853 alone (`integrate::trace::fan_cap`); since, dop853-regions'
+/// loops there cost 1.13 times the paper's and dopri5-regions' more, and a pilot of the default
+/// method alone fell outside a factor of two (at Λ = 1e6, 90:10, it said 6.0 where the study
+/// took 1,398). The pilot now runs dopri5-regions too, for its configurations. (At Λ = 1e6 it
+/// says 564: its dopri5-regions loops run out their pilot steps, and the cost says `rough`.)
 #[test]
 fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
     use stripes::cost::study_pilot;
@@ -573,8 +581,15 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
         let p = study_pilot(&[tracer(&paper, sp)], true);
         let f = p.of(sp).unwrap();
         assert_eq!(
-            (f.sweep, f.approach, f.approach_starts, f.capped),
-            (1.0, 1.0, 1.0, false),
+            (
+                f.sweep,
+                f.approach,
+                f.approach_starts,
+                f.sweep_dopri5_regions,
+                f.approach_dopri5_regions,
+                f.capped
+            ),
+            (1.0, 1.0, 1.0, 1.0, 1.0, false),
             "{sp:?}"
         );
         // At 10 starts the approach study is most of the work.
@@ -585,7 +600,7 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
             "{sp:?}: {with} s against {without} s"
         );
     }
-    // The sweep's right-hand sides at Λ = 1e4 against the paper's flow, as the study runs them
+    // The sweep's right-hand sides at Λ = 1e6 against the paper's flow, as the study runs them
     // (every configuration), and the pilot's factor for them.
     let work = |flow: &stripes::flow::Flow| {
         let data = stripes::study::run(
@@ -600,16 +615,20 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
             .sum::<f64>()
     };
     let measured = work(&high) / work(&paper);
-    let f = study_pilot(&[tracer(&high, Species::Small)], false)
-        .of(Species::Small)
-        .unwrap();
+    let pilot = study_pilot(&[tracer(&high, Species::Small)], false);
+    // The pilot's factor as the cost applies it: per configuration, by its method's factor.
+    let costed = |flow_pilot: &stripes::cost::StudyPilot| {
+        plan(Species::Small, false)
+            .cost_with(flow_pilot)
+            .cpu_seconds
+    };
+    let f = costed(&pilot) / costed(&stripes::cost::StudyPilot::default());
     assert!(
-        measured > 3.0,
+        measured > 2.0,
         "Λ = 1e4 should cost more than the paper's flow: {measured}"
     );
     assert!(
-        f.sweep > measured / 2.0 && f.sweep < measured * 2.0,
-        "the pilot's factor {} against the study's {measured}",
-        f.sweep
+        f > measured / 2.0 && f < measured * 2.0,
+        "the pilot's factor {f} against the study's {measured}: {pilot:?}"
     );
 }

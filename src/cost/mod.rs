@@ -212,14 +212,26 @@ impl crate::study::Plan {
     /// flow by `pilot` ([`study_pilot`]) where it ran one.
     pub fn cost_with(&self, pilot: &StudyPilot) -> Cost {
         let configs = self.configs.len() as f64;
+        // dopri5-regions' configurations at their own factors, the rest at the default
+        // method's ([`StudyFactors`]).
+        let dopri5_regions = self
+            .configs
+            .iter()
+            .filter(|c| c.method == crate::integrate::Method::Dopri5Regions)
+            .count() as f64;
+        let others = configs - dopri5_regions;
         let mut cost = Cost::default();
         for &sp in &self.species {
             let (point, approach, bars) = study_units(sp);
             let f = pilot.of(sp).unwrap_or_default();
-            let sweep = configs * self.starts as f64 * point * f.sweep;
+            let sweep = self.starts as f64
+                * point
+                * (others * f.sweep + dopri5_regions * f.sweep_dopri5_regions);
             let approach = if self.approach {
-                approach * configs / STUDY_CONFIGS as f64 * f.approach * f.approach_starts
-                    + self.starts as f64 * bars * f.sweep
+                approach / STUDY_CONFIGS as f64
+                    * f.approach_starts
+                    * (others * f.approach + dopri5_regions * f.approach_dopri5_regions)
+                    + self.starts as f64 * bars * f.sweep.max(f.sweep_dopri5_regions)
             } else {
                 0.0
             };

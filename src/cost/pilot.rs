@@ -2,7 +2,7 @@
 //! paper's flow, for the estimates and budgets of [`super`] where a fixed cost does not follow
 //! the flow (Λ, the mix, the tolerance).
 
-use crate::integrate::{Goal, Settings, Status};
+use crate::integrate::{Goal, Method, Settings, Status};
 use crate::loops::{Measure, Solver, measure_checked};
 use crate::tracer::{Species, Tracer};
 use rayon::prelude::*;
@@ -208,6 +208,12 @@ pub struct StudyFactors {
     pub sweep: f64,
     pub approach: f64,
     pub approach_starts: f64,
+    /// The same two for the study's `dopri5-regions` configurations, which take the fans'
+    /// steps differently (`integrate::trace::fan_cap`): at Λ = 1e6, 90:10, its loops cost about
+    /// 7,000 times the paper's where `dop853-regions`' cost 6 times, and a pilot of the default
+    /// method alone put a study at a 230th of its work.
+    pub sweep_dopri5_regions: f64,
+    pub approach_dopri5_regions: f64,
     /// A pilot loop ran out its steps: the factors are then rough (see [`super::Cost::rough`]).
     pub capped: bool,
 }
@@ -218,6 +224,8 @@ impl Default for StudyFactors {
             sweep: 1.0,
             approach: 1.0,
             approach_starts: 1.0,
+            sweep_dopri5_regions: 1.0,
+            approach_dopri5_regions: 1.0,
             capped: false,
         }
     }
@@ -246,8 +254,11 @@ impl StudyPilot {
 /// how many approach starts the tracer has. Only starts the closed form reaches are taken, as
 /// the study runs no other: one it skips ran out 500,000 steps in a pilot at 50:50, which put a
 /// 5 s study at "up to 2.3 min".
-fn study_sample(tracer: &Tracer, approach: bool) -> (f64, f64, bool, usize) {
-    let settings = pilot_settings(&Settings::default());
+fn study_sample(tracer: &Tracer, approach: bool, method: Method) -> (f64, f64, bool, usize) {
+    let settings = pilot_settings(&Settings {
+        method,
+        ..Settings::default()
+    });
     let mean = |starts: &[f64]| -> (f64, bool) {
         if starts.is_empty() {
             return (0.0, false);
@@ -320,38 +331,59 @@ fn study_sample(tracer: &Tracer, approach: bool) -> (f64, f64, bool, usize) {
 /// `study_sample` at both, per species. At Λ = 1e4 a study of 10 small-grain starts took 21 s of CPU against
 /// 2 s at 1.5, all but 0.3 s of it the approach study.
 pub fn study_pilot(tracers: &[Tracer], approach: bool) -> StudyPilot {
-    // Per species: its samples' means at the paper's flow and its approach starts there.
-    type Paper = (Species, (f64, f64, usize));
+    // Per species and method: its samples' means at the paper's flow and its approach starts
+    // there.
+    type Paper = ((Species, Method), (f64, f64, usize));
     static PAPER: std::sync::Mutex<Vec<Paper>> = std::sync::Mutex::new(Vec::new());
     let mut pilot = StudyPilot::default();
     let Ok(paper_wave) = crate::wave::Wave::solve(1.5, 1.85, 0.7) else {
         return pilot;
     };
+    let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
     for tracer in tracers {
         let sp = tracer.species();
-        let known = PAPER
-            .lock()
-            .ok()
-            .and_then(|p| p.iter().find(|(s, _)| *s == sp).map(|(_, v)| *v));
-        let (paper_sweep, paper_near, paper_n) = known.unwrap_or_else(|| {
-            let t = Tracer::new(sp, Some(paper_wave), paper_wave.cell);
-            // Both samples, once: the paper's side does not hang on the study.
-            let (a, b, _, n) = study_sample(&t, true);
-            let v = (a, b, n);
-            if let Ok(mut p) = PAPER.lock() {
-                p.push((sp, v));
-            }
-            v
-        });
-        let (sweep, near, capped, n) = study_sample(tracer, approach);
-        let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
+        // The default method's factors, then dopri5-regions' ([`StudyFactors`]).
+        let mut factors = [(1.0, 1.0, 1.0, false); 2];
+        for (f, method) in factors
+            .iter_mut()
+            .zip([Method::Dop853Regions, Method::Dopri5Regions])
+        {
+            let key = (sp, method);
+            let known = PAPER
+                .lock()
+                .ok()
+                .and_then(|p| p.iter().find(|(k, _)| *k == key).map(|(_, v)| *v));
+            let (paper_sweep, paper_near, paper_n) = known.unwrap_or_else(|| {
+                let t = Tracer::new(sp, Some(paper_wave), paper_wave.cell);
+                // Both samples, once: the paper's side does not hang on the study.
+                let (a, b, _, n) = study_sample(&t, true, method);
+                let v = (a, b, n);
+                if let Ok(mut p) = PAPER.lock() {
+                    p.push((key, v));
+                }
+                v
+            });
+            let (sweep, near, capped, n) = study_sample(tracer, approach, method);
+            *f = (
+                ratio(sweep, paper_sweep),
+                ratio(near, paper_near),
+                ratio(n as f64, paper_n as f64),
+                capped,
+            );
+        }
+        let [
+            (sweep, approach, approach_starts, c1),
+            (sweep5, approach5, _, c2),
+        ] = factors;
         pilot.per_species.push((
             sp,
             StudyFactors {
-                sweep: ratio(sweep, paper_sweep),
-                approach: ratio(near, paper_near),
-                approach_starts: ratio(n as f64, paper_n as f64),
-                capped,
+                sweep,
+                approach,
+                approach_starts,
+                sweep_dopri5_regions: sweep5,
+                approach_dopri5_regions: approach5,
+                capped: c1 || c2,
             },
         ));
     }

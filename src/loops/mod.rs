@@ -307,13 +307,15 @@ fn integrate_loop(tracer: &Tracer, y0: f64, settings: &Settings, what: Measure) 
 
 /// The most steps a second run of a loop may take, a small loop's ([`integrate_loop`]) or a
 /// check ([`measure_checked`]), after a first that took `steps`: a hundred times as many (at
-/// least 100,000: a check at `atol` 1e-20 of a run of 80 steps took 17,000), within the
-/// settings' own `max_steps`. At a hundredth of the tolerance a
-/// Dormand-Prince pair needs 1.8-2.5 times the steps; next to a fan centre checks that never
-/// converge ran to the full two million steps (15.8 million right-hand sides, 1.4 s, for large
-/// grains 5e-15 beyond `ξ_C` at Λ = 100, 30:70, whose run took 68 steps).
+/// least a million: a check at `atol` 1e-20 of a run of 80 steps took 17,000, and by the walls
+/// at Λ = 100, 1:99 (`1.85e-9`) a run of 8,602 steps at rtol 1e-12 has a check at 1e-14 of
+/// 804,000, most of them in the upper fan), within the settings' own `max_steps`. At a
+/// hundredth of the tolerance a Dormand-Prince pair needs 1.8-2.5 times the steps; next to a
+/// fan centre checks that never converge ran to the full two million steps (15.8 million
+/// right-hand sides, 1.4 s, for large grains 5e-15 beyond `ξ_C` at Λ = 100, 30:70, whose run
+/// took 68 steps).
 fn rerun_budget(settings: &Settings, steps: u64) -> u64 {
-    settings.max_steps.min(RERUN_STEPS * steps.max(1_000))
+    settings.max_steps.min(RERUN_STEPS * steps.max(10_000))
 }
 
 /// See [`rerun_budget`].

@@ -176,14 +176,18 @@ impl<W: Write + Seek + Send + 'static> Recorder<W> {
         if self.tx.is_none() {
             let mut w = self.w.take().ok_or(RecordError::NotBegun)?;
             let (tx, rx) = std::sync::mpsc::sync_channel::<Vec<Encoded>>(BATCHES_IN_FLIGHT);
-            self.worker = Some(std::thread::spawn(move || {
-                for batch in rx {
-                    for m in &batch {
-                        put(&mut w, m)?;
-                    }
-                }
-                Ok(w)
-            }));
+            self.worker = Some(
+                std::thread::Builder::new()
+                    .name("mcap-writer".into())
+                    .spawn(move || {
+                        for batch in rx {
+                            for m in &batch {
+                                put(&mut w, m)?;
+                            }
+                        }
+                        Ok(w)
+                    })?,
+            );
             self.tx = Some(tx);
         }
         let tx = self.tx.as_ref().ok_or(RecordError::NotBegun)?;
