@@ -600,7 +600,7 @@ fn a_study_is_costed_with_its_approach_and_at_its_own_flow() {
             "{sp:?}: {with} s against {without} s"
         );
     }
-    // The sweep's right-hand sides at Λ = 1e6 against the paper's flow, as the study runs them
+    // The sweep's right-hand sides at Λ = 1e4 against the paper's flow, as the study runs them
     // (every configuration), and the pilot's factor for them.
     let work = |flow: &stripes::flow::Flow| {
         let data = stripes::study::run(

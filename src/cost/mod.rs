@@ -231,7 +231,10 @@ impl crate::study::Plan {
                 approach / STUDY_CONFIGS as f64
                     * f.approach_starts
                     * (others * f.approach + dopri5_regions * f.approach_dopri5_regions)
-                    + self.starts as f64 * bars * f.sweep.max(f.sweep_dopri5_regions)
+                    + self.starts as f64
+                        * bars
+                        * (others * f.sweep + dopri5_regions * f.sweep_dopri5_regions)
+                        / configs.max(1.0)
             } else {
                 0.0
             };

@@ -77,8 +77,11 @@ fn fan_cap(entry: f64, to_centre: f64, scheme: Scheme) -> (f64, f64) {
         return (entry, f64::INFINITY);
     };
     let now = share * to_centre;
-    if !entry.is_finite() || !now.is_finite() {
+    if !entry.is_finite() {
         (f64::INFINITY, f64::INFINITY)
+    } else if !now.is_finite() {
+        // At rest (or not measurable) now: the entry's cap, taken again after its eight steps.
+        (entry, 8.0 * entry)
     } else if now >= entry {
         (now, 2.0 * now)
     } else {
@@ -92,16 +95,20 @@ fn fan_cap(entry: f64, to_centre: f64, scheme: Scheme) -> (f64, f64) {
 const FAN_ENTRY_CAP: f64 = 0.5;
 
 /// The share of the time to the fan's centre that a step may take once the tracer has drawn
-/// away from where its piece began (see [`fan_cap`]): for Dop853 a tenth, for Dopri5 a
-/// fiftieth. Neither scheme's error estimate is trusted to see where the formula's derivatives
-/// grow like `1/distance`, and how far each may be trusted was measured, not derived:
+/// away from where its piece began (see [`fan_cap`]): for Dop853 a tenth; Dopri5 and rk4 keep
+/// the entry's cap for the whole piece. Neither scheme's error estimate is trusted to see where
+/// the formula's derivatives grow like `1/distance`, and how far each may be trusted was
+/// measured, not derived:
 /// - Dop853 at half of it: small grains `1e-8` inside `ξ_C` (30:70) came out 1.6e-5 off in 188
 ///   steps, and large grains `1e-8` beyond `ξ_A` `ok` and 2.7e-5 off. A fifth still failed the
 ///   approach starts of `tests/trust.rs`; a tenth passed them (and the accuracy study's), and a
 ///   twentieth and a fiftieth gave the same periods in more steps.
 /// - Dopri5 at a tenth: twelve of the accuracy study's approach starts next to A and C (rtol
 ///   1e-10 … 1e-7) came out `ok` and 2e-5 … 0.1 of the period off, where the entry's cap had
-///   them `max-steps` or right; at a twentieth, three. A fiftieth left none.
+///   them `max-steps` or right; at a twentieth, three; at a fiftieth none in one run and one
+///   in a run that differed from it only in rounding (2.5e-3 off, large grains `1e-11` beyond
+///   `ξ_A` at 50:50, rtol 1e-7). (Before, the entry's cap was also taken again at every drive:
+///   after a retried crossing, and every 256 samples of a run sampled in its pass.)
 fn fan_share(scheme: Scheme) -> Option<f64> {
     match scheme {
         Scheme::Dop853 => Some(0.1),
