@@ -425,7 +425,7 @@ fn every_scene_line_shows_its_estimate() {
 /// release of 100 of each to `t̃ = 20` (4,000 units against a budget of 1e6) refined its surface
 /// for 127 s where its count promised about 1 s. The budget counts each species' tracer time at
 /// that cost, before any work, and the refinement gets what that leaves. Since the fans' step
-/// cap follows the tracer (`integrate::trace::fan_cap`) that flow costs 1.7 and 6.7 times the
+/// cap follows the tracer (`integrate::fan_cap`) that flow costs 1.7 and 6.7 times the
 /// paper's; at Λ = 1e6, 90:10, small grains cost 17.6 times (large 0.66).
 #[test]
 fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
@@ -495,9 +495,9 @@ fn the_budget_of_tracer_time_holds_at_the_scene_s_own_flow() {
 
 /// A sweep's estimate follows its flow: at Λ = 1e6 (90:10) a checked loop takes about 3 times
 /// the right-hand sides it takes at the paper's flow (both species; small grains about 11
-/// times), which the fixed cost of a loop does not know. A pilot of 8 of the sweep's own starts a species
-/// counts them within a factor of two. (At Λ = 1e4, 30:70, checked loops took 30-70 times the
-/// paper's until the fans' step cap followed the tracer, `integrate::trace::fan_cap`; they
+/// times), which the fixed cost of a loop does not know. A pilot of 8 of the sweep's own starts
+/// a species counts them within a factor of two. (At Λ = 1e4, 30:70, checked loops took 30-70 times the
+/// paper's until the fans' step cap followed the tracer, `integrate::fan_cap`; they
 /// take about the same now.)
 #[test]
 fn a_sweep_is_costed_at_its_own_flow() {
@@ -541,7 +541,7 @@ fn a_sweep_is_costed_at_its_own_flow() {
 /// flow: there the pilot's factors are exactly one, and at Λ = 1e4 (30:70) its sweep factor, as
 /// the cost applies it, follows the right-hand sides the study's own loops take there against
 /// the paper's flow (2.36). That was 4.75, with the pilot at 3.34, until the fans' step cap
-/// followed the tracer for dop853 alone (`integrate::trace::fan_cap`); since, dop853-regions'
+/// followed the tracer for dop853 alone (`integrate::fan_cap`); since, dop853-regions'
 /// loops there cost 1.13 times the paper's and dopri5-regions' more, and a pilot of the default
 /// method alone fell outside a factor of two (at Λ = 1e6, 90:10, it said 6.0 where the study
 /// took 1,398). The pilot now runs dopri5-regions too, for its configurations. (At Λ = 1e6 it

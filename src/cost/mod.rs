@@ -224,17 +224,14 @@ impl crate::study::Plan {
         for &sp in &self.species {
             let (point, approach, bars) = study_units(sp);
             let f = pilot.of(sp).unwrap_or_default();
-            let sweep = self.starts as f64
-                * point
-                * (others * f.sweep + dopri5_regions * f.sweep_dopri5_regions);
+            // A loop of each configuration, at its method's factor.
+            let per_start = others * f.sweep + dopri5_regions * f.sweep_dopri5_regions;
+            let sweep = self.starts as f64 * point * per_start;
             let approach = if self.approach {
                 approach / STUDY_CONFIGS as f64
                     * f.approach_starts
                     * (others * f.approach + dopri5_regions * f.approach_dopri5_regions)
-                    + self.starts as f64
-                        * bars
-                        * (others * f.sweep + dopri5_regions * f.sweep_dopri5_regions)
-                        / configs.max(1.0)
+                    + self.starts as f64 * bars * per_start / configs.max(1.0)
             } else {
                 0.0
             };

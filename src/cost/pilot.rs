@@ -209,7 +209,7 @@ pub struct StudyFactors {
     pub approach: f64,
     pub approach_starts: f64,
     /// The same two for the study's `dopri5-regions` configurations, which take the fans'
-    /// steps differently (`integrate::trace::fan_cap`): at Λ = 1e6, 90:10, its loops cost about
+    /// steps differently (`integrate::fan_cap`): at Λ = 1e6, 90:10, its loops cost about
     /// 7,000 times the paper's where `dop853-regions`' cost 6 times, and a pilot of the default
     /// method alone put a study at a 230th of its work.
     pub sweep_dopri5_regions: f64,
@@ -247,46 +247,20 @@ impl StudyPilot {
     }
 }
 
-/// The geometric mean of the right-hand sides of a loop at the default settings (at most
-/// [`PILOT_STEPS`] steps) from [`PILOT_RUNS`] of the tracer's even starts and, if `approach`,
-/// as many of its approach starts (one from each of as many equal parts of their list, which
-/// runs over every point and distances from 1e-1 to 1e-12); whether one ran out its steps; and
-/// how many approach starts the tracer has. Only starts the closed form reaches are taken, as
-/// the study runs no other: one it skips ran out 500,000 steps in a pilot at 50:50, which put a
-/// 5 s study at "up to 2.3 min".
-fn study_sample(tracer: &Tracer, approach: bool, method: Method) -> (f64, f64, bool, usize) {
-    let settings = pilot_settings(&Settings {
-        method,
-        ..Settings::default()
-    });
-    let mean = |starts: &[f64]| -> (f64, bool) {
-        if starts.is_empty() {
-            return (0.0, false);
-        }
-        let runs: Vec<(u64, bool)> = starts
-            .par_iter()
-            .map(|&y0| {
-                let r = crate::loops::measure(tracer, y0, &settings);
-                (r.rhs_evals, r.status == Status::MaxSteps)
-            })
-            .collect();
-        // The geometric mean: a loop's work spreads over starts by factors of a thousand (at
-        // Λ = 1e4, 423 to 4 million right-hand sides among eight approach starts), and the
-        // study's looser configurations spread it less. The arithmetic mean of the sample put
-        // that study at 4.8 min; it took 16 s, as the geometric means' ratios (9.5 and 3.4
-        // there, against 11 and 6 measured with and without the approach) say, within two.
-        let worked: Vec<f64> = runs
-            .iter()
-            .filter(|r| r.0 > 0)
-            .map(|r| (r.0 as f64).ln())
-            .collect();
-        let rhs = if worked.is_empty() {
-            0.0
-        } else {
-            (worked.iter().sum::<f64>() / worked.len() as f64).exp()
-        };
-        (rhs, runs.iter().any(|r| r.1))
-    };
+/// The starts a study's pilot runs on one tracer ([`study_starts`]).
+struct StudyStarts {
+    even: Vec<f64>,
+    approach: Vec<f64>,
+    /// How many approach starts the tracer has.
+    of_approach: usize,
+}
+
+/// [`PILOT_RUNS`] of the tracer's even starts and, if `approach`, as many of its approach
+/// starts (one from each of as many equal parts of their list, which runs over every point and
+/// distances from 1e-1 to 1e-12). Only starts the closed form reaches are taken, as the study
+/// runs no other: one it skips ran out 500,000 steps in a pilot at 50:50, which put a 5 s study
+/// at "up to 2.3 min".
+fn study_starts(tracer: &Tracer, approach: bool) -> StudyStarts {
     let all: Vec<f64> = crate::study::approach_starts(tracer)
         .iter()
         .map(|a| a.y0)
@@ -321,9 +295,52 @@ fn study_sample(tracer: &Tracer, approach: bool, method: Method) -> (f64, f64, b
         .into_iter()
         .filter(reached)
         .collect();
-    let (sweep, c1) = mean(&even);
-    let (near, c2) = mean(&approach);
-    (sweep, near, c1 || c2, all.len())
+    StudyStarts {
+        even,
+        approach,
+        of_approach: all.len(),
+    }
+}
+
+/// The geometric mean of the right-hand sides of a loop by `method` at the default settings
+/// (at most [`PILOT_STEPS`] steps) from the even starts and from the approach starts of
+/// `starts`, and whether one ran out its steps.
+fn study_sample(tracer: &Tracer, starts: &StudyStarts, method: Method) -> (f64, f64, bool) {
+    let settings = pilot_settings(&Settings {
+        method,
+        ..Settings::default()
+    });
+    let mean = |starts: &[f64]| -> (f64, bool) {
+        if starts.is_empty() {
+            return (0.0, false);
+        }
+        let runs: Vec<(u64, bool)> = starts
+            .par_iter()
+            .map(|&y0| {
+                let r = crate::loops::measure(tracer, y0, &settings);
+                (r.rhs_evals, r.status == Status::MaxSteps)
+            })
+            .collect();
+        // The geometric mean: a loop's work spreads over starts by factors of a thousand (at
+        // Λ = 1e4, 423 to 4 million right-hand sides among eight approach starts), and the
+        // study's looser configurations spread it less. The arithmetic mean of the sample put
+        // that study at 4.8 min; it took 16 s, as the geometric means' ratios (9.5 and 3.4
+        // there, against 11 and 6 measured with and without the approach) say, within two.
+        let worked: Vec<f64> = runs
+            .iter()
+            .filter(|r| r.0 > 0)
+            .map(|r| (r.0 as f64).ln())
+            .collect();
+        let rhs = if worked.is_empty() {
+            0.0
+        } else {
+            (worked.iter().sum::<f64>() / worked.len() as f64).exp()
+        };
+        (rhs, runs.iter().any(|r| r.1))
+    };
+    let (sweep, c1) = mean(&starts.even);
+    let (near, c2) = mean(&starts.approach);
+    (sweep, near, c1 || c2)
 }
 
 /// How much a study's loops cost at its flow (`tracers`, one per species) against the paper's
@@ -342,39 +359,38 @@ pub fn study_pilot(tracers: &[Tracer], approach: bool) -> StudyPilot {
     let ratio = |a: f64, b: f64| if b > 0.0 { a / b } else { 1.0 };
     for tracer in tracers {
         let sp = tracer.species();
-        // The default method's factors, then dopri5-regions' ([`StudyFactors`]).
-        let mut factors = [(1.0, 1.0, 1.0, false); 2];
-        for (f, method) in factors
-            .iter_mut()
-            .zip([Method::Dop853Regions, Method::Dopri5Regions])
-        {
+        let starts = study_starts(tracer, approach);
+        let paper = Tracer::new(sp, Some(paper_wave), paper_wave.cell);
+        // The paper's starts, chosen once for both methods, and only if either is not known.
+        let mut paper_starts = None;
+        // The factors of `method` ([`StudyFactors`]): its sweep, its approach, the approach
+        // starts, and whether a pilot loop ran out its steps.
+        let mut factors = |method: Method| {
             let key = (sp, method);
             let known = PAPER
                 .lock()
                 .ok()
                 .and_then(|p| p.iter().find(|(k, _)| *k == key).map(|(_, v)| *v));
             let (paper_sweep, paper_near, paper_n) = known.unwrap_or_else(|| {
-                let t = Tracer::new(sp, Some(paper_wave), paper_wave.cell);
                 // Both samples, once: the paper's side does not hang on the study.
-                let (a, b, _, n) = study_sample(&t, true, method);
-                let v = (a, b, n);
+                let s = paper_starts.get_or_insert_with(|| study_starts(&paper, true));
+                let (a, b, _) = study_sample(&paper, s, method);
+                let v = (a, b, s.of_approach);
                 if let Ok(mut p) = PAPER.lock() {
                     p.push((key, v));
                 }
                 v
             });
-            let (sweep, near, capped, n) = study_sample(tracer, approach, method);
-            *f = (
+            let (sweep, near, capped) = study_sample(tracer, &starts, method);
+            (
                 ratio(sweep, paper_sweep),
                 ratio(near, paper_near),
-                ratio(n as f64, paper_n as f64),
+                ratio(starts.of_approach as f64, paper_n as f64),
                 capped,
-            );
-        }
-        let [
-            (sweep, approach, approach_starts, c1),
-            (sweep5, approach5, _, c2),
-        ] = factors;
+            )
+        };
+        let (sweep, approach, approach_starts, c1) = factors(Method::Dop853Regions);
+        let (sweep5, approach5, _, c2) = factors(Method::Dopri5Regions);
         pilot.per_species.push((
             sp,
             StudyFactors {

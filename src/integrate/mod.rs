@@ -13,6 +13,7 @@
 //! species' flux stream function), and here what a run hands back.
 
 pub mod events;
+mod fan_cap;
 mod frame;
 pub mod method;
 pub mod outcome;

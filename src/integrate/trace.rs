@@ -3,6 +3,7 @@
 //! restarted at ([`trace`]).
 
 use super::events::{self, Crossing, Step, locate};
+use super::fan_cap::{FAN_ENTRY_CAP, fan_cap, to_fan_centre};
 use super::frame::Frame;
 use super::method::Scheme;
 use super::outcome::{Stats, Status};
@@ -31,91 +32,6 @@ fn origin(tracer: &Tracer, y0: f64) -> (f64, f64) {
     }
 }
 
-/// The time a tracer frozen in a fan needs, at its present speed, to reach the fan's centre (A
-/// for (6.21), C for (6.27)); infinite outside the fans. There the continued fan formula is
-/// singular; a step whose stages reach past it sees a formula that flips and is clamped, which
-/// the embedded error estimate of dop853 was seen to pass with errors 10⁴ times its tolerance
-/// (loops that start or pass within 1e-7 of A or C). Steps in a fan are capped by it
-/// ([`fan_cap`]).
-fn to_fan_centre<const N: usize>(
-    tracer: &Tracer,
-    frozen: Option<Region>,
-    frame: &Frame,
-    state: &State<N>,
-) -> f64 {
-    let (Some(w), Some(region)) = (tracer.wave(), frozen) else {
-        return f64::INFINITY;
-    };
-    let centre = match region {
-        Region::UpperFan => w.xi_a,
-        Region::LowerFan => w.xi_c,
-        _ => return f64::INFINITY,
-    };
-    let p = frame.point(&tracer.cell(), state[0], state[1]);
-    let (vy, vz) = tracer.velocity_at(frozen, &p);
-    let distance = (p.eta - (centre - 0.5 * w.width)).hypot(p.zeta);
-    let speed = vy.hypot(vz);
-    if speed > 0.0 {
-        distance / speed
-    } else {
-        f64::INFINITY
-    }
-}
-
-/// The longest step of a drive in a fan, and how long the drive may last before the cap is
-/// taken again: `entry` is [`FAN_ENTRY_CAP`] of the time to the centre where the piece began,
-/// `to_centre` that time from where the drive starts ([`to_fan_centre`]).
-///
-/// The entry's cap holds the piece's steps as long as the tracer has not drawn away from the
-/// centre. A loop from `d` off a wall passes the far fan centre within about `d`, and held
-/// there for the whole fan, it cost `1/d`: 27,000 steps for small grains `1e-10` off the
-/// wall (30:70), 1.2 million for large grains at `1e-10 W`, Λ = 100. Once a share of the time
-/// to the centre ([`fan_share`]) is the longer, that caps the steps instead, taken again every
-/// two of them, so that it grows as the tracer leaves. rk4 keeps the entry's cap.
-fn fan_cap(entry: f64, to_centre: f64, scheme: Scheme) -> (f64, f64) {
-    let Some(share) = fan_share(scheme) else {
-        return (entry, f64::INFINITY);
-    };
-    let now = share * to_centre;
-    if !entry.is_finite() {
-        (f64::INFINITY, f64::INFINITY)
-    } else if !now.is_finite() {
-        // At rest (or not measurable) now: the entry's cap, taken again after its eight steps.
-        (entry, 8.0 * entry)
-    } else if now >= entry {
-        (now, 2.0 * now)
-    } else {
-        // Taken again every eight steps, to see when the tracer has drawn away.
-        (entry, 8.0 * entry)
-    }
-}
-
-/// The share of the time to the fan's centre that a piece's steps may take where it began
-/// (see [`fan_cap`]).
-const FAN_ENTRY_CAP: f64 = 0.5;
-
-/// The share of the time to the fan's centre that a step may take once the tracer has drawn
-/// away from where its piece began (see [`fan_cap`]): for Dop853 a tenth; Dopri5 and rk4 keep
-/// the entry's cap for the whole piece. Neither scheme's error estimate is trusted to see where
-/// the formula's derivatives grow like `1/distance`, and how far each may be trusted was
-/// measured, not derived:
-/// - Dop853 at half of it: small grains `1e-8` inside `ξ_C` (30:70) came out 1.6e-5 off in 188
-///   steps, and large grains `1e-8` beyond `ξ_A` `ok` and 2.7e-5 off. A fifth still failed the
-///   approach starts of `tests/trust.rs`; a tenth passed them (and the accuracy study's), and a
-///   twentieth and a fiftieth gave the same periods in more steps.
-/// - Dopri5 at a tenth: twelve of the accuracy study's approach starts next to A and C (rtol
-///   1e-10 … 1e-7) came out `ok` and 2e-5 … 0.1 of the period off, where the entry's cap had
-///   them `max-steps` or right; at a twentieth, three; at a fiftieth none in one run and one
-///   in a run that differed from it only in rounding (2.5e-3 off, large grains `1e-11` beyond
-///   `ξ_A` at 50:50, rtol 1e-7). (Before, the entry's cap was also taken again at every drive:
-///   after a retried crossing, and every 256 samples of a run sampled in its pass.)
-fn fan_share(scheme: Scheme) -> Option<f64> {
-    match scheme {
-        Scheme::Dop853 => Some(0.1),
-        Scheme::Dopri5 | Scheme::Rk4 => None,
-    }
-}
-
 /// Why [`Tracing::step`] returned, in the manner of diffsol's `OdeSolverStopReason`: the run
 /// goes on, or it ended, well or not, at its present `(t, state)`.
 #[derive(Debug, Clone, Copy, PartialEq)]
@@ -139,7 +55,7 @@ struct Tracing<'a, const N: usize, const M: usize> {
     /// The longest step ever, and the present cap (shorter while retrying an ambiguous step).
     h_limit: f64,
     h_cap: f64,
-    /// The fan cap of the present piece where it began ([`fan_cap`]).
+    /// The fan cap of the present piece where it began ([`super::fan_cap`]).
     fan_entry: f64,
     /// The first step the next segment tries.
     h: f64,
@@ -309,7 +225,7 @@ impl<'a, const N: usize, const M: usize> Tracing<'a, N, M> {
         // time before then, or is a plain drive that passes none.
         let limit = t + cap_span;
         let (to, dense) = match dense {
-            _ if !(cap.is_finite() && limit < to) => (to, dense),
+            _ if limit >= to => (to, dense),
             Some(dx) => {
                 let t_k = (limit / dx).floor() * dx;
                 if t_k - t > 1e-12 * dx {
